@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Installs every build, test and plotting dependency of gdsweep from Debian packages.
+set -euo pipefail
+SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends \
+  build-essential cmake pkg-config git \
+  libeigen3-dev libhdf5-dev hdf5-tools libfftw3-dev \
+  libgtest-dev libgmock-dev libbenchmark-dev libtomlplusplus-dev libcli11-dev \
+  python3 python3-numpy python3-matplotlib python3-h5py
