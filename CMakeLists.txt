@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(gdsweep VERSION 0.1.0 DESCRIPTION "Granular-damper DEM engine and design-space sweeps" LANGUAGES CXX)
+project(gdsweep VERSION 0.1.0 DESCRIPTION "Granular-damper DEM engine and design-space sweeps" LANGUAGES C CXX)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GdsweepOptions)      # build type, warnings, sanitizers, native tuning

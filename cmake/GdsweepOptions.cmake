@@ -14,7 +14,7 @@ option(GDSWEEP_NATIVE "Tune for the build machine (-march=native)" OFF)
 set(GDSWEEP_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined (empty: none)")
 
 add_library(gdsweep_warnings INTERFACE)
-target_compile_options(gdsweep_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+target_compile_options(gdsweep_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
 
 if(GDSWEEP_NATIVE)
   add_compile_options(-march=native)

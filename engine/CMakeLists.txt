@@ -1,0 +1,18 @@
+# engine/: one run (scene, geometry, contacts, integrator, recorder, output).
+add_library(gdsweep_engine STATIC
+  geometry.cpp
+  h5.cpp
+  neighbor_list.cpp
+  placement.cpp
+  recorder.cpp
+  run.cpp
+  run_output.cpp
+  scene_presets.cpp
+  scene_toml.cpp
+  scene_validate.cpp
+  system.cpp
+)
+target_include_directories(gdsweep_engine PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(gdsweep_engine
+  PUBLIC Eigen3::Eigen gdsweep_hdf5 tomlplusplus::tomlplusplus
+  PRIVATE gdsweep_warnings)

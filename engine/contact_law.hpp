@@ -1,0 +1,58 @@
+#pragma once
+// MODEL.md §3, the one contact law of every pair (grain-grain, grain-wall, grain-cone,
+// grain-obstacle): Hertz-Kuwabara-Kono normal force and regularised Coulomb friction without
+// tangential spring or history. One small evaluator (HOOMD style); the loops in forces.cpp
+// compute the geometry (overlap, normal, relative velocity) and call it.
+#include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products
+#include <algorithm>
+#include <cmath>
+
+namespace gds {
+
+// Effective modulus and radius of §3: 1/E* = sum (1-nu^2)/E, 1/R* = sum 1/R (R = inf: a plane).
+inline double effective_modulus(double E1, double nu1, double E2, double nu2) {
+  return 1.0 / ((1.0 - nu1 * nu1) / E1 + (1.0 - nu2 * nu2) / E2);
+}
+inline double hertz_stiffness(double E_star, double R_star) {  // k_n = 4/3 E* sqrt(R*)
+  return 4.0 / 3.0 * E_star * std::sqrt(R_star);
+}
+
+struct ContactLaw {
+  double gamma_n = 0;  // kg s^-1 m^-1/2
+  double gamma_t = 0;  // kg s^-1 m^-1/2
+  double mu = 0;
+};
+
+// Result of one contact evaluation: the force on body i, its tangential part (for the torque)
+// and the power dissipated in the contact (normal damping + friction, >= 0).
+struct ContactForce {
+  Eigen::Vector3d force;
+  Eigen::Vector3d tangential;
+  double dissipation_W;
+};
+
+// a: overlap (> 0), n: unit normal from j to i, v: velocity of i's contact point relative to j's.
+// F_n = k_n a^{3/2} - gamma_n v_n sqrt(a), clamped at F_n >= 0;
+// F_t = -min(gamma_t |v_t| sqrt(a), mu F_n) v_t / |v_t|.
+// Dissipation: the power the contact takes from the relative motion beyond the elastic part,
+// (k_n a^{3/2} - F_n) v_n - F_t . v_t (eq. of §6; >= 0 for every branch of the clamp).
+inline ContactForce evaluate_contact(const ContactLaw& law, double k_n, double a,
+                                     const Eigen::Vector3d& n, const Eigen::Vector3d& v) {
+  const double sqrt_a = std::sqrt(a);
+  const double elastic = k_n * a * sqrt_a;
+  const double v_n = v.dot(n);
+  const double F_n = std::max(elastic - law.gamma_n * v_n * sqrt_a, 0.0);
+  const Eigen::Vector3d v_t = v - v_n * n;
+  const double v_t_mag = std::sqrt(v_t.squaredNorm());
+  const double F_t_mag = std::min(law.gamma_t * v_t_mag * sqrt_a, law.mu * F_n);
+  // Branch-free: a contact without sliding (v_t = 0) has no tangential force.
+  const double scale = v_t_mag > 0.0 ? -F_t_mag / v_t_mag : 0.0;
+  ContactForce out{F_n * n + scale * v_t, scale * v_t, (elastic - F_n) * v_n + F_t_mag * v_t_mag};
+  return out;
+}
+
+// Elastic energy stored in a Hertz contact, (2/5) k_n a^{5/2} (§6).
+inline double hertz_elastic_energy(double k_n, double a) { return 0.4 * k_n * a * a * std::sqrt(a); }
+
+}  // namespace gds

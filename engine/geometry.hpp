@@ -1,0 +1,46 @@
+#pragma once
+// The cavity in its own frame (x, y centred on the axis, floor at z = 0), resolved from a Scene:
+// the box walls, the cone as an axisymmetric profile and the fixed obstacles (MODEL.md §2).
+// Everything here is fixed to the primary mass and moves with it.
+#include <Eigen/Core>
+#include <vector>
+
+#include "engine/scene.hpp"
+
+namespace gds {
+
+// A straight segment of the cone's profile in the (rho, z) half-plane. The solid lies on the
+// side opposite to `normal` (a unit vector in (rho, z) pointing into the free space).
+struct ProfileSegment {
+  Eigen::Vector2d a, b;   // end points (rho, z)
+  Eigen::Vector2d normal;
+};
+
+struct ConeProfile {
+  std::vector<ProfileSegment> segments;  // 1 (apex up) or 2 (funnel: cone + rim plateau)
+  double rho_max = 0;                    // profile extends to here (the funnel plateau: box corner)
+  double z_top = 0;                      // no cone material above this height
+  double solid_volume_m3 = 0;            // volume taken from the box
+};
+
+struct CavityGeometry {
+  double half_side_m = 0;    // side walls at x, y = +-half_side
+  double ceiling_m = 0;      // ceiling height (raised for the cone if asked)
+  bool has_cone = false;
+  ConeProfile cone;
+  std::vector<Obstacle> obstacles;
+
+  double free_volume_m3() const;  // box volume minus cone minus obstacles (analytic)
+};
+
+CavityGeometry build_geometry(const Scene& scene);
+
+// Obstacle centres of the layered layout of §2.3 (used by build_geometry and the tests).
+std::vector<Obstacle> layered_obstacles(const ObstacleConfig& cfg, double half_side_m, double height_m);
+
+// Closest point of a cone profile to the point (rho, z): returns the distance and writes the
+// unit direction, in (rho, z), from the surface to the point. The point is assumed to be in the
+// free space (a grain's centre).
+double cone_distance(const ConeProfile& cone, double rho, double z, Eigen::Vector2d& dir);
+
+}  // namespace gds

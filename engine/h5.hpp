@@ -1,0 +1,89 @@
+#pragma once
+// A small RAII wrapper over the HDF5 C API: files, groups, 1-D/2-D double and int datasets,
+// scalar datasets with a `unit` attribute (H5MD style), and string/number attributes.
+// Not thread-safe (neither is the library): one thread writes.
+#include <hdf5.h>
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace gds::h5 {
+
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class Handle {
+ public:
+  Handle() = default;
+  Handle(hid_t id, herr_t (*closer)(hid_t)) : id_(id), closer_(closer) {}
+  Handle(Handle&& o) noexcept : id_(o.id_), closer_(o.closer_) { o.id_ = -1; }
+  Handle& operator=(Handle&& o) noexcept {
+    if (this != &o) { reset(); id_ = o.id_; closer_ = o.closer_; o.id_ = -1; }
+    return *this;
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() { reset(); }
+  hid_t id() const { return id_; }
+  explicit operator bool() const { return id_ >= 0; }
+  void reset() { if (id_ >= 0 && closer_) closer_(id_); id_ = -1; }
+
+ private:
+  hid_t id_ = -1;
+  herr_t (*closer_)(hid_t) = nullptr;
+};
+
+class Group {
+ public:
+  Group() = default;
+  explicit Group(Handle h) : h_(std::move(h)) {}
+  hid_t id() const { return h_.id(); }
+
+  Group create_group(const std::string& name) const;
+  Group open_group(const std::string& name) const;
+  Group require_group(const std::string& name) const;  // open or create
+  bool exists(const std::string& name) const;
+
+  void write(const std::string& name, const std::vector<double>& v, const std::string& unit = "") const;
+  void write(const std::string& name, const std::vector<std::int64_t>& v, const std::string& unit = "") const;
+  void write_matrix(const std::string& name, const double* data, std::size_t rows, std::size_t cols, const std::string& unit = "") const;
+  void write_scalar(const std::string& name, double value, const std::string& unit = "") const;
+  void write_string(const std::string& name, const std::string& value) const;
+
+  std::vector<double> read_doubles(const std::string& name) const;
+  std::vector<std::int64_t> read_ints(const std::string& name) const;
+  std::vector<double> read_matrix(const std::string& name, std::size_t& rows, std::size_t& cols) const;
+  double read_scalar(const std::string& name) const;
+  std::string read_string(const std::string& name) const;
+
+  void attr(const std::string& name, const std::string& value) const;
+  void attr(const std::string& name, double value) const;
+  void attr(const std::string& name, std::int64_t value) const;
+  std::string attr_string(const std::string& name) const;
+  double attr_double(const std::string& name) const;
+  std::int64_t attr_int(const std::string& name) const;
+  bool has_attr(const std::string& name) const;
+
+ private:
+  Handle h_;
+};
+
+class File {
+ public:
+  enum class Mode { read, read_write, truncate };
+  File(const std::string& path, Mode mode);
+  Group root() const;
+  void flush() const;
+
+ private:
+  Handle h_;
+};
+
+// Silence the library's own error printing (we report errors ourselves).
+void quiet_errors();
+
+}  // namespace gds::h5

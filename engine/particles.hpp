@@ -1,0 +1,29 @@
+#pragma once
+// Grain state as structure of arrays: one Eigen column per Cartesian component, so that the
+// integration loops stream through contiguous memory and vectorise (MODEL.md §4).
+#include <Eigen/Core>
+
+namespace gds {
+
+using SoA3 = Eigen::Array<double, Eigen::Dynamic, 3>;  // column-major: x[], y[], z[]
+
+struct GrainState {
+  SoA3 x;    // position, lab frame (m)
+  SoA3 v;    // velocity (m/s)
+  SoA3 w;    // angular velocity (rad/s); orientation is not needed for spheres
+  SoA3 f;    // contact force (N), gravity excluded
+  SoA3 tau;  // contact torque (N m)
+
+  explicit GrainState(int n = 0) { resize(n); }
+  void resize(int n) {
+    for (SoA3* a : {&x, &v, &w, &f, &tau}) a->setZero(n, 3);
+  }
+  int size() const { return static_cast<int>(x.rows()); }
+};
+
+inline Eigen::Vector3d row3(const SoA3& a, int i) { return {a(i, 0), a(i, 1), a(i, 2)}; }
+inline void add_row3(SoA3& a, int i, const Eigen::Vector3d& d) {
+  a(i, 0) += d.x(); a(i, 1) += d.y(); a(i, 2) += d.z();
+}
+
+}  // namespace gds

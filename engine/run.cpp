@@ -1,0 +1,199 @@
+#include "engine/run.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <sstream>
+
+#include "engine/input_error.hpp"
+#include "engine/scene_io.hpp"
+
+namespace gds {
+
+const char* status_name(RunStatus s) {
+  switch (s) {
+    case RunStatus::completed: return "completed";
+    case RunStatus::converged_early: return "converged_early";
+    case RunStatus::unstable: return "unstable";
+  }
+  return "?";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string fmt(double v, int precision = 4) {
+  std::ostringstream os;
+  os.precision(precision);
+  os << v;
+  return os.str();
+}
+
+// Blow-up detection (issue: never store garbage): non-finite state, an overlap above the set
+// fraction of r, a grain outside the cavity, energy created without input.
+class StabilityWatch {
+ public:
+  StabilityWatch(const Scene& s, const System& sys) : s_(s), sys_(sys) {
+    const double r = s.particles.radius_m;
+    overlap_limit_ = s.checks.max_overlap_fraction * r;
+    const double m_p = s.particles.count * sys.material().mass_kg;
+    energy_scale_ = m_p * s.gravity_m_per_s2 * sys.geometry().ceiling_m;
+    const double v_ref = reference_impact_speed(s);
+    hint_ = "try time.dt <= " + fmt(hertz_contact_time(s, std::max(v_ref, 0.1)) / 50.0, 3) +
+            " s (50 steps per grain-grain contact at " + fmt(v_ref, 3) + " m/s)";
+  }
+
+  // Returns an empty string while the state is sound.
+  std::string every_step() const {
+    const double a = sys_.forces().max_overlap_m;
+    if (a > overlap_limit_ || !std::isfinite(a))
+      return "overlap " + fmt(a / s_.particles.radius_m) + " r exceeds checks.max_overlap_fraction = " + fmt(s_.checks.max_overlap_fraction);
+    return {};
+  }
+
+  std::string periodic() const {
+    const auto& g = sys_.grains();
+    const auto& c = sys_.cavity();
+    if (!std::isfinite(c.z) || !std::isfinite(c.zdot) || !std::isfinite(c.zacc)) return "non-finite primary-mass state";
+    if (!g.x.allFinite() || !g.v.allFinite() || !g.w.allFinite()) return "non-finite grain state";
+    const double hs = sys_.geometry().half_side_m, H = sys_.geometry().ceiling_m;
+    for (int i = 0; i < g.size(); ++i) {
+      const double zr = g.x(i, 2) - c.z;
+      if (std::abs(g.x(i, 0)) > hs || std::abs(g.x(i, 1)) > hs || zr < 0 || zr > H)
+        return "grain " + std::to_string(i) + " left the cavity (centre at x=" + fmt(g.x(i, 0)) + ", y=" + fmt(g.x(i, 1)) +
+               ", z-z_floor=" + fmt(zr) + " m)";
+    }
+    if (s_.record.energy_balance) {
+      const auto& e = sys_.energy();
+      const double residual = e.work_F - (sys_.device_energy() - e.E0) - e.dissipated;
+      const double scale = e.dissipated + std::abs(e.work_F) + energy_scale_;
+      if (-residual > 0.1 * scale)
+        return "energy grew without input: " + fmt(-residual) + " J created (more than 10 % of the energy turnover " + fmt(scale) + " J)";
+    }
+    return {};
+  }
+  const std::string& hint() const { return hint_; }
+
+ private:
+  const Scene& s_;
+  const System& sys_;
+  double overlap_limit_, energy_scale_;
+  std::string hint_;
+};
+
+class Progress {
+ public:
+  Progress(bool enabled, std::string label) : enabled_(enabled), tty_(isatty(STDERR_FILENO) == 1), label_(std::move(label)) {}
+  void update(const System& sys, long long total, Clock::time_point t0, bool force = false) {
+    if (!enabled_) return;
+    const double el = seconds_since(t0);
+    if (!force && el - last_ < (tty_ ? 0.5 : 10.0)) return;
+    last_ = el;
+    const long long n = sys.step_index();
+    const double rate = n / std::max(el, 1e-9);
+    const double eta = (total - n) / std::max(rate, 1e-9);
+    std::fprintf(stderr, "%s[%s] t = %.3f / %.3f s (%3.0f%%)  %.3g steps/s  ETA %.0f s%s", tty_ ? "\r" : "", label_.c_str(),
+                 sys.time(), total * sys.dt(), 100.0 * n / std::max(total, 1LL), rate, eta, tty_ ? "   " : "\n");
+    std::fflush(stderr);
+  }
+  void finish() {
+    if (enabled_ && tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool enabled_, tty_;
+  std::string label_;
+  double last_ = -1e9;
+};
+
+}  // namespace
+
+RunResult run_scene(const Scene& scene, const RunOptions& opt) {
+  RunResult res;
+  res.scene = scene;
+  const auto t_settle = Clock::now();
+  if (opt.settled) {
+    if (opt.settled->key != settle_key(scene))
+      throw InputError("settled state", "(given)", "was made for another scene: geometry, grains, contact law, gravity, dt or seed differ");
+    res.settled = *opt.settled;
+    res.provenance.settled_reused = true;
+  } else {
+    res.settled = settle(scene, opt.progress && isatty(STDERR_FILENO) == 1);
+  }
+  res.provenance.settle_wall_time_s = seconds_since(t_settle);
+  res.provenance.settle_steps = res.settled.settle_steps;
+
+  System sys(scene);
+  if (scene.drive.mode == DriveMode::spring_mass) {
+    sys.set_motion(CavityMotion::spring_mass);
+    sys.cavity() = {sys.equilibrium_z(), 0.0, 0.0};
+  } else {
+    sys.set_motion(CavityMotion::prescribed);
+    sys.cavity() = {scene.drive.amplitude_m, 0.0, 0.0};
+  }
+  sys.set_clock(0.0, 0);
+  load_settled(sys, res.settled);
+  sys.refresh();
+  sys.reset_energy_account();
+
+  Recorder rec(scene, sys);
+  rec.after_step(sys);  // t = 0: first sample and stroboscopic point
+  StabilityWatch watch(scene, sys);
+  Progress progress(opt.progress, opt.label.empty() ? scene.name : opt.label);
+  const long long total = rec.total_steps();
+  const long long check_every = scene.checks.check_interval_steps;
+  const bool track = scene.record.energy_balance;
+  const auto t0 = Clock::now();
+  double max_overlap = 0;
+  std::string failure;
+  while (sys.step_index() < total) {
+    sys.step(track);
+    rec.after_step(sys);
+    max_overlap = std::max(max_overlap, sys.forces().max_overlap_m);
+    failure = watch.every_step();
+    if (failure.empty() && sys.step_index() % check_every == 0) failure = watch.periodic();
+    if (!failure.empty()) break;
+    if ((sys.step_index() & 4095) == 0) progress.update(sys, total, t0);
+    if (rec.converged()) break;
+  }
+  if (failure.empty()) failure = watch.periodic();  // final state is checked too
+  progress.update(sys, total, t0, true);
+  progress.finish();
+
+  auto& p = res.provenance;
+  p.steps = sys.step_index();
+  p.dt_s = sys.dt();
+  p.wall_time_s = seconds_since(t0);
+  p.ns_per_particle_step = 1e9 * p.wall_time_s / (static_cast<double>(std::max(p.steps, 1LL)) * std::max(sys.grains().size(), 1));
+  p.rebuilds = sys.rebuild_count();
+  p.max_overlap_m = max_overlap;
+
+  if (!failure.empty()) {
+    res.status = RunStatus::unstable;
+    res.failure = {failure, sys.step_index(), sys.time(), watch.hint()};
+  } else {
+    res.status = rec.converged() ? RunStatus::converged_early : RunStatus::completed;
+    res.fundamentals = rec.fundamentals();
+  }
+  if (track) {
+    const auto& e = sys.energy();
+    auto& es = res.energy;
+    es.work_F_J = e.work_F;
+    es.dissipated_J = e.dissipated;
+    es.delta_E_J = sys.device_energy() - e.E0;
+    es.residual_J = es.work_F_J - es.delta_E_J - es.dissipated_J;
+    es.relative_residual = std::abs(es.residual_J) / std::max({es.dissipated_J, std::abs(es.work_F_J), 1e-300});
+  }
+  res.t = rec.time();
+  res.recorded = scene.record.signals;
+  res.signals = rec.all_signals();
+  res.strobe = rec.strobe();
+  return res;
+}
+
+}  // namespace gds

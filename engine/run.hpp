@@ -1,0 +1,65 @@
+#pragma once
+// One run from a resolved scene to its result: settle (or reuse a settled state), drive through
+// the transient and the measurement, watch for numerical blow-up, report progress.
+#include <array>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/placement.hpp"
+#include "engine/recorder.hpp"
+#include "engine/scene.hpp"
+
+namespace gds {
+
+enum class RunStatus { completed, converged_early, unstable };
+const char* status_name(RunStatus s);
+
+struct Failure {
+  std::string reason;  // what was detected
+  long long step = 0;  // driven step at which it was detected
+  double time_s = 0;
+  std::string hint;    // what would help (e.g. a safe dt)
+};
+
+struct Provenance {
+  long long steps = 0;          // driven steps taken
+  long long settle_steps = 0;
+  double dt_s = 0;              // effective dt (after period alignment)
+  double wall_time_s = 0;       // driven phase
+  double settle_wall_time_s = 0;
+  double ns_per_particle_step = 0;
+  int rebuilds = 0;
+  double max_overlap_m = 0;     // over the driven phase
+  bool settled_reused = false;
+};
+
+struct EnergySummary {
+  double work_F_J = 0, dissipated_J = 0, delta_E_J = 0, residual_J = 0;
+  double relative_residual = 0;  // |residual| / max(dissipated, |work_F|)
+};
+
+struct RunResult {
+  Scene scene;
+  RunStatus status = RunStatus::completed;
+  Failure failure;
+  Fundamentals fundamentals;
+  EnergySummary energy;
+  std::vector<double> t;
+  std::vector<Signal> recorded;
+  std::array<std::vector<double>, kSignalCount> signals;
+  std::vector<StrobeSample> strobe;
+  Provenance provenance;
+  SettledState settled;
+};
+
+struct RunOptions {
+  bool progress = false;                 // progress line on stderr
+  std::optional<SettledState> settled;   // reuse instead of settling (key must match)
+  std::string label;                     // shown in progress lines
+};
+
+RunResult run_scene(const Scene& scene, const RunOptions& options = {});
+
+}  // namespace gds

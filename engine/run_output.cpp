@@ -1,0 +1,139 @@
+#include "engine/run_output.hpp"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+
+#include "engine/scene_io.hpp"
+#include "gdsweep/version.hpp"
+
+namespace gds {
+
+std::string utc_now_iso() {
+  std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+namespace {
+
+std::vector<double> rows_of(const SoA3& a) {
+  std::vector<double> out(static_cast<std::size_t>(a.rows()) * 3);
+  for (Eigen::Index i = 0; i < a.rows(); ++i)
+    for (int c = 0; c < 3; ++c) out[static_cast<std::size_t>(i) * 3 + c] = a(i, c);
+  return out;
+}
+
+}  // namespace
+
+void write_run(const RunResult& run, const h5::Group& root) {
+  root.attr("format", std::string("gdsweep-run"));
+  root.attr("format_version", static_cast<std::int64_t>(kRunFormatVersion));
+  root.attr("status", std::string(status_name(run.status)));
+
+  // The resolved scene: TOML text, and every scalar as a dataset with its SI unit.
+  const auto scene = root.create_group("scene");
+  scene.attr("toml", scene_to_toml(run.scene));
+  scene.attr("name", run.scene.name);
+  scene.attr("drive.mode", std::string(run.scene.drive.mode == DriveMode::spring_mass ? "spring_mass" : "prescribed"));
+  const auto params = scene.create_group("parameters");
+  for (const auto& e : scene_entries(run.scene)) params.write_scalar(e.key, e.value, e.unit);
+
+  const auto res = root.create_group("results");
+  res.attr("status", std::string(status_name(run.status)));
+  if (run.status == RunStatus::unstable) {
+    // A failed run stores why, where and what would help; it stores no fundamentals.
+    res.attr("failure_reason", run.failure.reason);
+    res.attr("failure_step", static_cast<std::int64_t>(run.failure.step));
+    res.attr("failure_time_s", run.failure.time_s);
+    res.attr("hint", run.failure.hint);
+  } else {
+    const auto& f = run.fundamentals;
+    res.write_scalar("A_F", f.A_F, "N");
+    res.write_scalar("phi_F", f.phi_F, "rad");
+    res.write_scalar("A_G", f.A_G, "m s-2");
+    res.write_scalar("phi_G", f.phi_G, "rad");
+    res.write_scalar("eta", f.eta, "1");
+    res.write_scalar("apparent_mass", f.apparent_mass_kg, "kg");
+    res.write_scalar("mass_ratio", f.mass_ratio, "1");
+    res.write_scalar("A_G_over_g", f.A_G_over_g, "1");
+    res.write_scalar("periods", static_cast<double>(f.periods), "1");
+  }
+
+  if (run.scene.record.energy_balance) {
+    const auto en = root.create_group("energy");
+    en.write_scalar("work_F", run.energy.work_F_J, "J");
+    en.write_scalar("dissipated", run.energy.dissipated_J, "J");
+    en.write_scalar("delta_E", run.energy.delta_E_J, "J");
+    en.write_scalar("residual", run.energy.residual_J, "J");
+    en.write_scalar("relative_residual", run.energy.relative_residual, "1");
+  }
+
+  if (!run.recorded.empty()) {
+    const auto sig = root.create_group("signals");
+    sig.write("t", run.t, "s");
+    for (Signal s : run.recorded) sig.write(signal_name(s), run.signals[static_cast<int>(s)], signal_unit(s));
+  }
+  if (!run.strobe.empty() || run.scene.record.strobe) {
+    const auto st = root.create_group("strobe");
+    std::vector<double> t, z, zd;
+    std::vector<std::int64_t> k, measured;
+    for (const auto& s : run.strobe) {
+      t.push_back(s.t); z.push_back(s.z); zd.push_back(s.zdot);
+      k.push_back(s.period); measured.push_back(s.measured ? 1 : 0);
+    }
+    st.write("period", k, "1");
+    st.write("t", t, "s");
+    st.write("z", z, "m");
+    st.write("zdot", zd, "m s-1");
+    st.write("measured", measured, "1");
+  }
+
+  const auto prov = root.create_group("provenance");
+  const auto& p = run.provenance;
+  prov.attr("version", std::string(build::kVersion));
+  prov.attr("git_commit", std::string(build::kGitCommit));
+  prov.attr("compiler", std::string(build::kCompiler));
+  prov.attr("build_type", std::string(build::kBuildType));
+  prov.attr("created_utc", utc_now_iso());
+  prov.attr("dt_s", p.dt_s);
+  prov.attr("steps", static_cast<std::int64_t>(p.steps));
+  prov.attr("settle_steps", static_cast<std::int64_t>(p.settle_steps));
+  prov.attr("wall_time_s", p.wall_time_s);
+  prov.attr("settle_wall_time_s", p.settle_wall_time_s);
+  prov.attr("ns_per_particle_step", p.ns_per_particle_step);
+  prov.attr("neighbor_rebuilds", static_cast<std::int64_t>(p.rebuilds));
+  prov.attr("max_overlap_m", p.max_overlap_m);
+  prov.attr("settled_reused", static_cast<std::int64_t>(p.settled_reused ? 1 : 0));
+
+  const auto settled = root.create_group("settled");
+  settled.attr("key", static_cast<std::int64_t>(run.settled.key));
+  settled.attr("settle_time_s", run.settled.settle_time_s);
+  settled.attr("settle_steps", static_cast<std::int64_t>(run.settled.settle_steps));
+  settled.attr("final_ke_per_grain_J", run.settled.final_ke_per_grain_J);
+  const auto rows = static_cast<std::size_t>(run.settled.x_rel.rows());
+  settled.write_matrix("x_rel", rows_of(run.settled.x_rel).data(), rows, 3, "m");
+  settled.write_matrix("v", rows_of(run.settled.v).data(), rows, 3, "m s-1");
+  settled.write_matrix("w", rows_of(run.settled.w).data(), rows, 3, "rad s-1");
+}
+
+void write_run_file(const RunResult& run, const std::string& path) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  try {
+    {
+      h5::File f(tmp, h5::File::Mode::truncate);
+      write_run(run, f.root());
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) throw h5::Error("cannot rename " + tmp + " to " + path);
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
+}
+
+}  // namespace gds

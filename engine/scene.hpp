@@ -1,0 +1,175 @@
+#pragma once
+// The resolved scene: every parameter of one run, in SI units, with all defaults filled in.
+// MODEL.md is the specification; section numbers below refer to it. A Scene is plain data:
+// parsing lives in scene_toml.cpp, the paper's presets in scene_presets.cpp, the rules that a
+// valid scene obeys in scene_validate.cpp.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gds {
+
+// §1: the primary mass on its spring and dashpot.
+struct PrimaryConfig {
+  double mass_kg = 2.37;               // M (enclosure and obstacles included)
+  double stiffness_N_per_m = 21500.0;  // K
+  double damping_N_s_per_m = 7.6;      // C
+};
+
+enum class DriveMode {
+  spring_mass,  // eq. (1): the platform moves u = U cos(wt), the mass responds
+  prescribed    // shaker mode: the cavity moves z = Z cos(wt); no spring-mass is integrated
+};
+
+struct DriveConfig {
+  DriveMode mode = DriveMode::spring_mass;
+  double amplitude_m = 0.75 * 0.003;  // U (spring_mass) or Z (prescribed)
+  double frequency_Hz = 15.0;         // f, w = 2 pi f
+};
+
+// §2: the square box in the cavity frame (x, y centred, floor at z = 0).
+struct BoxConfig {
+  double side_m = 12.25 * 0.003;
+  double height_m = 36.5 * 0.003;  // floor-to-ceiling, before any ceiling raise for the cone
+};
+
+enum class ConeOrientation { apex_up, funnel };
+
+struct ConeConfig {
+  bool enabled = false;
+  double height_m = 12.25 * 0.003;
+  double diameter_m = 12.25 * 0.003;  // base (apex_up) or mouth (funnel) diameter
+  ConeOrientation orientation = ConeOrientation::apex_up;
+  // Raise the ceiling by (solid volume of the cone)/(floor area) so that the free volume equals
+  // the box's without the cone (§2.2: 36.5r -> 39.707r for the preset).
+  bool raise_ceiling = true;
+};
+
+struct Obstacle {
+  std::array<double, 3> centre_m{};  // cavity frame
+  double radius_m = 0.25 * 0.003;
+};
+
+enum class ObstacleLayout { none, layered, list };
+
+struct ObstacleConfig {
+  ObstacleLayout layout = ObstacleLayout::none;
+  // layered (§2.3): `layers` layers at z_k = k H / (layers + 1), two obstacles per layer near
+  // opposite corners on one diagonal, the diagonal alternating from layer to layer.
+  int layers = 4;
+  double radius_m = 0.25 * 0.003;
+  double corner_offset_m = 2.0 * 0.003;  // centre distance from each of the two nearest side walls
+  std::vector<Obstacle> list;            // layout = list: the explicit obstacles
+};
+
+// §3: the grains (monodisperse spheres) and their material.
+struct ParticleConfig {
+  int count = 250;
+  double radius_m = 0.003;
+  double density_kg_per_m3 = 8030.0;
+  double youngs_modulus_Pa = 2.03e11;
+  double poisson_ratio = 0.28;
+};
+
+// Walls, cone and obstacles are steel like the grains unless said otherwise (§2).
+struct WallMaterialConfig {
+  double youngs_modulus_Pa = 2.03e11;
+  double poisson_ratio = 0.28;
+};
+
+// §3: the contact law parameters (same for every contact pair).
+struct ContactConfig {
+  double gamma_n = 3.660e3;  // kg s^-1 m^-1/2, normal damping
+  double gamma_t = 1.098e4;  // kg s^-1 m^-1/2, shear damping
+  double mu = 0.3;           // dynamic friction
+};
+
+enum class VelocityEstimate {
+  half_step,  // §4 as the paper: dissipative forces use the half-step velocities (first order)
+  predicted   // v(t+dt) ~ v(t+dt/2) + dt/2 a(t): second order for the dissipative forces
+};
+
+struct TimeConfig {
+  double dt_s = 8.75e-8;
+  double duration_s = 8.75;   // driven time after settling (transient included)
+  double transient_s = 1.0;   // discarded before the fundamentals are measured
+  // Snap dt so that a drive period is a whole number of steps: the stroboscopic samples fall
+  // exactly on drive phase 0 and eq. (3)-(4) integrate over exactly whole periods.
+  bool align_dt_to_period = true;
+  VelocityEstimate velocity_estimate = VelocityEstimate::half_step;
+};
+
+struct SettleConfig {
+  // Settling is not measured, only its end state (a packing at rest) is used: it runs with its
+  // own step, by default (0) the Hertz contact time at 1 m/s over 20, capped by the run's
+  // stability bound; the static packing does not depend on the step.
+  double dt_s = 0;
+  double max_time_s = 3.0;                   // settling gives up (and fails the run) after this
+  double kinetic_energy_per_grain_J = 1e-8;  // "at rest": mean KE per grain below this (rms speed ~5 mm/s)
+};
+
+struct NeighborConfig {
+  double skin_m = 0.3 * 0.003;  // Verlet skin; rebuild when grains may have moved skin/2
+};
+
+// Signals the recorder can store (§5 and issue 2); the fundamentals need none of them.
+enum class Signal : int {
+  F, Gamma, z, zdot, u, F_part, floor, ceiling, grain_top, grain_bottom, grain_com_z,
+  kinetic_energy, dissipated_energy, energy_residual, count_
+};
+inline constexpr int kSignalCount = static_cast<int>(Signal::count_);
+
+struct RecordConfig {
+  std::vector<Signal> signals;   // empty: no time series stored, only fundamentals and strobe
+  double sample_rate_Hz = 2000.0;
+  bool strobe = true;            // (z, z') once per period at drive phase 0
+  bool record_transient = true;  // signals also during the transient
+  // Keep the §6 energy account every step (contact dissipation and the work of F): needed for
+  // the energy signals, the residual in the results and the energy-growth check.
+  bool energy_balance = true;
+};
+
+struct StopConfig {
+  // Early stop: end the measurement once eta and m/m_p have changed by less than `tolerance`
+  // (relative, for m/m_p; absolute for eta) over the last `window_periods`, after `min_periods`.
+  bool early_stop = false;
+  double tolerance = 0.01;
+  int min_periods = 20;
+  int window_periods = 10;
+};
+
+struct ChecksConfig {
+  double max_overlap_fraction = 0.1;   // overlap above this fraction of r means blow-up
+  int check_interval_steps = 1000;     // how often grains are checked for escape and NaN
+};
+
+struct Scene {
+  std::string name = "flat";   // preset it started from, or the user's label
+  PrimaryConfig primary;
+  DriveConfig drive;
+  double gravity_m_per_s2 = 9.8;
+  BoxConfig box;
+  ConeConfig cone;
+  ObstacleConfig obstacles;
+  ParticleConfig particles;
+  WallMaterialConfig walls;
+  ContactConfig contact;
+  TimeConfig time;
+  SettleConfig settle;
+  NeighborConfig neighbor;
+  RecordConfig record;
+  StopConfig stop;
+  ChecksConfig checks;
+  std::uint64_t seed = 1;
+};
+
+const char* signal_name(Signal s);
+const char* signal_unit(Signal s);
+bool signal_from_name(const std::string& name, Signal& out);
+
+// Presets reproducing MODEL.md §2-3 exactly. Throws InputError for an unknown name.
+Scene preset_scene(const std::string& name);
+std::vector<std::string> preset_names();
+
+}  // namespace gds

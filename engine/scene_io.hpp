@@ -1,0 +1,43 @@
+#pragma once
+// Scene files (TOML) to Scene and back. A file starts from a preset (`preset = "flat"`, the
+// default) and overrides any key; lengths may be given in metres (`side = 0.03675`) or in
+// units of the particle radius (`side_r = 12.25`). Every error is an InputError naming the key,
+// the value and the rule. The resolved scene is written back with every key, in SI.
+#include <string>
+#include <vector>
+
+#include "engine/scene.hpp"
+
+namespace toml { inline namespace v3 { class table; class node; } }
+
+namespace gds {
+
+Scene parse_scene_toml(const std::string& text, const std::string& origin = "scene");
+Scene load_scene_file(const std::string& path);
+// A preset name or a path to a scene file.
+Scene load_scene(const std::string& preset_or_path);
+
+// Applies the keys of `table` (same layout as a scene file, without `preset`) onto `scene`.
+void apply_scene_table(Scene& scene, const toml::table& table, const std::string& origin);
+// One override "section.key" (e.g. "contact.mu", "drive.amplitude_r") with a TOML value.
+void apply_scene_override(Scene& scene, const std::string& dotted_key, const toml::node& value);
+
+std::string scene_to_toml(const Scene& scene);
+
+// The rules a runnable scene obeys (throws InputError). Run after every change.
+void validate_scene(const Scene& scene);
+
+// Every scalar of the resolved scene as (dotted key, value, SI unit), for HDF5 attributes.
+struct SceneEntry { std::string key; double value; std::string unit; };
+std::vector<SceneEntry> scene_entries(const Scene& scene);
+
+// Largest impact speed the scene can produce (m/s): free fall over the cavity height plus twice
+// the cavity's peak speed (the empty-cavity response, an upper bound on the driven one).
+double reference_impact_speed(const Scene& scene);
+// Hertz contact duration of a grain-grain impact at speed v (damping off), MODEL.md §3.
+double hertz_contact_time(const Scene& scene, double v);
+// Velocity-Verlet stability bound: omega dt < 2 for the stiffest linearised Hertz contact at the
+// reference impact speed (grain-grain or grain-wall).
+double stability_dt_bound(const Scene& scene);
+
+}  // namespace gds

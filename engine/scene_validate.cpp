@@ -1,0 +1,125 @@
+// The rules a runnable scene obeys (beyond the per-key rules of the parser): geometry that
+// holds together, grains that fit, a time step below the stability bound the scene implies.
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <sstream>
+
+#include "engine/contact_law.hpp"
+#include "engine/geometry.hpp"
+#include "engine/input_error.hpp"
+#include "engine/scene_io.hpp"
+
+namespace gds {
+
+namespace {
+
+std::string fmt(double v) {
+  std::ostringstream os;
+  os.precision(6);
+  os << v;
+  return os.str();
+}
+
+double grain_mass(const Scene& s) {
+  return s.particles.density_kg_per_m3 * 4.0 / 3.0 * std::numbers::pi * std::pow(s.particles.radius_m, 3);
+}
+
+}  // namespace
+
+double reference_impact_speed(const Scene& s) {
+  const double w = 2.0 * std::numbers::pi * s.drive.frequency_Hz;
+  const double H = build_geometry(s).ceiling_m;
+  double cavity_amplitude = s.drive.amplitude_m;  // prescribed: Z itself
+  if (s.drive.mode == DriveMode::spring_mass) {
+    // Empty-cavity steady state |Z/U| = |K + jwC| / |K - M w^2 + jwC|.
+    const auto& p = s.primary;
+    const std::complex<double> num(p.stiffness_N_per_m, w * p.damping_N_s_per_m);
+    const std::complex<double> den(p.stiffness_N_per_m - p.mass_kg * w * w, w * p.damping_N_s_per_m);
+    cavity_amplitude *= std::abs(num) / std::abs(den);
+  }
+  return std::sqrt(2.0 * s.gravity_m_per_s2 * H) + 2.0 * w * cavity_amplitude;
+}
+
+double hertz_contact_time(const Scene& s, double v) {
+  const auto& p = s.particles;
+  const double E = effective_modulus(p.youngs_modulus_Pa, p.poisson_ratio, p.youngs_modulus_Pa, p.poisson_ratio);
+  const double R = 0.5 * p.radius_m, m = 0.5 * grain_mass(s);
+  return 2.87 * std::pow(m * m / (R * E * E * v), 0.2);
+}
+
+double stability_dt_bound(const Scene& s) {
+  const auto& p = s.particles;
+  const double v = std::max(reference_impact_speed(s), 0.1);
+  const double m = grain_mass(s);
+  auto omega = [&](double k, double m_eff) {
+    const double a_max = std::pow(5.0 * m_eff * v * v / (4.0 * k), 0.4);  // Hertz maximum overlap
+    return std::sqrt(1.5 * k * std::sqrt(a_max) / m_eff);                // linearised stiffness
+  };
+  const double E_gg = effective_modulus(p.youngs_modulus_Pa, p.poisson_ratio, p.youngs_modulus_Pa, p.poisson_ratio);
+  const double E_gw = effective_modulus(p.youngs_modulus_Pa, p.poisson_ratio, s.walls.youngs_modulus_Pa, s.walls.poisson_ratio);
+  const double w_max = std::max(omega(hertz_stiffness(E_gg, 0.5 * p.radius_m), 0.5 * m), omega(hertz_stiffness(E_gw, p.radius_m), m));
+  return 2.0 / w_max;
+}
+
+void validate_scene(const Scene& s) {
+  const double r = s.particles.radius_m;
+  const CavityGeometry geo = build_geometry(s);
+  const double hs = geo.half_side_m, H = geo.ceiling_m;
+  if (s.box.side_m < 2.0 * r) throw InputError("box.side", fmt(s.box.side_m), "must be at least one grain diameter (" + fmt(2 * r) + " m)");
+  if (s.box.height_m < 2.0 * r) throw InputError("box.height", fmt(s.box.height_m), "must be at least one grain diameter (" + fmt(2 * r) + " m)");
+  if (s.drive.mode == DriveMode::spring_mass && !(s.primary.stiffness_N_per_m > 0))
+    throw InputError("primary.stiffness", fmt(s.primary.stiffness_N_per_m), "must be > 0 in spring_mass mode");
+
+  if (s.cone.enabled) {
+    if (s.cone.diameter_m > s.box.side_m * (1 + 1e-12))
+      throw InputError("cone.diameter", fmt(s.cone.diameter_m), "must not exceed the box side " + fmt(s.box.side_m) + " m (the base is inscribed in the floor)");
+    if (s.cone.height_m > H - 2.0 * r)
+      throw InputError("cone.height", fmt(s.cone.height_m), "the cone must leave at least one grain diameter below the ceiling at " + fmt(H) + " m");
+  }
+
+  for (std::size_t i = 0; i < geo.obstacles.size(); ++i) {
+    const auto& o = geo.obstacles[i];
+    const std::string key = s.obstacles.layout == ObstacleLayout::list ? "obstacles.positions[" + std::to_string(i) + "]" : "obstacles (layered, obstacle " + std::to_string(i) + ")";
+    const std::string shown = "[" + fmt(o.centre_m[0]) + ", " + fmt(o.centre_m[1]) + ", " + fmt(o.centre_m[2]) + "]";
+    const double R = o.radius_m;
+    if (std::abs(o.centre_m[0]) + R > hs || std::abs(o.centre_m[1]) + R > hs || o.centre_m[2] - R < 0 || o.centre_m[2] + R > H)
+      throw InputError(key, shown, "the obstacle (radius " + fmt(R) + " m) must lie inside the cavity without touching its walls");
+    for (std::size_t j = 0; j < i; ++j) {
+      const auto& q = geo.obstacles[j];
+      const double d = std::hypot(o.centre_m[0] - q.centre_m[0], o.centre_m[1] - q.centre_m[1], o.centre_m[2] - q.centre_m[2]);
+      if (d < R + q.radius_m) throw InputError(key, shown, "overlaps obstacle " + std::to_string(j));
+    }
+    if (geo.has_cone) {
+      Eigen::Vector2d dir;
+      if (cone_distance(geo.cone, std::hypot(o.centre_m[0], o.centre_m[1]), o.centre_m[2], dir) < R)
+        throw InputError(key, shown, "overlaps the cone");
+    }
+  }
+
+  // Grains must fit: their volume at most 50 % of the free volume (random loose packing is
+  // about 55-60 %; placement needs room).
+  const double grain_volume = s.particles.count * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  if (grain_volume > 0.5 * geo.free_volume_m3())
+    throw InputError("particles.count", std::to_string(s.particles.count),
+                     "the grains take " + fmt(100 * grain_volume / geo.free_volume_m3()) + " % of the free volume; at most 50 % fit");
+
+  const double T = 1.0 / s.drive.frequency_Hz;
+  if (s.time.transient_s >= s.time.duration_s)
+    throw InputError("time.transient", fmt(s.time.transient_s), "must be shorter than time.duration = " + fmt(s.time.duration_s) + " s");
+  if (std::floor(s.time.duration_s / T + 1e-9) - std::ceil(s.time.transient_s / T - 1e-9) < 1)
+    throw InputError("time.duration", fmt(s.time.duration_s), "leaves no whole drive period (T = " + fmt(T) + " s) after the transient");
+  if (s.time.dt_s > 0.05 * T)
+    throw InputError("time.dt", fmt(s.time.dt_s), "must be below T/20 = " + fmt(0.05 * T) + " s (drive period resolution)");
+  if (s.particles.count > 0) {
+    const double bound = stability_dt_bound(s);
+    if (s.time.dt_s > bound)
+      throw InputError("time.dt", fmt(s.time.dt_s), "exceeds the stability bound " + fmt(bound) +
+                       " s of the stiffest Hertz contact at the scene's largest impact speed " + fmt(reference_impact_speed(s)) + " m/s");
+  }
+  if (s.neighbor.skin_m > 4.0 * r) throw InputError("neighbor.skin", fmt(s.neighbor.skin_m), "must be at most 4 grain radii");
+  if (s.record.sample_rate_Hz * s.time.dt_s > 1.0 + 1e-9)
+    throw InputError("record.sample_rate", fmt(s.record.sample_rate_Hz), "must not exceed 1/dt = " + fmt(1.0 / s.time.dt_s) + " Hz");
+}
+
+}  // namespace gds

@@ -1,0 +1,353 @@
+#include "engine/system.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace gds {
+
+double effective_dt(const Scene& s) {
+  if (!s.time.align_dt_to_period || s.drive.frequency_Hz <= 0) return s.time.dt_s;
+  const double T = 1.0 / s.drive.frequency_Hz;
+  return T / static_cast<double>(std::max(1LL, std::llround(T / s.time.dt_s)));
+}
+
+long long steps_per_period(const Scene& s) {
+  if (!s.time.align_dt_to_period || s.drive.frequency_Hz <= 0) return 0;
+  const double T = 1.0 / s.drive.frequency_Hz;
+  return std::max(1LL, std::llround(T / s.time.dt_s));
+}
+
+Material derive_material(const Scene& s, const CavityGeometry& geo) {
+  const auto& p = s.particles;
+  Material m;
+  m.radius_m = p.radius_m;
+  m.mass_kg = p.density_kg_per_m3 * 4.0 / 3.0 * std::numbers::pi * std::pow(p.radius_m, 3);
+  m.inertia_kg_m2 = 0.4 * m.mass_kg * p.radius_m * p.radius_m;
+  const double E_gg = effective_modulus(p.youngs_modulus_Pa, p.poisson_ratio, p.youngs_modulus_Pa, p.poisson_ratio);
+  const double E_gw = effective_modulus(p.youngs_modulus_Pa, p.poisson_ratio, s.walls.youngs_modulus_Pa, s.walls.poisson_ratio);
+  m.k_grain = hertz_stiffness(E_gg, 0.5 * p.radius_m);
+  m.k_wall = hertz_stiffness(E_gw, p.radius_m);
+  for (const auto& o : geo.obstacles)
+    m.k_obstacle.push_back(hertz_stiffness(E_gw, p.radius_m * o.radius_m / (p.radius_m + o.radius_m)));
+  m.law = {s.contact.gamma_n, s.contact.gamma_t, s.contact.mu};
+  return m;
+}
+
+System::System(const Scene& scene)
+    : scene_(scene),
+      geo_(build_geometry(scene)),
+      mat_(derive_material(scene, geo_)),
+      g_(scene.particles.count),
+      builder_(geo_, scene.particles.radius_m, scene.neighbor.skin_m),
+      dt_(effective_dt(scene)),
+      omega_(2.0 * std::numbers::pi * scene.drive.frequency_Hz) {
+  if (scene.time.velocity_estimate == VelocityEstimate::predicted) {
+    v_est_.setZero(g_.size(), 3);
+    w_est_.setZero(g_.size(), 3);
+  }
+}
+
+double System::u(double t) const {
+  return scene_.drive.mode == DriveMode::spring_mass ? scene_.drive.amplitude_m * std::cos(omega_ * t) : 0.0;
+}
+double System::udot(double t) const {
+  return scene_.drive.mode == DriveMode::spring_mass ? -scene_.drive.amplitude_m * omega_ * std::sin(omega_ * t) : 0.0;
+}
+
+double System::equilibrium_z() const {
+  const double m_total = scene_.primary.mass_kg + g_.size() * mat_.mass_kg;
+  return -m_total * scene_.gravity_m_per_s2 / scene_.primary.stiffness_N_per_m;
+}
+
+void System::prescribe_cavity(double t) {
+  const double Z = scene_.drive.amplitude_m, c = std::cos(omega_ * t), s = std::sin(omega_ * t);
+  cav_.z = Z * c;
+  cav_.zdot = -Z * omega_ * s;
+  cav_.zacc = -Z * omega_ * omega_ * c;
+}
+
+// eq. (2) in spring-mass mode; in prescribed mode the force that moves the cavity of mass M on
+// its prescribed path, F = M z'' + M g - F_part (eq. 1 solved for F), so eq. (3)-(6) still apply.
+double System::cavity_force(double zdot_est) const {
+  const auto& p = scene_.primary;
+  if (motion_ == CavityMotion::spring_mass)
+    return p.stiffness_N_per_m * (u(t_) - cav_.z) + p.damping_N_s_per_m * (udot(t_) - zdot_est);
+  if (motion_ == CavityMotion::prescribed)
+    return p.mass_kg * (cav_.zacc + scene_.gravity_m_per_s2) - last_.F_part;
+  return 0.0;
+}
+
+void System::rebuild_neighbors() {
+  builder_.build(g_.x, cav_.z, lists_);
+  disp_bound_ = 0;
+  ++rebuilds_;
+}
+
+void System::refresh() {
+  rebuild_neighbors();
+  if (motion_ == CavityMotion::prescribed) prescribe_cavity(t_);
+  compute_forces<true>(g_.v, g_.w, cav_.zdot);
+  last_.F = cavity_force(cav_.zdot);
+  if (motion_ == CavityMotion::spring_mass)
+    cav_.zacc = (last_.F - scene_.primary.mass_kg * scene_.gravity_m_per_s2 + last_.F_part) / scene_.primary.mass_kg;
+  energy_.power_F = last_.F * cav_.zdot;
+  energy_.power_D = last_.dissipation_W;
+}
+
+void System::step(bool track_energy) {
+  const double h = 0.5 * dt_, g = scene_.gravity_m_per_s2;
+  const double inv_m = 1.0 / mat_.mass_kg, inv_I = 1.0 / mat_.inertia_kg_m2;
+  const bool predicted = scene_.time.velocity_estimate == VelocityEstimate::predicted;
+
+  // Half kick with the forces of the last evaluation.
+  g_.v += (h * inv_m) * g_.f;
+  g_.v.col(2) -= h * g;
+  g_.w += (h * inv_I) * g_.tau;
+  if (motion_ == CavityMotion::spring_mass) cav_.zdot += h * cav_.zacc;
+
+  // Drift; bound each grain's displacement relative to the cavity for the list criterion.
+  g_.x += dt_ * g_.v;
+  const double zdot_drift = motion_ == CavityMotion::held ? 0.0 : cav_.zdot;
+  const double vmax2 = (g_.v.col(0).square() + g_.v.col(1).square() + (g_.v.col(2) - zdot_drift).square()).maxCoeff();
+  if (motion_ == CavityMotion::spring_mass) cav_.z += dt_ * cav_.zdot;
+  t_ += dt_;
+  ++step_;
+  disp_bound_ += dt_ * std::sqrt(vmax2);
+  if (motion_ == CavityMotion::prescribed) {
+    prescribe_cavity(t_);
+    // the cavity's velocity changed during the step: widen the bound by the change
+    disp_bound_ += std::abs(cav_.zdot - zdot_drift) * dt_;
+  }
+  if (2.0 * disp_bound_ > scene_.neighbor.skin_m) rebuild_neighbors();
+
+  // Forces at the new positions, with the half-step or the predicted end-of-step velocities.
+  double zdot_est = cav_.zdot;
+  const SoA3* v = &g_.v;
+  const SoA3* w = &g_.w;
+  if (predicted) {
+    v_est_ = g_.v + (h * inv_m) * g_.f;
+    v_est_.col(2) -= h * g;
+    w_est_ = g_.w + (h * inv_I) * g_.tau;
+    v = &v_est_;
+    w = &w_est_;
+    if (motion_ == CavityMotion::spring_mass) zdot_est += h * cav_.zacc;
+  }
+  if (track_energy) compute_forces<true>(*v, *w, zdot_est);
+  else compute_forces<false>(*v, *w, zdot_est);
+  last_.F = cavity_force(zdot_est);
+  if (motion_ == CavityMotion::spring_mass)
+    cav_.zacc = (last_.F - scene_.primary.mass_kg * g + last_.F_part) / scene_.primary.mass_kg;
+
+  // Second half kick.
+  g_.v += (h * inv_m) * g_.f;
+  g_.v.col(2) -= h * g;
+  g_.w += (h * inv_I) * g_.tau;
+  if (motion_ == CavityMotion::spring_mass) cav_.zdot += h * cav_.zacc;
+
+  if (track_energy) {  // trapezoid rule for Int F z' dt and Int D dt (§6)
+    const double pF = last_.F * cav_.zdot;
+    energy_.work_F += h * (energy_.power_F + pF);
+    energy_.dissipated += h * (energy_.power_D + last_.dissipation_W);
+    energy_.power_F = pF;
+    energy_.power_D = last_.dissipation_W;
+  }
+}
+
+template <bool kEnergy>
+void System::compute_forces(const SoA3& v, const SoA3& w, double zdot) {
+  g_.f.setZero();
+  g_.tau.setZero();
+  acc_Fpart_ = acc_D_ = acc_overlap_ = 0;
+  grain_pair_forces<kEnergy>(v, w);
+  const double hs = geo_.half_side_m;
+  plane_forces<kEnergy, 2, +1>(lists_.wall[kFloor], 0.0, v, w, zdot);
+  plane_forces<kEnergy, 2, -1>(lists_.wall[kCeiling], geo_.ceiling_m, v, w, zdot);
+  plane_forces<kEnergy, 0, +1>(lists_.wall[kWallXMinus], -hs, v, w, zdot);
+  plane_forces<kEnergy, 0, -1>(lists_.wall[kWallXPlus], hs, v, w, zdot);
+  plane_forces<kEnergy, 1, +1>(lists_.wall[kWallYMinus], -hs, v, w, zdot);
+  plane_forces<kEnergy, 1, -1>(lists_.wall[kWallYPlus], hs, v, w, zdot);
+  if (!lists_.cone.empty()) cone_forces<kEnergy>(v, w, zdot);
+  if (!lists_.obstacle.empty()) obstacle_forces<kEnergy>(v, w, zdot);
+  last_.F_part = acc_Fpart_;
+  last_.dissipation_W = kEnergy ? acc_D_ : 0.0;
+  last_.max_overlap_m = acc_overlap_;
+}
+
+// Grain-grain contacts over the Verlet list, in two passes: the first finds the touching pairs
+// without branches (in a packed bed about half the candidates touch, so a branch per pair
+// mispredicts), the second evaluates the contact law on them only. Equal radii: R* = r/2 and
+// the torque is the same on both grains.
+template <bool kEnergy>
+void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
+  const double r = mat_.radius_m, contact2 = 4.0 * r * r, k = mat_.k_grain;
+  const auto& X = g_.x;
+  const std::size_t np = lists_.pair_i.size();
+  if (touch_i_.size() < np) { touch_i_.resize(np); touch_j_.resize(np); }
+  const int* pi = lists_.pair_i.data();
+  const int* pj = lists_.pair_j.data();
+  int* ti = touch_i_.data();
+  int* tj = touch_j_.data();
+  std::size_t nt = 0;
+  for (std::size_t q = 0; q < np; ++q) {
+    const int i = pi[q], j = pj[q];
+    const double dx = X(i, 0) - X(j, 0), dy = X(i, 1) - X(j, 1), dz = X(i, 2) - X(j, 2);
+    ti[nt] = i;
+    tj[nt] = j;
+    nt += (dx * dx + dy * dy + dz * dz < contact2) ? 1 : 0;
+  }
+  double D = 0, amax = acc_overlap_;
+  for (std::size_t q = 0; q < nt; ++q) {
+    const int i = ti[q], j = tj[q];
+    const Eigen::Vector3d d(X(i, 0) - X(j, 0), X(i, 1) - X(j, 1), X(i, 2) - X(j, 2));
+    const double dist = std::sqrt(d.squaredNorm());
+    const Eigen::Vector3d nrm = d * (1.0 / dist);
+    const double a = 2.0 * r - dist;
+    // v = v_i - v_j - (r w_i + r w_j) x n  (contact-point velocities, rotation included)
+    const Eigen::Vector3d wsum(w(i, 0) + w(j, 0), w(i, 1) + w(j, 1), w(i, 2) + w(j, 2));
+    const Eigen::Vector3d vrel = row3(v, i) - row3(v, j) - r * wsum.cross(nrm);
+    const ContactForce c = evaluate_contact(mat_.law, k, a, nrm, vrel);
+    add_row3(g_.f, i, c.force);
+    add_row3(g_.f, j, -c.force);
+    const Eigen::Vector3d torque = (-r * nrm).cross(c.tangential);  // same on i and j
+    add_row3(g_.tau, i, torque);
+    add_row3(g_.tau, j, torque);
+    amax = std::max(amax, a);
+    if constexpr (kEnergy) D += c.dissipation_W;
+  }
+  acc_D_ += D;
+  acc_overlap_ = amax;
+}
+
+// A plane wall of the box: normal along +-axis kAxis, at `pos` in the cavity frame, moving with
+// the cavity at (0, 0, zdot).
+template <bool kEnergy, int kAxis, int kSign>
+void System::plane_forces(const std::vector<int>& list, double pos, const SoA3& v, const SoA3& w, double zdot) {
+  const double r = mat_.radius_m, k = mat_.k_wall, z_cav = cav_.z;
+  Eigen::Vector3d nrm = Eigen::Vector3d::Zero();
+  nrm[kAxis] = kSign;
+  double D = 0, Fz = 0, amax = acc_overlap_;
+  for (const int i : list) {
+    const double coord = kAxis == 2 ? g_.x(i, 2) - z_cav : g_.x(i, kAxis);
+    const double a = r - kSign * (coord - pos);
+    if (a <= 0) continue;
+    Eigen::Vector3d vrel = row3(v, i) - r * row3(w, i).cross(nrm);
+    vrel.z() -= zdot;
+    const ContactForce c = evaluate_contact(mat_.law, k, a, nrm, vrel);
+    add_row3(g_.f, i, c.force);
+    add_row3(g_.tau, i, (-r * nrm).cross(c.tangential));
+    Fz -= c.force.z();
+    amax = std::max(amax, a);
+    if constexpr (kEnergy) D += c.dissipation_W;
+  }
+  acc_Fpart_ += Fz;
+  acc_D_ += D;
+  acc_overlap_ = amax;
+}
+
+// The cone surface, locally plane (R_j = inf) at the closest point of its profile.
+template <bool kEnergy>
+void System::cone_forces(const SoA3& v, const SoA3& w, double zdot) {
+  const double r = mat_.radius_m, k = mat_.k_wall, z_cav = cav_.z;
+  double D = 0, Fz = 0, amax = acc_overlap_;
+  for (const int i : lists_.cone) {
+    const double x = g_.x(i, 0), y = g_.x(i, 1), zr = g_.x(i, 2) - z_cav;
+    const double rho = std::hypot(x, y);
+    Eigen::Vector2d dir;
+    const double dist = cone_distance(geo_.cone, rho, zr, dir);
+    const double a = r - dist;
+    if (a <= 0) continue;
+    const double ex = rho > 0 ? x / rho : 1.0, ey = rho > 0 ? y / rho : 0.0;  // axis: any e_rho
+    const Eigen::Vector3d nrm(dir.x() * ex, dir.x() * ey, dir.y());
+    Eigen::Vector3d vrel = row3(v, i) - r * row3(w, i).cross(nrm);
+    vrel.z() -= zdot;
+    const ContactForce c = evaluate_contact(mat_.law, k, a, nrm, vrel);
+    add_row3(g_.f, i, c.force);
+    add_row3(g_.tau, i, (-r * nrm).cross(c.tangential));
+    Fz -= c.force.z();
+    amax = std::max(amax, a);
+    if constexpr (kEnergy) D += c.dissipation_W;
+  }
+  acc_Fpart_ += Fz;
+  acc_D_ += D;
+  acc_overlap_ = amax;
+}
+
+// Fixed spherical obstacles (their own radius in R*), moving with the cavity, not rotating.
+template <bool kEnergy>
+void System::obstacle_forces(const SoA3& v, const SoA3& w, double zdot) {
+  const double r = mat_.radius_m, z_cav = cav_.z;
+  double D = 0, Fz = 0, amax = acc_overlap_;
+  for (const auto& [i, o] : lists_.obstacle) {
+    const Obstacle& ob = geo_.obstacles[o];
+    const Eigen::Vector3d d(g_.x(i, 0) - ob.centre_m[0], g_.x(i, 1) - ob.centre_m[1], g_.x(i, 2) - z_cav - ob.centre_m[2]);
+    const double reach = r + ob.radius_m, d2 = d.squaredNorm();
+    if (d2 >= reach * reach) continue;
+    const double dist = std::sqrt(d2);
+    const Eigen::Vector3d nrm = d / dist;
+    const double a = reach - dist;
+    Eigen::Vector3d vrel = row3(v, i) - r * row3(w, i).cross(nrm);
+    vrel.z() -= zdot;
+    const ContactForce c = evaluate_contact(mat_.law, mat_.k_obstacle[o], a, nrm, vrel);
+    add_row3(g_.f, i, c.force);
+    add_row3(g_.tau, i, (-r * nrm).cross(c.tangential));
+    Fz -= c.force.z();
+    amax = std::max(amax, a);
+    if constexpr (kEnergy) D += c.dissipation_W;
+  }
+  acc_Fpart_ += Fz;
+  acc_D_ += D;
+  acc_overlap_ = amax;
+}
+
+double System::kinetic_energy_grains() const {
+  return 0.5 * mat_.mass_kg * g_.v.square().sum() + 0.5 * mat_.inertia_kg_m2 * g_.w.square().sum();
+}
+
+double System::elastic_energy() const {
+  const double r = mat_.radius_m, z_cav = cav_.z, hs = geo_.half_side_m;
+  double U = 0;
+  for (std::size_t q = 0; q < lists_.pair_i.size(); ++q) {
+    const double a = 2.0 * r - (row3(g_.x, lists_.pair_i[q]) - row3(g_.x, lists_.pair_j[q])).norm();
+    if (a > 0) U += hertz_elastic_energy(mat_.k_grain, a);
+  }
+  auto plane = [&](const std::vector<int>& list, auto gap) {
+    for (const int i : list) {
+      const double a = r - gap(i);
+      if (a > 0) U += hertz_elastic_energy(mat_.k_wall, a);
+    }
+  };
+  plane(lists_.wall[kFloor], [&](int i) { return g_.x(i, 2) - z_cav; });
+  plane(lists_.wall[kCeiling], [&](int i) { return geo_.ceiling_m - (g_.x(i, 2) - z_cav); });
+  plane(lists_.wall[kWallXMinus], [&](int i) { return g_.x(i, 0) + hs; });
+  plane(lists_.wall[kWallXPlus], [&](int i) { return hs - g_.x(i, 0); });
+  plane(lists_.wall[kWallYMinus], [&](int i) { return g_.x(i, 1) + hs; });
+  plane(lists_.wall[kWallYPlus], [&](int i) { return hs - g_.x(i, 1); });
+  for (const int i : lists_.cone) {
+    Eigen::Vector2d dir;
+    const double a = r - cone_distance(geo_.cone, std::hypot(g_.x(i, 0), g_.x(i, 1)), g_.x(i, 2) - z_cav, dir);
+    if (a > 0) U += hertz_elastic_energy(mat_.k_wall, a);
+  }
+  for (const auto& [i, o] : lists_.obstacle) {
+    const auto& ob = geo_.obstacles[o];
+    const Eigen::Vector3d d(g_.x(i, 0) - ob.centre_m[0], g_.x(i, 1) - ob.centre_m[1], g_.x(i, 2) - z_cav - ob.centre_m[2]);
+    const double a = r + ob.radius_m - d.norm();
+    if (a > 0) U += hertz_elastic_energy(mat_.k_obstacle[o], a);
+  }
+  return U;
+}
+
+double System::device_energy() const {
+  const double M = scene_.primary.mass_kg, g = scene_.gravity_m_per_s2;
+  return 0.5 * M * cav_.zdot * cav_.zdot + M * g * cav_.z + kinetic_energy_grains() +
+         mat_.mass_kg * g * g_.x.col(2).sum() + elastic_energy();
+}
+
+void System::reset_energy_account() {
+  energy_.work_F = 0;
+  energy_.dissipated = 0;
+  energy_.E0 = device_energy();
+  energy_.power_F = last_.F * cav_.zdot;
+  energy_.power_D = last_.dissipation_W;
+}
+
+}  // namespace gds

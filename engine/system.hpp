@@ -1,0 +1,134 @@
+#pragma once
+// The coupled system of one run: the grains (DEM) and the primary mass (eq. 1), advanced
+// together by velocity Verlet (MODEL.md §4). System owns the state and the neighbour lists;
+// it knows nothing about recording, files or schedules.
+#include <vector>
+
+#include "engine/contact_law.hpp"
+#include "engine/geometry.hpp"
+#include "engine/neighbor_list.hpp"
+#include "engine/particles.hpp"
+#include "engine/scene.hpp"
+
+namespace gds {
+
+// Constants derived once from the scene (§3).
+struct Material {
+  double radius_m, mass_kg, inertia_kg_m2;  // grain: I = 2/5 m r^2
+  double k_grain, k_wall;                   // k_n grain-grain, grain-plane (N/m^1.5)
+  std::vector<double> k_obstacle;           // k_n grain-obstacle, per obstacle
+  ContactLaw law;
+};
+Material derive_material(const Scene& scene, const CavityGeometry& geo);
+
+// How the cavity moves.
+enum class CavityMotion {
+  held,         // fixed at its position (settling; also the tests' static boxes)
+  spring_mass,  // eq. (1)
+  prescribed    // z = Z cos(wt)
+};
+
+struct CavityState {
+  double z = 0, zdot = 0, zacc = 0;  // primary-mass (cavity floor) position, velocity, acceleration
+};
+
+// Running energy account of §6 (all in J). residual = work_F - (E - E_0) - dissipated.
+struct EnergyAccount {
+  double work_F = 0;       // Int F z' dt
+  double dissipated = 0;   // Int D dt, D = contact dissipation power
+  double E0 = 0;           // device energy when the account was reset
+  double power_F = 0;      // F z' at the last step (trapezoid rule)
+  double power_D = 0;      // D at the last step
+};
+
+// What the force evaluation produced in the last step.
+struct StepForces {
+  double F = 0;          // eq. (2), N
+  double F_part = 0;     // vertical force of the grains on the cavity, N
+  double dissipation_W = 0;
+  double max_overlap_m = 0;
+};
+
+class System {
+ public:
+  explicit System(const Scene& scene);
+
+  const Scene& scene() const { return scene_; }
+  const CavityGeometry& geometry() const { return geo_; }
+  const Material& material() const { return mat_; }
+
+  GrainState& grains() { return g_; }
+  const GrainState& grains() const { return g_; }
+  CavityState& cavity() { return cav_; }
+  const CavityState& cavity() const { return cav_; }
+  const StepForces& forces() const { return last_; }
+  const EnergyAccount& energy() const { return energy_; }
+  EnergyAccount& energy() { return energy_; }
+  const NeighborLists& lists() const { return lists_; }
+
+  double time() const { return t_; }       // drive time (s), 0 when the drive starts
+  long long step_index() const { return step_; }
+  double dt() const { return dt_; }
+  double omega() const { return omega_; }
+  int rebuild_count() const { return rebuilds_; }
+  double displacement_bound() const { return disp_bound_; }
+
+  void set_motion(CavityMotion m) { motion_ = m; }
+  CavityMotion motion() const { return motion_; }
+  // Puts the clock at drive time t (and step index), for the start of the drive and for restore.
+  void set_clock(double t, long long step) { t_ = t; step_ = step; }
+  void set_displacement_bound(double b) { disp_bound_ = b; }
+
+  // Platform motion u(t) = U cos(wt) and u'(t).
+  double u(double t) const;
+  double udot(double t) const;
+
+  // Rebuilds neighbour lists and evaluates forces at the current state (after a state change).
+  void refresh();
+  void rebuild_neighbors();
+  // One velocity-Verlet step of dt; track_energy adds the dissipation accounting.
+  void step(bool track_energy);
+
+  // Device energy of §6: KE of M and grains, gravitational PE, elastic contact energy (J).
+  double device_energy() const;
+  double kinetic_energy_grains() const;
+  double elastic_energy() const;
+  void reset_energy_account();
+
+  // Static equilibrium height of the cavity with the grains resting in it (spring-mass mode).
+  double equilibrium_z() const;
+
+ private:
+  template <bool kEnergy> void compute_forces(const SoA3& v, const SoA3& w, double zdot);
+  template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);
+  template <bool kEnergy, int kAxis, int kSign> void plane_forces(const std::vector<int>& list, double pos, const SoA3& v, const SoA3& w, double zdot);
+  template <bool kEnergy> void cone_forces(const SoA3& v, const SoA3& w, double zdot);
+  template <bool kEnergy> void obstacle_forces(const SoA3& v, const SoA3& w, double zdot);
+  void prescribe_cavity(double t);
+  double cavity_force(double zdot_estimate) const;
+
+  Scene scene_;
+  CavityGeometry geo_;
+  Material mat_;
+  GrainState g_;
+  SoA3 v_est_, w_est_;  // predicted velocities (VelocityEstimate::predicted)
+  CavityState cav_;
+  NeighborBuilder builder_;
+  NeighborLists lists_;
+  StepForces last_;
+  EnergyAccount energy_;
+  CavityMotion motion_ = CavityMotion::held;
+  double dt_, omega_, t_ = 0;
+  long long step_ = 0;
+  double disp_bound_ = 0;
+  int rebuilds_ = 0;
+  std::vector<int> touch_i_, touch_j_;  // grain pairs in contact this step (phase 1 of the pair loop)
+  // accumulators of the force loops (per step)
+  double acc_Fpart_ = 0, acc_D_ = 0, acc_overlap_ = 0;
+};
+
+// dt after the period alignment of TimeConfig (a whole number of steps per period).
+double effective_dt(const Scene& scene);
+long long steps_per_period(const Scene& scene);  // 0 when dt is not aligned
+
+}  // namespace gds

@@ -1,0 +1,142 @@
+// `gdsweep run SCENE -o OUT.h5`: one run, from a preset or scene file to an HDF5 result;
+// `gdsweep scene SCENE`: print the resolved scene.
+#include <toml++/toml.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "engine/input_error.hpp"
+#include "engine/placement.hpp"
+#include "engine/run.hpp"
+#include "engine/run_output.hpp"
+#include "engine/scene_io.hpp"
+#include "sweeps/cli/commands.hpp"
+
+namespace gds::cli {
+
+void add_override_option(CLI::App& cmd, Overrides& o) {
+  cmd.add_option("--set", o.items, "Override a scene key, KEY=VALUE in TOML syntax (repeatable), e.g. --set drive.amplitude_r=1.0");
+}
+
+int report_input_error(const std::exception& e) {
+  std::cerr << "gdsweep: error: " << e.what() << "\n";
+  return kExitBadInput;
+}
+
+namespace {
+
+Scene resolve(const std::string& scene_arg, const Overrides& o) {
+  Scene s = load_scene(scene_arg);
+  for (const auto& item : o.items) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) throw InputError("--set", "\"" + item + "\"", "must have the form KEY=VALUE");
+    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+    toml::table t;
+    try {
+      t = toml::parse("v = " + value);
+    } catch (const toml::parse_error&) {
+      // a bare word is taken as a string (e.g. --set cone.orientation=funnel)
+      t = toml::table{{"v", value}};
+    }
+    apply_scene_override(s, key, *t.get("v"));
+  }
+  validate_scene(s);
+  return s;
+}
+
+// Refuse bad output paths before any work is done.
+void check_output(const std::string& out, bool force) {
+  namespace fs = std::filesystem;
+  const fs::path p(out);
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  if (!fs::is_directory(dir)) throw InputError("-o", "\"" + out + "\"", "the folder " + dir.string() + " does not exist");
+  if (::access(dir.c_str(), W_OK) != 0) throw InputError("-o", "\"" + out + "\"", "the folder " + dir.string() + " is not writable");
+  if (fs::exists(p) && !force) throw InputError("-o", "\"" + out + "\"", "exists; pass --force to overwrite it");
+}
+
+struct RunArgs {
+  std::string scene, out, settled_in, settled_out;
+  Overrides overrides;
+  bool force = false, quiet = false;
+};
+
+int run_command(const RunArgs& a) {
+  Scene scene;
+  RunOptions opt;
+  try {
+    scene = resolve(a.scene, a.overrides);
+    check_output(a.out, a.force);
+    if (!a.settled_in.empty()) opt.settled = read_settled(a.settled_in);
+  } catch (const InputError& e) {
+    return report_input_error(e);
+  }
+  opt.progress = !a.quiet;
+  RunResult run;
+  try {
+    run = run_scene(scene, opt);
+  } catch (const InputError& e) {
+    return report_input_error(e);
+  } catch (const std::exception& e) {
+    std::cerr << "gdsweep: run failed: " << e.what() << "\n";
+    return kExitRunFailed;
+  }
+  try {
+    write_run_file(run, a.out);
+    if (!a.settled_out.empty()) save_settled(run.settled, a.settled_out);
+  } catch (const std::exception& e) {
+    std::cerr << "gdsweep: cannot write results: " << e.what() << "\n";
+    return kExitIoError;
+  }
+  const auto& f = run.fundamentals;
+  const auto& p = run.provenance;
+  if (run.status == RunStatus::unstable) {
+    std::cerr << "gdsweep: run UNSTABLE at step " << run.failure.step << " (t = " << run.failure.time_s << " s): " << run.failure.reason
+              << "\n  hint: " << run.failure.hint << "\n  (stored as failed in " << a.out << ")\n";
+    return kExitRunFailed;
+  }
+  std::printf("%s: eta = %.5g  m/m_p = %.5g  A_G/g = %.4g  over %lld periods (%s)\n", scene.name.c_str(), f.eta, f.mass_ratio, f.A_G_over_g,
+              f.periods, status_name(run.status));
+  if (scene.record.energy_balance)
+    std::printf("energy balance: work of F %.4g J, dissipated %.4g J, residual %.3g J (%.2g of turnover)\n", run.energy.work_F_J,
+                run.energy.dissipated_J, run.energy.residual_J, run.energy.relative_residual);
+  std::printf("steps = %lld  dt = %.6g s  wall = %.3f s  settle = %.3f s%s\n", p.steps, p.dt_s, p.wall_time_s, p.settle_wall_time_s,
+              p.settled_reused ? " (reused)" : "");
+  std::printf("ns_per_particle_step = %.3f\n", p.ns_per_particle_step);
+  std::printf("wrote %s\n", a.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+Action add_run_command(CLI::App& app) {
+  auto a = std::make_shared<RunArgs>();
+  auto* cmd = app.add_subcommand("run", "Run one scene (preset name or scene file) and write its HDF5 result");
+  cmd->add_option("scene", a->scene, "Preset (flat, cone, obstacles) or scene file (.toml)")->required();
+  cmd->add_option("-o,--output", a->out, "Output HDF5 file")->required();
+  add_override_option(*cmd, a->overrides);
+  cmd->add_option("--settled", a->settled_in, "Start from this settled state (a run's .h5 or a --save-settled file) instead of settling");
+  cmd->add_option("--save-settled", a->settled_out, "Also save the settled state to this file, for reuse");
+  cmd->add_flag("--force", a->force, "Overwrite the output file if it exists");
+  cmd->add_flag("-q,--quiet", a->quiet, "No progress display");
+  return [a] { return run_command(*a); };
+}
+
+Action add_scene_command(CLI::App& app) {
+  auto scene = std::make_shared<std::string>();
+  auto o = std::make_shared<Overrides>();
+  auto* cmd = app.add_subcommand("scene", "Print the resolved scene (all defaults filled in, SI units) as TOML");
+  cmd->add_option("scene", *scene, "Preset (flat, cone, obstacles) or scene file (.toml)")->required();
+  add_override_option(*cmd, *o);
+  return [scene, o] {
+    try {
+      std::cout << scene_to_toml(resolve(*scene, *o));
+      return 0;
+    } catch (const InputError& e) {
+      return report_input_error(e);
+    }
+  };
+}
+
+}  // namespace gds::cli

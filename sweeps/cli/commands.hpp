@@ -1,0 +1,21 @@
+#pragma once
+// Subcommands of the gdsweep executable: each registers its options on the CLI11 app and
+// returns a callback that runs it and gives the exit code.
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace gds::cli {
+
+using Action = std::function<int()>;
+
+Action add_run_command(CLI::App& app);
+Action add_scene_command(CLI::App& app);
+
+// Shared helpers.
+// "key=value" overrides of scene keys (value in TOML syntax: 0.5, "funnel", true).
+struct Overrides { std::vector<std::string> items; };
+void add_override_option(CLI::App& cmd, Overrides& o);
+// Prints an InputError as the user sees it (stderr) and returns exit code 2.
+int report_input_error(const std::exception& e);
+
+}  // namespace gds::cli

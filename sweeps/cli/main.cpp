@@ -1,0 +1,32 @@
+// gdsweep: granular-damper DEM runs and design-space sweeps.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "engine/input_error.hpp"
+#include "gdsweep/version.hpp"
+#include "sweeps/cli/commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"gdsweep: simulate granular dampers (DEM coupled to a driven spring-mass) and sweep their design space"};
+  app.require_subcommand(0, 1);
+  app.set_version_flag("--version", std::string("gdsweep ") + gds::build::kVersion + " (" + gds::build::kGitCommit + ", " +
+                                        gds::build::kCompiler + ", " + gds::build::kBuildType + ")");
+  std::vector<gds::cli::Action> actions;
+  actions.push_back(gds::cli::add_run_command(app));
+  actions.push_back(gds::cli::add_scene_command(app));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : gds::kExitBadInput;
+  }
+  if (app.get_subcommands().empty()) {
+    std::cout << app.help();
+    return 0;
+  }
+  const auto subs = app.get_subcommands();
+  const auto all = app.get_subcommands({});
+  for (std::size_t i = 0; i < all.size(); ++i)
+    if (all[i] == subs.front()) return actions[i]();
+  return 0;
+}
