@@ -18,6 +18,7 @@ const char* status_name(RunStatus s) {
     case RunStatus::completed: return "completed";
     case RunStatus::converged_early: return "converged_early";
     case RunStatus::unstable: return "unstable";
+    case RunStatus::interrupted: return "interrupted";
   }
   return "?";
 }
@@ -129,13 +130,8 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   res.provenance.settle_steps = res.settled.settle_steps;
 
   System sys(scene);
-  if (scene.drive.mode == DriveMode::spring_mass) {
-    sys.set_motion(CavityMotion::spring_mass);
-    sys.cavity() = {sys.equilibrium_z(), 0.0, 0.0};
-  } else {
-    sys.set_motion(CavityMotion::prescribed);
-    sys.cavity() = {scene.drive.amplitude_m, 0.0, 0.0};
-  }
+  sys.set_motion(scene.drive.mode == DriveMode::spring_mass ? CavityMotion::spring_mass : CavityMotion::prescribed);
+  sys.cavity() = sys.initial_cavity();
   sys.set_clock(0.0, 0);
   load_settled(sys, res.settled);
   sys.refresh();

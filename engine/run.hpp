@@ -13,7 +13,12 @@
 
 namespace gds {
 
-enum class RunStatus { completed, converged_early, unstable };
+enum class RunStatus {
+  completed,        // ran its full duration
+  converged_early,  // StopConfig early stop: eta and m/m_p converged
+  unstable,         // numerical blow-up detected (Failure says where and why); no fundamentals
+  interrupted       // stopped on request after writing a checkpoint; resume to finish
+};
 const char* status_name(RunStatus s);
 
 struct Failure {
@@ -58,6 +63,18 @@ struct RunOptions {
   bool progress = false;                 // progress line on stderr
   std::optional<SettledState> settled;   // reuse instead of settling (key must match)
   std::string label;                     // shown in progress lines
+
+  // Checkpoints (engine/checkpoint.hpp). With a non-empty path the run writes its whole state
+  // to `checkpoint_path + ".a"` / `".b"` alternately (each via a temporary file and a rename),
+  // every `checkpoint_every_periods` drive periods and/or `checkpoint_every_wall_s` seconds of
+  // wall time, and, if a valid checkpoint of the same scene exists there, resumes from it.
+  // Resumed results are bit-identical to an uninterrupted run.
+  std::string checkpoint_path;
+  long long checkpoint_every_periods = 0;  // 0: not by period count
+  double checkpoint_every_wall_s = 0;      // 0: not by wall time
+  // Polled every few thousand steps; when it returns true the run writes a checkpoint and
+  // returns with status `interrupted` (SIGINT/SIGTERM, --max-walltime).
+  std::function<bool()> stop_requested;
 };
 
 RunResult run_scene(const Scene& scene, const RunOptions& options = {});

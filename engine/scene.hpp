@@ -90,6 +90,11 @@ enum class VelocityEstimate {
   predicted   // v(t+dt) ~ v(t+dt/2) + dt/2 a(t): second order for the dissipative forces
 };
 
+enum class StartState {
+  rigid_steady_state,  // z, z' (and the grains) on the steady state of the rigid device, M + m_p
+  rest                 // the mass at static equilibrium, at rest, when the drive starts
+};
+
 struct TimeConfig {
   double dt_s = 8.75e-8;
   double duration_s = 8.75;   // driven time after settling (transient included)
@@ -98,6 +103,9 @@ struct TimeConfig {
   // exactly on drive phase 0 and eq. (3)-(4) integrate over exactly whole periods.
   bool align_dt_to_period = true;
   VelocityEstimate velocity_estimate = VelocityEstimate::half_step;
+  // Spring-mass mode: starting on the rigid device's steady state removes most of the start
+  // transient (the free oscillation at f0 decays only as exp(-C t / 2M), 0.6 s for the paper).
+  StartState start = StartState::rigid_steady_state;
 };
 
 struct SettleConfig {

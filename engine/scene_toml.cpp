@@ -73,6 +73,7 @@ std::string enum_to(const EnumName<E> (&names)[N], E v) {
 constexpr EnumName<DriveMode> kDriveModes[] = {{DriveMode::spring_mass, "spring_mass"}, {DriveMode::prescribed, "prescribed"}};
 constexpr EnumName<ConeOrientation> kConeOrient[] = {{ConeOrientation::apex_up, "apex_up"}, {ConeOrientation::funnel, "funnel"}};
 constexpr EnumName<ObstacleLayout> kLayouts[] = {{ObstacleLayout::none, "none"}, {ObstacleLayout::layered, "layered"}, {ObstacleLayout::list, "list"}};
+constexpr EnumName<StartState> kStart[] = {{StartState::rigid_steady_state, "rigid_steady_state"}, {StartState::rest, "rest"}};
 constexpr EnumName<VelocityEstimate> kVelEst[] = {{VelocityEstimate::half_step, "half_step"}, {VelocityEstimate::predicted, "predicted"}};
 
 const std::vector<Key>& schema() {
@@ -120,6 +121,8 @@ const std::vector<Key>& schema() {
     k.push_back(flag("time", "align_dt_to_period", [](Scene& s) -> bool& { return s.time.align_dt_to_period; }));
     k.push_back(text("time", "velocity_estimate", [](const Scene& s) { return enum_to(kVelEst, s.time.velocity_estimate); },
                      [](Scene& s, const std::string& v, const std::string& key) { s.time.velocity_estimate = enum_from(kVelEst, v, key); }));
+    k.push_back(text("time", "start", [](const Scene& s) { return enum_to(kStart, s.time.start); },
+                     [](Scene& s, const std::string& v, const std::string& key) { s.time.start = enum_from(kStart, v, key); }));
     k.push_back(num("settle", "dt", "s", Rule::nonnegative, [](Scene& s) -> double& { return s.settle.dt_s; }));
     k.push_back(num("settle", "max_time", "s", Rule::positive, [](Scene& s) -> double& { return s.settle.max_time_s; }));
     k.push_back(num("settle", "kinetic_energy_per_grain", "J", Rule::positive, [](Scene& s) -> double& { return s.settle.kinetic_energy_per_grain_J; }));

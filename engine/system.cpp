@@ -1,6 +1,7 @@
 #include "engine/system.hpp"
 
 #include <cmath>
+#include <complex>
 #include <numbers>
 
 namespace gds {
@@ -59,6 +60,21 @@ double System::equilibrium_z() const {
   return -m_total * scene_.gravity_m_per_s2 / scene_.primary.stiffness_N_per_m;
 }
 
+CavityState System::initial_cavity() const {
+  if (scene_.drive.mode == DriveMode::prescribed) return {scene_.drive.amplitude_m, 0.0, 0.0};
+  CavityState c{equilibrium_z(), 0.0, 0.0};
+  if (scene_.time.start == StartState::rigid_steady_state) {
+    // (M + m_p) z'' = K (u - z) + C (u' - z') - (M + m_p) g:  Z = U (K + jwC) / (K - (M+m_p) w^2 + jwC)
+    const auto& p = scene_.primary;
+    const double m_total = p.mass_kg + g_.size() * mat_.mass_kg, w = omega_;
+    const std::complex<double> Z = scene_.drive.amplitude_m * std::complex<double>(p.stiffness_N_per_m, w * p.damping_N_s_per_m) /
+                                   std::complex<double>(p.stiffness_N_per_m - m_total * w * w, w * p.damping_N_s_per_m);
+    c.z += Z.real();
+    c.zdot = -w * Z.imag();
+  }
+  return c;
+}
+
 void System::prescribe_cavity(double t) {
   const double Z = scene_.drive.amplitude_m, c = std::cos(omega_ * t), s = std::sin(omega_ * t);
   cav_.z = Z * c;
@@ -108,7 +124,7 @@ void System::step(bool track_energy) {
   // Drift; bound each grain's displacement relative to the cavity for the list criterion.
   g_.x += dt_ * g_.v;
   const double zdot_drift = motion_ == CavityMotion::held ? 0.0 : cav_.zdot;
-  const double vmax2 = (g_.v.col(0).square() + g_.v.col(1).square() + (g_.v.col(2) - zdot_drift).square()).maxCoeff();
+  const double vmax2 = g_.size() == 0 ? 0.0 : (g_.v.col(0).square() + g_.v.col(1).square() + (g_.v.col(2) - zdot_drift).square()).maxCoeff();
   if (motion_ == CavityMotion::spring_mass) cav_.z += dt_ * cav_.zdot;
   t_ += dt_;
   ++step_;

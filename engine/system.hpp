@@ -97,6 +97,8 @@ class System {
 
   // Static equilibrium height of the cavity with the grains resting in it (spring-mass mode).
   double equilibrium_z() const;
+  // The cavity's state at drive time 0 for the scene's start option (TimeConfig::start).
+  CavityState initial_cavity() const;
 
  private:
   template <bool kEnergy> void compute_forces(const SoA3& v, const SoA3& w, double zdot);

@@ -1,0 +1,15 @@
+# Validation tests of one run (MODEL.md is the law each test checks).
+gdsweep_add_test(test_engine
+  test_contact_law.cpp
+  test_impacts.cpp
+  test_momentum.cpp
+  test_coupled_system.cpp
+  test_presets.cpp
+  test_scene_io.cpp
+)
+target_link_libraries(test_engine PRIVATE gdsweep_engine)
+
+gdsweep_add_test(test_cli test_cli.cpp)
+target_link_libraries(test_cli PRIVATE gdsweep_engine)
+target_compile_definitions(test_cli PRIVATE GDSWEEP_BINARY="$<TARGET_FILE:gdsweep>")
+add_dependencies(test_cli gdsweep)

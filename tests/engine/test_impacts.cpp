@@ -1,0 +1,197 @@
+// Binary impacts through the full engine (System::step), against closed forms of MODEL.md §3.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "engine/contact_law.hpp"
+#include "engine/scene_io.hpp"
+#include "test_scenes.hpp"
+
+namespace gds {
+namespace {
+
+struct Impact {
+  double contact_time = 0, max_overlap = 0, restitution = 0;
+  double max_energy_error = 0;  // max |E(t) - E(0)| / E(0) during the impact (elastic energy included)
+};
+
+// Two grains meet head-on along x at relative speed v (or one grain hits the floor at speed v).
+Impact head_on(Scene s, double v, bool wall) {
+  s.particles.count = wall ? 1 : 2;
+  System sys = test::held_system(s);
+  auto& g = sys.grains();
+  const double r = s.particles.radius_m;
+  const double gap = 0.2 * v * sys.dt() * 10;  // a few steps before contact
+  if (wall) {
+    g.x.row(0) << 0.0, 0.0, r + gap;
+    g.v.row(0) << 0.0, 0.0, -v;
+  } else {
+    g.x.row(0) << -(r + gap), 0.0, 0.05;
+    g.x.row(1) << r + gap, 0.0, 0.05;
+    g.v.row(0) << 0.5 * v, 0.0, 0.0;
+    g.v.row(1) << -0.5 * v, 0.0, 0.0;
+  }
+  sys.refresh();
+  const double E0 = sys.kinetic_energy_grains();
+  Impact out;
+  bool started = false;
+  double t_in = 0;
+  for (long long k = 0; k < 50000000; ++k) {
+    sys.step(false);
+    const double a = wall ? r - g.x(0, 2) : 2 * r - (g.x(1, 0) - g.x(0, 0));
+    if (a > 0 && !started) {  // first step in contact
+      started = true;
+      t_in = sys.time();
+    }
+    if (started) {
+      out.max_overlap = std::max(out.max_overlap, a);
+      const double E = sys.kinetic_energy_grains() + sys.elastic_energy();
+      out.max_energy_error = std::max(out.max_energy_error, std::abs(E - E0) / E0);
+      if (a <= 0) {
+        out.contact_time = sys.time() - t_in;
+        break;
+      }
+    }
+  }
+  out.restitution = wall ? g.v(0, 2) / v : (g.v(1, 0) - g.v(0, 0)) / v;
+  return out;
+}
+
+Scene elastic(double dt) {
+  Scene s = test::free_space(2, dt);
+  s.contact = {0.0, 0.0, 0.0};  // damping and friction off
+  return s;
+}
+
+// Hertz (damping off): t_c = 2 (a_max / v) Int_0^1 dx / sqrt(1 - x^{5/2}), with
+// a_max = (5 m* v^2 / (4 k_n))^{2/5} and the integral = (2/5) B(2/5, 1/2).
+double hertz_time(double m_eff, double k, double v) {
+  const double I = 0.4 * std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9);
+  return 2.0 * std::pow(5.0 * m_eff * v * v / (4.0 * k), 0.4) / v * I;
+}
+double hertz_overlap(double m_eff, double k, double v) { return std::pow(5.0 * m_eff * v * v / (4.0 * k), 0.4); }
+
+TEST(Impact, GrainGrainHertzContactTimeAndOverlap) {
+  for (double v : {0.1, 1.0, 4.0}) {
+    const Scene s = elastic(2e-9);
+    const Impact im = head_on(s, v, false);
+    const Material m = derive_material(s, build_geometry(s));
+    const double tc = hertz_time(0.5 * m.mass_kg, m.k_grain, v), am = hertz_overlap(0.5 * m.mass_kg, m.k_grain, v);
+    // contact time resolved to one step (dt / t_c < 2e-4 here)
+    EXPECT_NEAR(im.contact_time / tc, 1.0, 2e-3) << "v = " << v;
+    EXPECT_NEAR(im.max_overlap / am, 1.0, 1e-4) << "v = " << v;
+    EXPECT_NEAR(im.restitution, 1.0, 1e-6) << "elastic: no energy lost";
+  }
+}
+
+TEST(Impact, GrainWallHertzContactTimeAndOverlap) {
+  for (double v : {0.1, 1.0, 4.0}) {
+    const Scene s = elastic(2e-9);
+    const Impact im = head_on(s, v, true);
+    const Material m = derive_material(s, build_geometry(s));
+    EXPECT_NEAR(im.contact_time / hertz_time(m.mass_kg, m.k_wall, v), 1.0, 2e-3) << "v = " << v;
+    EXPECT_NEAR(im.max_overlap / hertz_overlap(m.mass_kg, m.k_wall, v), 1.0, 1e-4) << "v = " << v;
+  }
+}
+
+// Energy conservation with damping and friction off: velocity Verlet's energy error is O(dt^2),
+// so halving dt divides the largest energy excursion during the impact by ~4.
+TEST(Impact, EnergyErrorIsSecondOrderInDt) {
+  const double v = 1.0;
+  const Impact coarse = head_on(elastic(4e-8), v, false);
+  const Impact fine = head_on(elastic(2e-8), v, false);
+  const double order = std::log2(coarse.max_energy_error / fine.max_energy_error);
+  EXPECT_NEAR(order, 2.0, 0.25) << coarse.max_energy_error << " -> " << fine.max_energy_error;
+  EXPECT_LT(coarse.max_energy_error, 1e-3);
+}
+
+// Independent reference for the restitution: the 1-D collision ODE of the §3 normal law,
+// m* a'' = -max(k a^{3/2} + gamma_n a' sqrt(a), 0), integrated by RK4 with 1e5 steps per
+// contact (not the engine's integrator, not its code).
+double restitution_ode(double m_eff, double k, double gamma, double v) {
+  const double h = hertz_time(m_eff, k, v) / 1e5;
+  auto acc = [&](double a, double ad) { return a <= 0 ? 0.0 : -std::max(k * a * std::sqrt(a) + gamma * ad * std::sqrt(a), 0.0) / m_eff; };
+  double a = 0, ad = v;
+  for (long long n = 0; n < 100000000; ++n) {
+    const double k1a = ad, k1v = acc(a, ad);
+    const double k2a = ad + 0.5 * h * k1v, k2v = acc(a + 0.5 * h * k1a, ad + 0.5 * h * k1v);
+    const double k3a = ad + 0.5 * h * k2v, k3v = acc(a + 0.5 * h * k2a, ad + 0.5 * h * k2v);
+    const double k4a = ad + h * k3v, k4v = acc(a + h * k3a, ad + h * k3v);
+    const double an = a + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a);
+    const double adn = ad + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    if (an <= 0 && n > 10) return -adn / v;  // free flight after this: velocity is final
+    a = an;
+    ad = adn;
+  }
+  return NAN;
+}
+
+// Viscoelastic-Hertz restitution (Ramirez et al. 1999, Schwager & Poschel 2008): for small
+// damping 1 - e = C1 delta - ..., delta = (gamma_n / k_n) (k_n / m*)^{2/5} v^{1/5}, C1 = 1.15344.
+TEST(Impact, RestitutionLowVelocityLimitOfViscoelasticTheory) {
+  const Scene s = preset_scene("flat");
+  const Material m = derive_material(s, build_geometry(s));
+  const double me = 0.5 * m.mass_kg, k = m.k_grain, g = s.contact.gamma_n;
+  for (double v : {1e-6, 1e-5}) {
+    const double delta = g / k * std::pow(k / me, 0.4) * std::pow(v, 0.2);
+    const double e = restitution_ode(me, k, g, v);
+    // the next term is O(delta^2) ~ 0.7 delta: within 1.5 % at delta <= 0.011
+    EXPECT_NEAR((1 - e) / delta, 1.15344, 0.015 * 1.15344) << "v = " << v << " delta = " << delta;
+  }
+}
+
+// The engine's restitution (full 3-D System, half-step velocities as the paper) against the
+// independent ODE result, grain-grain and grain-wall, at the §3 velocities; the paper's dt.
+TEST(Impact, RestitutionMatchesViscoelasticHertz) {
+  Scene s = test::free_space(2, 8.75e-8);
+  s.contact.mu = 0.0;
+  const Material m = derive_material(s, build_geometry(s));
+  for (double v : {0.1, 1.0, 4.0}) {
+    const double e_pp = restitution_ode(0.5 * m.mass_kg, m.k_grain, s.contact.gamma_n, v);
+    const double e_pw = restitution_ode(m.mass_kg, m.k_wall, s.contact.gamma_n, v);
+    // at the paper's dt an impact at 4 m/s lasts ~160 steps; the first-order velocity lag of
+    // the half-step damping shifts e by ~1e-3 there
+    EXPECT_NEAR(head_on(s, v, false).restitution, e_pp, 2e-3) << "grain-grain v = " << v;
+    EXPECT_NEAR(head_on(s, v, true).restitution, e_pw, 2e-3) << "grain-wall v = " << v;
+    RecordProperty("e_pp_" + std::to_string(v), std::to_string(e_pp));
+  }
+}
+
+// Oblique impact with friction on the floor: the tangential impulse never exceeds mu times the
+// normal impulse; the spin follows the torque law I dw = -r J_t (n = +z); no energy is created.
+TEST(Impact, ObliqueImpactFrictionBoundSpinAndEnergy) {
+  for (double mu : {0.1, 0.3, 1.0}) {
+    Scene s = test::free_space(1, 2e-8);
+    s.contact.mu = mu;
+    System sys = test::held_system(s);
+    auto& g = sys.grains();
+    const double r = s.particles.radius_m;
+    g.x.row(0) << 0.0, 0.0, r + 1e-7;
+    g.v.row(0) << 1.0, 0.0, -0.5;
+    sys.refresh();
+    const Material& m = sys.material();
+    const double E0 = sys.kinetic_energy_grains();
+    const Eigen::Vector3d p0(m.mass_kg * g.v(0, 0), 0, m.mass_kg * g.v(0, 2));
+    double J_n = 0;
+    bool touched = false;
+    for (int k = 0; k < 10000000; ++k) {
+      sys.step(false);
+      const bool in = g.x(0, 2) < r;
+      touched |= in;
+      if (touched && !in) break;
+    }
+    ASSERT_TRUE(touched);
+    J_n = m.mass_kg * g.v(0, 2) - p0.z();
+    const double J_t = m.mass_kg * g.v(0, 0) - p0.x();
+    EXPECT_GT(J_n, 0.0);
+    EXPECT_LE(std::abs(J_t), mu * J_n * (1 + 1e-9)) << "mu = " << mu;
+    EXPECT_LT(J_t, 0.0) << "friction opposes the sliding";
+    // torque (-r e_z) x (F_t e_x) = -r F_t e_y, so I w_y = -r J_t (> 0: the grain starts rolling)
+    EXPECT_NEAR(m.inertia_kg_m2 * g.w(0, 1), -r * J_t, 1e-9 * std::abs(r * J_t));
+    EXPECT_LE(sys.kinetic_energy_grains(), E0 * (1 + 1e-12));
+  }
+}
+
+}  // namespace
+}  // namespace gds

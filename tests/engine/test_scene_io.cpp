@@ -1,0 +1,78 @@
+// Scene files: presets, overrides, round trip, and bad input named by key, value and rule.
+#include <gtest/gtest.h>
+#include <toml++/toml.h>
+
+#include "engine/input_error.hpp"
+#include "engine/scene_io.hpp"
+
+namespace gds {
+namespace {
+
+TEST(SceneIo, ResolvedSceneRoundTrips) {
+  for (const auto& name : preset_names()) {
+    const Scene a = preset_scene(name);
+    const std::string text = scene_to_toml(a);
+    const Scene b = parse_scene_toml("preset = \"" + name + "\"\n" + text.substr(text.find('\n') + 1));
+    EXPECT_EQ(scene_to_toml(b), text) << name;
+  }
+}
+
+TEST(SceneIo, LengthsInUnitsOfTheRadius) {
+  const Scene s = parse_scene_toml("[drive]\namplitude_r = 1.5\n[box]\nside_r = 14\n[particles]\nradius = 0.002\n");
+  EXPECT_DOUBLE_EQ(s.drive.amplitude_m, 1.5 * 0.002);
+  EXPECT_DOUBLE_EQ(s.box.side_m, 14 * 0.002);
+}
+
+TEST(SceneIo, ExplicitObstaclesAndFunnel) {
+  const Scene s = parse_scene_toml(
+      "preset = \"flat\"\n[obstacles]\nradius_r = 0.5\npositions_r = [[0, 0, 10], [2, 2, 20]]\n"
+      "[cone]\nenabled = true\norientation = \"funnel\"\nheight_r = 6\n");
+  EXPECT_EQ(s.obstacles.layout, ObstacleLayout::list);
+  ASSERT_EQ(s.obstacles.list.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.obstacles.list[1].centre_m[2], 0.06);
+  EXPECT_EQ(s.cone.orientation, ConeOrientation::funnel);
+}
+
+void expect_error(const std::string& toml, const std::string& key, const std::string& rule_part) {
+  try {
+    parse_scene_toml(toml);
+    ADD_FAILURE() << "accepted: " << toml;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key().substr(0, key.size()), key) << e.what();
+    EXPECT_NE(std::string(e.what()).find(rule_part), std::string::npos) << e.what();
+  }
+}
+
+TEST(SceneIo, BadInputNamesKeyValueAndRule) {
+  expect_error("[contact]\nmuu = 0.3\n", "contact.muu", "did you mean contact.mu?");
+  expect_error("[contcat]\nmu = 0.3\n", "contcat", "unknown key");
+  expect_error("[contact]\nmu = \"high\"\n", "contact.mu", "must be a number");
+  expect_error("[contact]\nmu = nan\n", "contact.mu", "must be finite");
+  expect_error("[time]\ndt = inf\n", "time.dt", "must be finite");
+  expect_error("[time]\ndt = -1e-7\n", "time.dt", "must be > 0");
+  expect_error("[time]\ndt = 0\n", "time.dt", "must be > 0");
+  expect_error("[particles]\ncount = 2.5\n", "particles.count", "must be an integer");
+  expect_error("[particles]\ncount = 5000\n", "particles.count", "at most 50 %");
+  expect_error("[particles]\npoisson_ratio = 0.7\n", "particles.poisson_ratio", "(-1, 0.5)");
+  expect_error("[time]\ndt = 1e-5\n", "time.dt", "stability bound");
+  expect_error("[time]\ntransient = 9\n", "time.transient", "shorter than time.duration");
+  expect_error("[obstacles]\npositions = [[0.1, 0, 0.05]]\n", "obstacles.positions[0]", "inside the cavity");
+  expect_error("[obstacles]\npositions = [[0, 0, 0.05], [0, 0, 0.0501]]\n", "obstacles.positions[1]", "overlaps obstacle 0");
+  expect_error("[cone]\nenabled = true\nraise_ceiling = false\nheight_r = 36\n", "cone.height", "below the ceiling");
+  expect_error("[cone]\nenabled = true\ndiameter_r = 20\n", "cone.diameter", "must not exceed the box side");
+  expect_error("[cone]\norientation = \"sideways\"\n", "cone.orientation", "apex_up, funnel");
+  expect_error("preset = \"round\"\n", "preset", "valid presets: flat, cone, obstacles");
+  expect_error("[record]\nsignals = [\"z\", \"speed\"]\n", "record.signals", "unknown signal");
+  expect_error("[drive\nfrequency = 15\n", "scene:1:", "malformed TOML");
+}
+
+TEST(SceneIo, OverrideByDottedKey) {
+  Scene s = preset_scene("flat");
+  auto t = toml::parse("v = 0.5");
+  apply_scene_override(s, "drive.amplitude_r", *t.get("v"));
+  EXPECT_DOUBLE_EQ(s.drive.amplitude_m, 0.0015);
+  EXPECT_THROW(apply_scene_override(s, "drive.amplitud", *t.get("v")), InputError);
+}
+
+}  // namespace
+}  // namespace gds
