@@ -1,5 +1,6 @@
 # engine/: one run (scene, geometry, contacts, integrator, recorder, output).
 add_library(gdsweep_engine STATIC
+  checkpoint.cpp
   geometry.cpp
   h5.cpp
   neighbor_list.cpp

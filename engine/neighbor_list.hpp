@@ -32,7 +32,7 @@ class NeighborBuilder {
   void build(const SoA3& x, double z_cavity, NeighborLists& out);
 
  private:
-  const CavityGeometry& geo_;
+  CavityGeometry geo_;  // a copy: the builder must stay valid when its owner moves
   double radius_, skin_, cell_, cell_z_;
   int nx_, nz_;
   double z_lo_;

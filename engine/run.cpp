@@ -5,9 +5,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <numbers>
 #include <sstream>
 
+#include "engine/checkpoint.hpp"
 #include "engine/input_error.hpp"
 #include "engine/scene_io.hpp"
 
@@ -117,78 +119,118 @@ class Progress {
 RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   RunResult res;
   res.scene = scene;
-  const auto t_settle = Clock::now();
-  if (opt.settled) {
-    if (opt.settled->key != settle_key(scene))
-      throw InputError("settled state", "(given)", "was made for another scene: geometry, grains, contact law, gravity, dt or seed differ");
-    res.settled = *opt.settled;
-    res.provenance.settled_reused = true;
-  } else {
-    res.settled = settle(scene, opt.progress && isatty(STDERR_FILENO) == 1);
+  RunLoopState loop;
+  Checkpointer ckpt(opt.checkpoint_path);
+  auto sys = std::make_unique<System>(scene);
+  auto rec = std::make_unique<Recorder>(scene, *sys);
+
+  bool resumed = false;
+  if (ckpt.enabled()) {
+    const auto from = ckpt.restore(*sys, *rec, res.settled, loop);
+    resumed = from.has_value();
+    if (resumed) res.provenance.resumed_from_step = from->step;
+    if (!resumed) {  // a failed restore may have left partial state: start clean
+      sys = std::make_unique<System>(scene);
+      rec = std::make_unique<Recorder>(scene, *sys);
+    }
   }
-  res.provenance.settle_wall_time_s = seconds_since(t_settle);
-  res.provenance.settle_steps = res.settled.settle_steps;
+  if (!resumed) {
+    const auto t_settle = Clock::now();
+    if (opt.settled) {
+      if (opt.settled->key != settle_key(scene))
+        throw InputError("settled state", "(given)", "was made for another scene: geometry, grains, contact law, gravity, settle dt or seed differ");
+      res.settled = *opt.settled;
+      loop.settled_reused = true;
+    } else {
+      res.settled = settle(scene, opt.progress && isatty(STDERR_FILENO) == 1);
+    }
+    loop.settle_wall_time_s = seconds_since(t_settle);
+    sys->set_motion(scene.drive.mode == DriveMode::spring_mass ? CavityMotion::spring_mass : CavityMotion::prescribed);
+    sys->cavity() = sys->initial_cavity();
+    sys->set_clock(0.0, 0);
+    load_settled(*sys, res.settled);
+    sys->refresh();
+    sys->reset_energy_account();
+    rec->after_step(*sys);  // t = 0: first sample and stroboscopic point
+  } else {
+    sys->set_motion(scene.drive.mode == DriveMode::spring_mass ? CavityMotion::spring_mass : CavityMotion::prescribed);
+  }
 
-  System sys(scene);
-  sys.set_motion(scene.drive.mode == DriveMode::spring_mass ? CavityMotion::spring_mass : CavityMotion::prescribed);
-  sys.cavity() = sys.initial_cavity();
-  sys.set_clock(0.0, 0);
-  load_settled(sys, res.settled);
-  sys.refresh();
-  sys.reset_energy_account();
-
-  Recorder rec(scene, sys);
-  rec.after_step(sys);  // t = 0: first sample and stroboscopic point
-  StabilityWatch watch(scene, sys);
+  StabilityWatch watch(scene, *sys);
   Progress progress(opt.progress, opt.label.empty() ? scene.name : opt.label);
-  const long long total = rec.total_steps();
+  const long long total = rec->total_steps();
   const long long check_every = scene.checks.check_interval_steps;
+  const long long spp = steps_per_period(scene);
+  const long long ckpt_steps = opt.checkpoint_every_periods > 0
+                                   ? opt.checkpoint_every_periods * (spp > 0 ? spp : std::llround(1.0 / (scene.drive.frequency_Hz * sys->dt())))
+                                   : 0;
   const bool track = scene.record.energy_balance;
   const auto t0 = Clock::now();
-  double max_overlap = 0;
+  auto last_ckpt = t0;
+  const double wall_before = loop.wall_time_s;
+  auto save = [&] {
+    loop.wall_time_s = wall_before + seconds_since(t0);
+    ckpt.write(*sys, *rec, res.settled, loop);
+    last_ckpt = Clock::now();
+  };
   std::string failure;
-  while (sys.step_index() < total) {
-    sys.step(track);
-    rec.after_step(sys);
-    max_overlap = std::max(max_overlap, sys.forces().max_overlap_m);
+  bool interrupted = false;
+  while (sys->step_index() < total && !rec->converged()) {
+    sys->step(track);
+    rec->after_step(*sys);
+    loop.max_overlap_m = std::max(loop.max_overlap_m, sys->forces().max_overlap_m);
     failure = watch.every_step();
-    if (failure.empty() && sys.step_index() % check_every == 0) failure = watch.periodic();
+    const long long n = sys->step_index();
+    if (failure.empty() && n % check_every == 0) failure = watch.periodic();
     if (!failure.empty()) break;
-    if ((sys.step_index() & 4095) == 0) progress.update(sys, total, t0);
-    if (rec.converged()) break;
+    if (ckpt.enabled() && ckpt_steps > 0 && n % ckpt_steps == 0 && n < total) save();
+    if ((n & 4095) == 0) {
+      progress.update(*sys, total, t0);
+      if (opt.stop_requested && opt.stop_requested()) {
+        interrupted = true;
+        if (ckpt.enabled()) save();
+        break;
+      }
+      if (ckpt.enabled() && opt.checkpoint_every_wall_s > 0 && seconds_since(last_ckpt) >= opt.checkpoint_every_wall_s) save();
+    }
   }
-  if (failure.empty()) failure = watch.periodic();  // final state is checked too
-  progress.update(sys, total, t0, true);
+  if (failure.empty() && !interrupted) failure = watch.periodic();  // the final state is checked too
+  progress.update(*sys, total, t0, true);
   progress.finish();
 
   auto& p = res.provenance;
-  p.steps = sys.step_index();
-  p.dt_s = sys.dt();
-  p.wall_time_s = seconds_since(t0);
-  p.ns_per_particle_step = 1e9 * p.wall_time_s / (static_cast<double>(std::max(p.steps, 1LL)) * std::max(sys.grains().size(), 1));
-  p.rebuilds = sys.rebuild_count();
-  p.max_overlap_m = max_overlap;
+  p.steps = sys->step_index();
+  p.dt_s = sys->dt();
+  p.wall_time_s = wall_before + seconds_since(t0);
+  p.settle_wall_time_s = loop.settle_wall_time_s;
+  p.settle_steps = res.settled.settle_steps;
+  p.settled_reused = loop.settled_reused;
+  p.ns_per_particle_step = 1e9 * p.wall_time_s / (static_cast<double>(std::max(p.steps, 1LL)) * std::max(sys->grains().size(), 1));
+  p.rebuilds = sys->rebuild_count();
+  p.max_overlap_m = loop.max_overlap_m;
 
-  if (!failure.empty()) {
+  if (interrupted) {
+    res.status = RunStatus::interrupted;
+  } else if (!failure.empty()) {
     res.status = RunStatus::unstable;
-    res.failure = {failure, sys.step_index(), sys.time(), watch.hint()};
+    res.failure = {failure, sys->step_index(), sys->time(), watch.hint()};
   } else {
-    res.status = rec.converged() ? RunStatus::converged_early : RunStatus::completed;
-    res.fundamentals = rec.fundamentals();
+    res.status = rec->converged() ? RunStatus::converged_early : RunStatus::completed;
+    res.fundamentals = rec->fundamentals();
   }
   if (track) {
-    const auto& e = sys.energy();
+    const auto& e = sys->energy();
     auto& es = res.energy;
     es.work_F_J = e.work_F;
     es.dissipated_J = e.dissipated;
-    es.delta_E_J = sys.device_energy() - e.E0;
+    es.delta_E_J = sys->device_energy() - e.E0;
     es.residual_J = es.work_F_J - es.delta_E_J - es.dissipated_J;
     es.relative_residual = std::abs(es.residual_J) / std::max({es.dissipated_J, std::abs(es.work_F_J), 1e-300});
   }
-  res.t = rec.time();
+  res.t = rec->time();
   res.recorded = scene.record.signals;
-  res.signals = rec.all_signals();
-  res.strobe = rec.strobe();
+  res.signals = rec->all_signals();
+  res.strobe = rec->strobe();
   return res;
 }
 

@@ -38,6 +38,7 @@ struct Provenance {
   int rebuilds = 0;
   double max_overlap_m = 0;     // over the driven phase
   bool settled_reused = false;
+  long long resumed_from_step = -1;  // -1: not resumed from a checkpoint
 };
 
 struct EnergySummary {

@@ -78,6 +78,15 @@ class System {
   // Puts the clock at drive time t (and step index), for the start of the drive and for restore.
   void set_clock(double t, long long step) { t_ = t; step_ = step; }
   void set_displacement_bound(double b) { disp_bound_ = b; }
+  // Restores what a checkpoint holds beyond the grain and cavity state: the neighbour lists as
+  // they were (rebuilding them from other positions would change the contact order), the last
+  // force evaluation, and the list bookkeeping.
+  void restore_internals(const NeighborLists& lists, const StepForces& last, double displacement_bound, int rebuilds) {
+    lists_ = lists;
+    last_ = last;
+    disp_bound_ = displacement_bound;
+    rebuilds_ = rebuilds;
+  }
 
   // Platform motion u(t) = U cos(wt) and u'(t).
   double u(double t) const;

@@ -6,6 +6,7 @@ gdsweep_add_test(test_engine
   test_coupled_system.cpp
   test_presets.cpp
   test_scene_io.cpp
+  test_checkpoint.cpp
 )
 target_link_libraries(test_engine PRIVATE gdsweep_engine)
 

@@ -1,0 +1,112 @@
+// Checkpoint and resume: a run interrupted and resumed (even from a damaged checkpoint) ends
+// bit-identical to an uninterrupted run (CONVENTIONS.md: everything that evolves is saved).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "engine/checkpoint.hpp"
+#include "engine/run.hpp"
+#include "engine/scene_io.hpp"
+
+namespace gds {
+namespace {
+
+namespace fs = std::filesystem;
+
+Scene small_scene() {
+  Scene s = preset_scene("obstacles");  // walls, obstacles: every list kind in play
+  s.particles.count = 40;
+  s.drive.amplitude_m = 1.0 * 0.003;
+  s.time.dt_s = 5e-7;
+  s.time.duration_s = 0.3;
+  s.time.transient_s = 0.1;
+  s.time.velocity_estimate = VelocityEstimate::predicted;
+  return s;
+}
+
+void expect_identical(const RunResult& a, const RunResult& b) {
+  EXPECT_EQ(a.status, b.status);
+  EXPECT_EQ(a.fundamentals.A_F, b.fundamentals.A_F);
+  EXPECT_EQ(a.fundamentals.phi_F, b.fundamentals.phi_F);
+  EXPECT_EQ(a.fundamentals.A_G, b.fundamentals.A_G);
+  EXPECT_EQ(a.fundamentals.phi_G, b.fundamentals.phi_G);
+  EXPECT_EQ(a.fundamentals.eta, b.fundamentals.eta);
+  EXPECT_EQ(a.fundamentals.mass_ratio, b.fundamentals.mass_ratio);
+  EXPECT_EQ(a.energy.residual_J, b.energy.residual_J);
+  EXPECT_EQ(a.energy.dissipated_J, b.energy.dissipated_J);
+  EXPECT_EQ(a.t, b.t);
+  for (int k = 0; k < kSignalCount; ++k) EXPECT_EQ(a.signals[k], b.signals[k]) << signal_name(static_cast<Signal>(k));
+  ASSERT_EQ(a.strobe.size(), b.strobe.size());
+  for (std::size_t i = 0; i < a.strobe.size(); ++i) {
+    EXPECT_EQ(a.strobe[i].z, b.strobe[i].z);
+    EXPECT_EQ(a.strobe[i].zdot, b.strobe[i].zdot);
+  }
+  EXPECT_EQ(a.provenance.steps, b.provenance.steps);
+}
+
+struct Tmp {
+  fs::path dir = fs::temp_directory_path() / ("gdsweep_ckpt_" + std::to_string(::getpid()));
+  Tmp() { fs::create_directories(dir); }
+  ~Tmp() { fs::remove_all(dir); }
+};
+
+TEST(Checkpoint, InterruptedAndResumedRunIsBitIdentical) {
+  const Scene s = small_scene();
+  const RunResult reference = run_scene(s);
+  ASSERT_EQ(reference.status, RunStatus::completed);
+
+  Tmp tmp;
+  RunOptions o;
+  o.checkpoint_path = (tmp.dir / "run").string();
+  o.checkpoint_every_periods = 2;
+  int polls = 0;
+  o.stop_requested = [&] { return ++polls == 60; };  // stop part-way (polled every 4096 steps)
+  const RunResult first = run_scene(s, o);
+  ASSERT_EQ(first.status, RunStatus::interrupted);
+  EXPECT_LT(first.provenance.steps, reference.provenance.steps);
+  EXPECT_TRUE(fs::exists(o.checkpoint_path + ".a") || fs::exists(o.checkpoint_path + ".b"));
+
+  o.stop_requested = nullptr;
+  const RunResult resumed = run_scene(s, o);
+  EXPECT_EQ(resumed.provenance.resumed_from_step, first.provenance.steps) << "resumed from the interruption's checkpoint";
+  expect_identical(reference, resumed);
+}
+
+TEST(Checkpoint, DamagedNewestCheckpointFallsBackAndStaysIdentical) {
+  const Scene s = small_scene();
+  const RunResult reference = run_scene(s);
+  Tmp tmp;
+  RunOptions o;
+  o.checkpoint_path = (tmp.dir / "run").string();
+  o.checkpoint_every_periods = 1;
+  int polls = 0;
+  o.stop_requested = [&] { return ++polls == 80; };
+  ASSERT_EQ(run_scene(s, o).status, RunStatus::interrupted);
+  // truncate the newer of the two files, as a kill during a write (without rename) never would,
+  // but a failing disk might
+  const fs::path a = o.checkpoint_path + ".a", b = o.checkpoint_path + ".b";
+  ASSERT_TRUE(fs::exists(a) && fs::exists(b));
+  const fs::path newer = fs::last_write_time(a) > fs::last_write_time(b) ? a : b;
+  fs::resize_file(newer, fs::file_size(newer) / 3);
+  o.stop_requested = nullptr;
+  const RunResult resumed = run_scene(s, o);
+  EXPECT_GT(resumed.provenance.resumed_from_step, 0) << "resumed from the older, intact checkpoint";
+  expect_identical(reference, resumed);
+}
+
+TEST(Checkpoint, ForeignOrGarbageCheckpointIsIgnored) {
+  const Scene s = small_scene();
+  Tmp tmp;
+  RunOptions o;
+  o.checkpoint_path = (tmp.dir / "run").string();
+  std::ofstream(o.checkpoint_path + ".a") << "not hdf5 at all";
+  const RunResult r = run_scene(s, o);
+  EXPECT_EQ(r.status, RunStatus::completed);
+  EXPECT_EQ(r.provenance.resumed_from_step, -1);
+  EXPECT_EQ(r.provenance.steps, std::llround(s.time.duration_s / r.provenance.dt_s));
+}
+
+}  // namespace
+}  // namespace gds
