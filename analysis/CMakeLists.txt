@@ -7,9 +7,12 @@ add_library(gdsweep_analysis STATIC
   poincare.cpp
   zero_one_test.cpp
   lyapunov.cpp
-  chaos_verdict.cpp)
+  chaos_verdict.cpp
+  run_analysis.cpp)
 # Users write #include "analysis/spectrum.hpp". The public headers include neither FFTW nor Eigen.
 target_include_directories(gdsweep_analysis PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gdsweep_analysis
   PRIVATE FFTW3::fftw3 Eigen3::Eigen gdsweep_warnings)
 target_compile_features(gdsweep_analysis PUBLIC cxx_std_20)
+# run_analysis reads and writes run files through the engine's HDF5 wrapper.
+target_link_libraries(gdsweep_analysis PUBLIC gdsweep_engine)

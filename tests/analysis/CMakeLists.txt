@@ -6,8 +6,14 @@ gdsweep_add_test(test_analysis
   test_zero_one_test.cpp
   test_lyapunov.cpp
   test_poincare.cpp
-  test_chaos_verdict.cpp)
+  test_chaos_verdict.cpp
+  test_run_analysis.cpp)
 target_link_libraries(test_analysis PRIVATE gdsweep_analysis)
 target_include_directories(test_analysis PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(Threads REQUIRED)
 target_link_libraries(test_analysis PRIVATE Threads::Threads)
+
+# Every `gdsweep plot` kind renders PNG + PDF from small real runs; missing data gives exit 2.
+# Needs Debian's /usr/bin/python3 with matplotlib, h5py and numpy.
+add_test(NAME analysis_plots COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plots.sh $<TARGET_FILE:gdsweep>)
+set_tests_properties(analysis_plots PROPERTIES TIMEOUT 180)

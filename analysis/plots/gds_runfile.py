@@ -1,0 +1,336 @@
+"""Reading gdsweep run files (engine/run_output.cpp layout) and sweep folders for the plots.
+
+Every missing file, group or dataset raises DataError with a message that names it; the plotting
+command turns that into exit code 2.
+"""
+import csv
+import glob
+import math
+import os
+
+import h5py
+import numpy as np
+
+
+class DataError(Exception):
+    """Input data missing or unusable; the message names the file and the dataset."""
+
+
+def _text(v):
+    if isinstance(v, bytes):
+        return v.decode("utf-8", "replace")
+    if isinstance(v, np.ndarray) and v.shape == ():
+        return _text(v[()])
+    return str(v)
+
+
+class Run:
+    """One run: a run file's root, or a per-run group of a sweep store."""
+
+    def __init__(self, path, group="/"):
+        if not os.path.exists(path):
+            raise DataError(f"{path}: no such file")
+        try:
+            self._file = h5py.File(path, "r")
+        except OSError as e:
+            raise DataError(f"{path}: not an HDF5 file ({e})") from None
+        self.path = path
+        self.root = self._file[group]
+        self._params = None
+
+    def close(self):
+        self._file.close()
+
+    # -- generic access --------------------------------------------------------------------
+    def where(self, name):
+        return f"{self.path}: missing dataset {name}"
+
+    def has(self, name):
+        return name.lstrip("/") in self.root
+
+    def dataset(self, name, hint=""):
+        key = name.lstrip("/")
+        if key not in self.root:
+            raise DataError(self.where("/" + key) + (f" ({hint})" if hint else ""))
+        return self.root[key][()]
+
+    def attr(self, name, default=None):
+        return _text(self.root.attrs[name]) if name in self.root.attrs else default
+
+    # -- scene ------------------------------------------------------------------------------
+    def param(self, key):
+        name = "scene/parameters/" + key
+        if name not in self.root:
+            raise DataError(self.where("/" + name))
+        return float(self.root[name][()])
+
+    @property
+    def name(self):
+        """Geometry: a sweep's /sweep attribute `geometry`, else the scene's name (preset or label)."""
+        if "sweep" in self.root and "geometry" in self.root["sweep"].attrs:
+            return _text(self.root["sweep"].attrs["geometry"])
+        if "geometry" in self.root.attrs:
+            return _text(self.root.attrs["geometry"])
+        if "scene" in self.root and "name" in self.root["scene"].attrs:
+            return _text(self.root["scene"].attrs["name"])
+        return os.path.splitext(os.path.basename(self.path))[0]
+
+    @property
+    def status(self):
+        return self.attr("status", "unknown")
+
+    @property
+    def f(self):
+        return self.param("drive.frequency")
+
+    @property
+    def T(self):
+        return 1.0 / self.f
+
+    @property
+    def U(self):
+        return self.param("drive.amplitude")
+
+    @property
+    def r(self):
+        return self.param("particles.radius")
+
+    @property
+    def U_r(self):
+        return self.U / self.r
+
+    @property
+    def measure_window(self):
+        """(t_start, t_end) of the measured whole periods, as the engine's recorder sets them."""
+        T = self.T
+        first = math.ceil(self.param("time.transient") / T - 1e-9)
+        last = math.floor(self.param("time.duration") / T + 1e-9)
+        if "results/periods" in self.root:
+            p = int(round(float(self.root["results/periods"][()])))
+            if p > 0:
+                last = min(last, first + p)
+        return first * T, last * T
+
+    def label(self, with_f=False):
+        s = f"{self.name}, $U$ = {self.U_r:.3g}$\\,r$"
+        if with_f:
+            s += f", $f$ = {self.f:.3g} Hz"
+        return s
+
+    # -- signals, strobe, results, analysis ----------------------------------------------------
+    def signal(self, name):
+        hint = (f"record it: --set 'record.signals=[..., \"{name}\"]'" if name != "t" else
+                "the run stored no time series (record.signals is empty)")
+        x = np.asarray(self.dataset("signals/" + name, hint), dtype=float)
+        return x
+
+    def time(self):
+        return self.signal("t")
+
+    def measured_slice(self, t):
+        """Index range of the samples inside the measured window."""
+        a, b = self.measure_window
+        eps = 1e-6 * (t[1] - t[0]) if len(t) > 1 else 0.0
+        i0 = int(np.searchsorted(t, a - eps))
+        i1 = int(np.searchsorted(t, b + eps, side="right"))
+        if i1 - i0 < 2:
+            raise DataError(f"{self.path}: /signals hold no samples in the measured window "
+                            f"[{a:.4g}, {b:.4g}] s")
+        return slice(i0, i1)
+
+    def strobe(self, measured_only=True):
+        for n in ("t", "z", "zdot", "measured"):
+            if "strobe/" + n not in self.root:
+                raise DataError(self.where("/strobe/" + n) + " (set record.strobe = true)")
+        t = np.asarray(self.root["strobe/t"][()], float)
+        z = np.asarray(self.root["strobe/z"][()], float)
+        zd = np.asarray(self.root["strobe/zdot"][()], float)
+        m = np.asarray(self.root["strobe/measured"][()]).astype(bool)
+        if measured_only:
+            t, z, zd = t[m], z[m], zd[m]
+        return t, z, zd
+
+    def result(self, key):
+        name = "results/" + key
+        if name not in self.root:
+            st = self.status
+            why = f" (run status {st})" if st not in ("completed", "converged_early") else ""
+            raise DataError(self.where("/" + name) + why)
+        return float(self.root[name][()])
+
+    @property
+    def ok(self):
+        return self.status in ("completed", "converged_early") and "results/eta" in self.root
+
+    def verdict(self):
+        """(verdict, period) from /analysis, or None when the run was not analysed."""
+        if "analysis/verdict" not in self.root:
+            return None
+        v = _text(self.root["analysis/verdict"][()])
+        k = int(round(float(self.root["analysis/period"][()]))) if "analysis/period" in self.root else 0
+        return v, k
+
+    def verdict_text(self):
+        v = self.verdict()
+        if v is None:
+            return None
+        name, k = v
+        if name == "periodic":
+            return f"period {k}"
+        if name == "quasi_periodic":
+            return "quasi-periodic"
+        if name == "undetermined":
+            reason = self.attr_of("analysis", "reason", "")
+            return "undetermined" + (f" ({reason.replace('_', ' ')})" if reason else "")
+        return name
+
+    def attr_of(self, group, name, default=None):
+        if group in self.root and name in self.root[group].attrs:
+            return _text(self.root[group].attrs[name])
+        return default
+
+
+def open_runs(paths):
+    runs = [Run(p) for p in paths]
+    if not runs:
+        raise DataError("no run files given")
+    return runs
+
+
+# -- sweeps: run files of a sweep folder, CSV tables ---------------------------------------------
+def expand_inputs(inputs):
+    """Run files from a mix of run files and sweep folders (DIR/runs/*.h5, else DIR/*.h5)."""
+    files = []
+    for p in inputs:
+        if os.path.isdir(p):
+            found = sorted(glob.glob(os.path.join(p, "runs", "*.h5"))) or sorted(
+                f for f in glob.glob(os.path.join(p, "*.h5")) if os.path.basename(f) != "store.h5")
+            if not found:
+                raise DataError(f"{p}: no run files (looked for {p}/runs/*.h5 and {p}/*.h5)")
+            files += found
+        elif not os.path.exists(p):
+            raise DataError(f"{p}: no such file or folder")
+        else:
+            files.append(p)
+    return files
+
+
+ROW_KEYS = ("geometry", "U", "U_r", "f", "eta", "mass_ratio", "A_G_over_g", "verdict", "period")
+
+
+def rows_from_runs(files, warn):
+    """One dict per successful run; failed runs are counted and reported through warn()."""
+    rows, failed = [], []
+    for p in files:
+        r = Run(p)
+        try:
+            if not r.ok:
+                failed.append(f"{os.path.basename(p)} ({r.status})")
+                continue
+            v = r.verdict()
+            rows.append(dict(geometry=r.name, U=r.U, U_r=r.U_r, f=r.f, eta=r.result("eta"),
+                             mass_ratio=r.result("mass_ratio"), A_G_over_g=r.result("A_G_over_g"),
+                             verdict=v[0] if v else None, period=v[1] if v else 0, path=p))
+        finally:
+            r.close()
+    if failed:
+        warn(f"skipped {len(failed)} run(s) without results: " + ", ".join(failed[:5]) +
+             (" ..." if len(failed) > 5 else ""))
+    if not rows:
+        raise DataError("no successful runs among " + ", ".join(files[:3]) + (" ..." if len(files) > 3 else ""))
+    return rows
+
+
+_ALIASES = {
+    "geometry": ("geometry", "name", "scene", "preset"),
+    "U": ("U", "drive.amplitude", "U_m", "amplitude"),
+    "U_r": ("U_r", "drive.amplitude_r", "U/r"),
+    "f": ("f", "drive.frequency", "frequency", "f_Hz"),
+    "eta": ("eta",),
+    "mass_ratio": ("mass_ratio", "m/m_p", "m_over_m_p"),
+    "A_G_over_g": ("A_G_over_g", "A_G/g"),
+    "verdict": ("verdict", "chaos_verdict", "regime"),
+    "period": ("period", "verdict_period"),
+    "status": ("status",),
+}
+
+
+def rows_from_csv(path, warn):
+    """Rows of a summary or map CSV; columns matched by name (see _ALIASES)."""
+    with open(path, newline="") as fh:
+        lines = [ln for ln in fh if not ln.lstrip().startswith("#")]
+    reader = csv.DictReader(lines)
+    cols = {c.strip(): c for c in (reader.fieldnames or [])}
+    pick = {}
+    for key, names in _ALIASES.items():
+        for n in names:
+            if n in cols:
+                pick[key] = cols[n]
+                break
+    need = ("eta", "mass_ratio", "A_G_over_g", "f")
+    missing = [k for k in need if k not in pick]
+    if missing:
+        raise DataError(f"{path}: missing column(s) {', '.join(missing)} "
+                        f"(have: {', '.join(cols) or 'none'})")
+    rows, bad = [], 0
+    for rec in reader:
+        def num(k):
+            try:
+                return float(rec[pick[k]]) if k in pick and rec[pick[k]] not in ("", None) else math.nan
+            except ValueError:
+                return math.nan
+        if "status" in pick and rec[pick["status"]] not in ("completed", "converged_early"):
+            bad += 1
+            continue
+        row = dict(geometry=rec[pick["geometry"]] if "geometry" in pick else "run", U=num("U"), U_r=num("U_r"),
+                   f=num("f"), eta=num("eta"), mass_ratio=num("mass_ratio"), A_G_over_g=num("A_G_over_g"),
+                   verdict=(rec[pick["verdict"]] or None) if "verdict" in pick else None,
+                   period=int(num("period")) if "period" in pick and not math.isnan(num("period")) else 0)
+        if any(math.isnan(row[k]) for k in ("eta", "mass_ratio", "A_G_over_g")):
+            bad += 1
+            continue
+        rows.append(row)
+    if bad:
+        warn(f"{path}: skipped {bad} row(s) without results")
+    if not rows:
+        raise DataError(f"{path}: no rows with results")
+    return rows
+
+
+def load_rows(inputs, warn):
+    csvs = [p for p in inputs if p.lower().endswith(".csv")]
+    rest = [p for p in inputs if not p.lower().endswith(".csv")]
+    rows = []
+    for p in csvs:
+        if not os.path.exists(p):
+            raise DataError(f"{p}: no such file")
+        rows += rows_from_csv(p, warn)
+    if rest:
+        rows += rows_from_runs(expand_inputs(rest), warn)
+    return rows
+
+
+def store_maps(sweep_dir):
+    """The maps a sweep wrote into DIR/store.h5 (/maps/<name>/...), or None if there are none."""
+    path = os.path.join(sweep_dir, "store.h5")
+    if not os.path.isfile(path):
+        return None
+    out = []
+    with h5py.File(path, "r") as f:
+        if "maps" not in f:
+            return None
+        for name, g in f["maps"].items():
+            if not isinstance(g, h5py.Group) or not all(k in g for k in ("f", "eta", "mass_ratio", "A_G_over_g")):
+                continue
+            if "U_r" in g:
+                U_r = np.asarray(g["U_r"][()], float)
+            elif "U" in g:
+                U_r = np.asarray(g["U"][()], float)
+            else:
+                continue
+            geometry = _text(g.attrs["geometry"]) if "geometry" in g.attrs else name
+            m = dict(name=name, geometry=geometry, U_r=U_r, f=np.asarray(g["f"][()], float))
+            for k in ("eta", "mass_ratio", "A_G_over_g"):
+                m[k] = np.asarray(g[k][()], float).reshape(len(U_r), len(m["f"]))
+            out.append(m)
+    return out or None

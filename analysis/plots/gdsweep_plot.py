@@ -1,0 +1,545 @@
+#!/usr/bin/python3
+"""gdsweep plot: the study's figures from run files and sweeps, as PNG and PDF.
+
+    gdsweep_plot.py KIND INPUT... [-o OUT] [options]
+
+KIND: trajectory, phase, poincare, spectrum, response, maps (``KIND --help`` for each). OUT is a
+path without extension; OUT.png (300 dpi) and OUT.pdf (vector) are both written. Missing data
+(file, dataset, column) gives exit code 2 and a message naming it. See analysis/plots/README.md.
+"""
+import argparse
+import logging
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+logging.getLogger("fontTools").setLevel(logging.ERROR)  # font-table timestamp chatter when embedding
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
+
+from gds_runfile import DataError, Run, load_rows, open_runs, store_maps, expand_inputs  # noqa: E402
+
+EXIT_DATA = 2
+
+# Single-column (3.4 in) and double-column (7 in) widths of a journal page.
+COL1, COL2 = 3.4, 7.0
+GEOMETRY_STYLE = {  # fixed colours/markers so a geometry looks the same in every figure
+    "flat": ("#1f77b4", "o"),
+    "cone": ("#d62728", "s"),
+    "obstacles": ("#2ca02c", "^"),
+}
+OTHER_STYLES = [("#9467bd", "D"), ("#ff7f0e", "v"), ("#8c564b", "P"), ("#e377c2", "X"), ("#17becf", "<")]
+
+
+def style():
+    plt.rcParams.update({
+        "font.size": 9, "axes.labelsize": 9, "axes.titlesize": 9, "legend.fontsize": 8,
+        "xtick.labelsize": 8, "ytick.labelsize": 8, "lines.linewidth": 1.2, "lines.markersize": 4,
+        "axes.linewidth": 0.8, "xtick.direction": "in", "ytick.direction": "in",
+        "xtick.top": True, "ytick.right": True, "legend.frameon": False,
+        "savefig.dpi": 300, "savefig.bbox": "tight", "savefig.pad_inches": 0.03,
+        "pdf.fonttype": 42, "ps.fonttype": 42, "axes.formatter.useoffset": False,
+        "axes.formatter.limits": (-4, 5),
+    })
+
+
+def geometry_style(name, _seen={}):
+    if name in GEOMETRY_STYLE:
+        return GEOMETRY_STYLE[name]
+    if name not in _seen:
+        _seen[name] = OTHER_STYLES[len(_seen) % len(OTHER_STYLES)]
+    return _seen[name]
+
+
+def warn(msg):
+    print(f"gdsweep plot: note: {msg}", file=sys.stderr)
+
+
+def save(fig, out):
+    base = out[:-4] if out.lower().endswith((".png", ".pdf")) else out
+    d = os.path.dirname(base)
+    if d and not os.path.isdir(d):
+        raise DataError(f"output folder {d} does not exist")
+    for ext in ("png", "pdf"):
+        fig.savefig(f"{base}.{ext}")
+    plt.close(fig)
+    print(f"wrote {base}.png, {base}.pdf")
+
+
+def default_out(kind, inputs):
+    stem = os.path.splitext(os.path.basename(os.path.normpath(inputs[0])))[0] if inputs else kind
+    return f"{stem}_{kind}"
+
+
+def grid(n, max_cols=3, w=COL2, aspect=0.85, key=False):
+    """n panels in rows of max_cols. With key=True also an axis for the figure's legend: the rest
+    of the last row if it is not full, else a thin extra row (constrained layout sizes both)."""
+    cols = min(n, max_cols)
+    rows = math.ceil(n / cols)
+    pw = w / cols if n > 1 else COL1
+    extra = key and n == rows * cols
+    fig = plt.figure(figsize=(pw * cols, pw * aspect * rows + (0.3 if extra else 0)), constrained_layout=True)
+    gs = fig.add_gridspec(rows + extra, cols, height_ratios=[1] * rows + ([0.3 / (pw * aspect)] if extra else []))
+    axes = [fig.add_subplot(gs[i // cols, i % cols]) for i in range(n)]
+    key_ax = None
+    if key:
+        key_ax = fig.add_subplot(gs[rows, :] if extra else gs[rows - 1, n % cols:])
+        key_ax.axis("off")
+    return fig, axes, key_ax
+
+
+def parse_periods(text):
+    try:
+        a, b = text.split(":")
+        return (float(a) if a else None, float(b) if b else None)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--periods wants A:B (drive periods from t = 0), got {text!r}")
+
+
+def panel_title(ax, title, info):
+    """Run label, and under it the verdict / counts in small grey type (never over the data)."""
+    ax.set_title(title, loc="left", pad=11 if info else 4)
+    if info:
+        ax.annotate(info, xy=(0, 1), xycoords="axes fraction", xytext=(0, 2.5), textcoords="offset points",
+                    fontsize=7, color="0.35", ha="left", va="bottom")
+
+
+# ---------------------------------------------------------------------------------------------
+def plot_trajectory(a):
+    """Floor and ceiling of the cavity vs t, the grains' vertical extent shaded (MODEL Fig. 2)."""
+    if len(a.inputs) != 1:
+        raise DataError("trajectory takes one run file")
+    r = Run(a.inputs[0])
+    t = r.time()
+    floor, ceil = r.signal("floor"), r.signal("ceiling")
+    top, bottom = r.signal("grain_top"), r.signal("grain_bottom")
+    T = r.T
+    t_end_period = t[-1] / T
+    if a.periods:
+        p0, p1 = a.periods
+        p1 = t_end_period if p1 is None else p1
+        p0 = p1 - 3 if p0 is None else p0
+    else:  # the last three whole periods stored
+        p1 = math.floor(t_end_period + 1e-9)
+        p0 = max(t[0] / T, p1 - 3)
+    sel = (t >= p0 * T - 1e-12) & (t <= p1 * T + 1e-12)
+    if sel.sum() < 2:
+        raise DataError(f"{r.path}: no samples in periods {p0:g}:{p1:g} (stored: {t[0] / T:.3g} to {t_end_period:.3g})")
+    tt = t[sel]
+    mm = 1e3
+    fig, ax = plt.subplots(figsize=(COL2 * 0.72, COL1 * 0.75), constrained_layout=True)
+    ax.fill_between(tt, bottom[sel] * mm, top[sel] * mm, color="#f2a541", alpha=0.55, lw=0,
+                    label="grains (lowest to highest)")
+    ax.plot(tt, bottom[sel] * mm, color="#c4761c", lw=0.6)
+    ax.plot(tt, top[sel] * mm, color="#c4761c", lw=0.6)
+    ax.plot(tt, ceil[sel] * mm, color="0.15", lw=1.4, label="ceiling")
+    ax.plot(tt, floor[sel] * mm, color="#1f4e9c", lw=1.4, label="floor")
+    if a.drive and r.has("signals/u"):
+        ax.plot(tt, r.signal("u")[sel] * mm, color="0.5", lw=0.8, ls="--", label="platform $u$")
+    ax.set_xlabel("time $t$ (s)")
+    ax.set_ylabel("height $z$ (mm)")
+    ax.set_xlim(tt[0], tt[-1])
+    sec = ax.secondary_xaxis("top", functions=(lambda x: x / T, lambda p: p * T))
+    sec.set_xlabel("drive periods $t/T$")
+    sec.xaxis.set_major_locator(MaxNLocator(integer=True))
+    sec.tick_params(direction="in")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    ax.set_title(a.title or r.label(with_f=True), loc="left")
+    save(fig, a.output or default_out("trajectory", a.inputs))
+
+
+def plot_phase(a):
+    """z' vs z over the measured periods, a panel per run, the stroboscopic points marked."""
+    runs = open_runs(a.inputs)
+    fig, axes, key_ax = grid(len(runs), a.cols, key=True)
+    fs = {r.f for r in runs}
+    for ax, r in zip(axes, runs):
+        t = r.time()
+        z, zd = r.signal("z"), r.signal("zdot")
+        s = r.measured_slice(t)
+        ax.plot(z[s] * 1e3, zd[s], color="#1f4e9c", lw=0.5, alpha=0.8, label="orbit")
+        try:
+            _, sz, szd = r.strobe()
+            ax.plot(sz * 1e3, szd, "o", ms=3.2, mfc="#d62728", mec="white", mew=0.4, zorder=3,
+                    label="stroboscopic, phase 0")
+        except DataError as e:
+            warn(str(e) + ": no stroboscopic points")
+        n_periods = (t[s][-1] - t[s][0]) / r.T
+        panel_title(ax, r.label(with_f=len(fs) > 1),
+                    ", ".join(x for x in (r.verdict_text(), f"{n_periods:.0f} periods") if x))
+        ax.set_xlabel("$z$ (mm)")
+        ax.set_ylabel("$\\dot z$ (m/s)")
+    h, l = axes[0].get_legend_handles_labels()
+    key_ax.legend(h, l, loc="center", ncol=len(h), frameon=False)
+    if a.title:
+        fig.suptitle(a.title)
+    save(fig, a.output or default_out("phase", a.inputs))
+
+
+def plot_poincare(a):
+    """(z, z') stroboscopic points of the measured periods, coloured by period, a panel per run."""
+    runs = open_runs(a.inputs)
+    fig, axes, _ = grid(len(runs), a.cols)
+    fs = {r.f for r in runs}
+    for ax, r in zip(axes, runs):
+        t, z, zd = r.strobe()
+        if len(z) == 0:
+            raise DataError(f"{r.path}: /strobe has no measured points")
+        if a.orbit:
+            tt = r.time()
+            s = r.measured_slice(tt)
+            ax.plot(r.signal("z")[s] * 1e3, r.signal("zdot")[s], color="0.8", lw=0.4, zorder=1)
+        k = np.arange(len(z))
+        sc = ax.scatter(z * 1e3, zd, c=k, cmap="viridis", s=9, lw=0, zorder=3)
+        if not a.orbit:
+            # A periodic section collapses to a point: do not zoom in on round-off.
+            for data, setlim, getlim in ((z * 1e3, ax.set_xlim, ax.get_xlim), (zd, ax.set_ylim, ax.get_ylim)):
+                c = 0.5 * (data.max() + data.min())
+                span = max(data.max() - data.min(), 1e-6 * max(abs(c), 1e-12))
+                setlim(c - 0.6 * span, c + 0.6 * span)
+        panel_title(ax, r.label(with_f=len(fs) > 1),
+                    ", ".join(x for x in (r.verdict_text(), f"{len(z)} points") if x))
+        ax.set_xlabel("$z$ at phase 0 (mm)")
+        ax.set_ylabel("$\\dot z$ at phase 0 (m/s)")
+        ax.ticklabel_format(useOffset=True)
+        cb = fig.colorbar(sc, ax=ax, pad=0.02, fraction=0.06)
+        cb.set_label("measured period", fontsize=8)
+        cb.ax.tick_params(labelsize=7)
+    if a.title:
+        fig.suptitle(a.title)
+    save(fig, a.output or default_out("poincare", a.inputs))
+
+
+SIGNAL_LABEL = {
+    "z": ("z", "mm", 1e3), "zdot": ("\\dot z", "m/s", 1.0), "F": ("F", "N", 1.0),
+    "F_part": ("F_{\\mathrm{part}}", "N", 1.0), "Gamma": ("\\Gamma", "m/s$^2$", 1.0),
+    "grain_com_z": ("z_{\\mathrm{com}}", "mm", 1e3), "u": ("u", "mm", 1e3),
+}
+
+
+def power_spectrum(x, dt):
+    """One-sided Hann spectrum normalised like analysis/spectrum.hpp: sum = mean (w x)^2 / mean w^2."""
+    x = x - x.mean()
+    n = len(x)
+    w = np.hanning(n)
+    X = np.fft.rfft(w * x)
+    p = np.abs(X) ** 2 / (n * n * np.mean(w * w))
+    p[1:] *= 2.0
+    if n % 2 == 0:
+        p[-1] /= 2.0
+    return np.fft.rfftfreq(n, dt), p
+
+
+def plot_spectrum(a):
+    """Power spectrum of a signal over the measured window, harmonics of the drive marked."""
+    runs = open_runs(a.inputs)
+    fig, ax = plt.subplots(figsize=(COL2 * 0.6, COL1 * 0.72), constrained_layout=True)
+    sym, unit, scale = SIGNAL_LABEL.get(a.signal, (a.signal, "", 1.0))
+    f_drive = runs[0].f
+    fmax = 0.0
+    for i, r in enumerate(runs):
+        t = r.time()
+        x = r.signal(a.signal) * scale
+        s = r.measured_slice(t)
+        dt = (t[-1] - t[0]) / (len(t) - 1)
+        n_per = r.T / dt
+        whole = math.floor((s.stop - s.start - 1) / n_per + 0.05)  # whole periods (samples may not fit exactly)
+        n = min(s.stop - s.start, int(round(whole * n_per)))
+        if n < 16:
+            raise DataError(f"{r.path}: fewer than 16 samples of /signals/{a.signal} in the measured window")
+        fr, p = power_spectrum(x[s.start:s.start + n], dt)
+        fmax = a.fmax * r.f if a.fmax else min(fr[-1], 12.5 * r.f)
+        color, _ = geometry_style(r.name) if len(runs) > 1 else ("#1f4e9c", None)
+        keep = (fr > 0) & (fr <= fmax)
+        ax.semilogy(fr[keep] / r.f if a.relative else fr[keep], p[keep], color=color, lw=0.9,
+                    label=r.label(with_f=True) + f" ({n / n_per:.0f} periods)")
+    xs = 1.0 if a.relative else f_drive
+    kmax = int(fmax / f_drive)
+    for k in range(1, kmax + 1):
+        ax.axvline(k * xs, color="0.55", lw=0.6, ls=":", zorder=0)
+    ax.set_xlim(0, fmax / f_drive * xs)
+    sec = ax.secondary_xaxis("top", functions=((lambda v: v, lambda v: v) if a.relative else
+                                               (lambda v: v / f_drive, lambda v: v * f_drive)))
+    if not a.relative:
+        sec.set_xlabel("harmonic $k = f'/f$ (dotted lines)")
+        sec.set_xticks(range(0, kmax + 1, max(1, kmax // 12)))
+    sec.tick_params(direction="in")
+    ax.set_xlabel("frequency / drive frequency" if a.relative else "frequency (Hz)")
+    u2 = (f"({unit})$^2$" if "/" in unit else f"{unit}$^2$") if unit else "(signal units)$^2$"
+    ax.set_ylabel(f"power of ${sym}$ per bin, {u2}")
+    ax.legend(loc="upper right")
+    if a.title:
+        ax.set_title(a.title, loc="left")
+    save(fig, a.output or default_out("spectrum_" + a.signal, a.inputs))
+
+
+def pick_frequency(rows, wanted):
+    fs = sorted({round(r["f"], 9) for r in rows})
+    if wanted is not None:
+        near = [f for f in fs if abs(f - wanted) <= 1e-6 * max(1.0, wanted)]
+        if not near:
+            raise DataError(f"no runs at f = {wanted:g} Hz (have: {', '.join(f'{f:g}' for f in fs)})")
+        return near[0]
+    if len(fs) > 1:
+        counts = {f: sum(1 for r in rows if abs(r["f"] - f) < 1e-9) for f in fs}
+        f = max(fs, key=lambda x: (counts[x], -x))
+        warn(f"several frequencies ({', '.join(f'{x:g}' for x in fs)} Hz); drawing f = {f:g} Hz "
+             "(choose with --frequency)")
+        return f
+    return fs[0]
+
+
+def plot_response(a):
+    """m/m_p and eta vs A_G/g at fixed f, one curve per geometry (MODEL Fig. 3)."""
+    rows = load_rows(a.inputs, warn)
+    f = pick_frequency(rows, a.frequency)
+    rows = [r for r in rows if abs(r["f"] - f) < 1e-6 * max(1.0, f)]
+    geos = geometry_order(r["geometry"] for r in rows)
+    fig, (ax_m, ax_e) = plt.subplots(2, 1, sharex=True, figsize=(COL1, COL1 * 1.35), constrained_layout=True)
+    for g in geos:
+        pts = sorted((r for r in rows if r["geometry"] == g), key=lambda r: r["A_G_over_g"])
+        x = np.array([r["A_G_over_g"] for r in pts])
+        color, marker = geometry_style(g)
+        ax_m.plot(x, [r["mass_ratio"] for r in pts], marker=marker, color=color, label=g, mfc=color, mec="white",
+                  mew=0.4, ms=5)
+        ax_e.plot(x, [r["eta"] for r in pts], marker=marker, color=color, label=g, mfc=color, mec="white",
+                  mew=0.4, ms=5)
+    x_min = min(r["A_G_over_g"] for r in rows)
+    for ax, ref in ((ax_m, 1.0), (ax_e, 0.0)):
+        ax.axhline(ref, color="0.6", lw=0.7, ls="--", zorder=0)
+        if x_min < 2.0:  # A_G = g: grains start to leave the floor
+            ax.axvline(1.0, color="0.6", lw=0.7, ls=":", zorder=0)
+    ax_m.set_ylabel("apparent mass $m/m_p$")
+    ax_e.set_ylabel("loss factor $\\eta$")
+    ax_e.set_xlabel("scaled acceleration $A_\\Gamma/g$")
+    if a.logx:
+        ax_e.set_xscale("log")
+    ax_m.legend(loc="best", title=f"$f$ = {f:g} Hz", title_fontsize=8)
+    if a.title:
+        ax_m.set_title(a.title, loc="left")
+    save(fig, a.output or default_out("response", a.inputs))
+
+
+VERDICT_CLASSES = [  # code, label, colour
+    (0, "period 1", "#3b75af"),
+    (1, "period $k>1$", "#8fbbd9"),
+    (2, "quasi-periodic", "#5aa05a"),
+    (3, "chaotic", "#c8372d"),
+    (4, "undetermined", "#b0b0b0"),
+]
+
+
+def verdict_code(v, k):
+    if v is None:
+        return math.nan
+    return {"periodic": 0 if k <= 1 else 1, "quasi_periodic": 2, "chaotic": 3}.get(v, 4)
+
+
+def edges(v):
+    v = np.asarray(v, float)
+    if len(v) == 1:
+        d = 0.1 * abs(v[0]) if v[0] else 0.5
+        return np.array([v[0] - d, v[0] + d])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate(([v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]))
+
+
+def geometry_order(names):
+    known = list(GEOMETRY_STYLE)
+    return sorted(set(names), key=lambda g: (known.index(g) if g in known else len(known), g))
+
+
+def maps_from_rows(rows):
+    out = []
+    for g in geometry_order(r["geometry"] for r in rows):
+        rs = [r for r in rows if r["geometry"] == g]
+        U = np.array(sorted({round(r["U_r"], 9) for r in rs}))
+        F = np.array(sorted({round(r["f"], 9) for r in rs}))
+        m = dict(name=g, geometry=g, U_r=U, f=F)
+        acc = {k: np.zeros((len(U), len(F))) for k in ("eta", "mass_ratio", "A_G_over_g")}
+        cnt = np.zeros((len(U), len(F)))
+        verdict = np.full((len(U), len(F)), math.nan)
+        kk = np.zeros((len(U), len(F)), int)
+        for r in rs:
+            i = int(np.argmin(abs(U - r["U_r"])))
+            j = int(np.argmin(abs(F - r["f"])))
+            for k in acc:
+                acc[k][i, j] += r[k]
+            cnt[i, j] += 1
+            c = verdict_code(r["verdict"], r["period"])
+            if not math.isnan(c):  # replicates: the least regular verdict wins
+                verdict[i, j] = c if math.isnan(verdict[i, j]) else max(verdict[i, j], c)
+                kk[i, j] = max(kk[i, j], r["period"])
+        with np.errstate(invalid="ignore"):
+            for k in acc:
+                m[k] = np.where(cnt > 0, acc[k] / np.maximum(cnt, 1), math.nan)
+        m["verdict"] = verdict if not np.all(np.isnan(verdict)) else None
+        m["period"] = kk
+        out.append(m)
+    return out
+
+
+def plot_maps(a):
+    """Heat maps over (U, f) per geometry: eta, m/m_p, A_G/g and the chaos verdict."""
+    maps = None
+    if len(a.inputs) == 1 and os.path.isdir(a.inputs[0]) and not a.from_runs:
+        maps = store_maps(a.inputs[0])
+    rows = None
+    if maps is None:
+        rows = load_rows(a.inputs, warn)
+        maps = maps_from_rows(rows)
+    else:
+        try:  # the store's maps carry no verdicts (yet): take them from the run files
+            rows = load_rows(a.inputs, warn)
+            by_geo = {m["geometry"]: m for m in maps_from_rows(rows)}
+            for m in maps:
+                m["verdict"] = by_geo.get(m["geometry"], {}).get("verdict")
+                m["period"] = by_geo.get(m["geometry"], {}).get("period")
+                if m["verdict"] is not None and m["verdict"].shape != m["eta"].shape:
+                    m["verdict"] = None
+        except DataError:
+            pass
+    order = geometry_order(m["geometry"] for m in maps)
+    maps.sort(key=lambda m: (order.index(m["geometry"]), m["name"]))
+    have_verdict = any(m.get("verdict") is not None for m in maps)
+    if not have_verdict:
+        warn("no chaos verdicts in the runs: run `gdsweep analyse` on them to add the verdict map")
+    quantities = [("mass_ratio", "apparent mass $m/m_p$", "viridis"), ("eta", "loss factor $\\eta$", "magma"),
+                  ("A_G_over_g", "scaled acceleration $A_\\Gamma/g$", "cividis")]
+    ncol = len(quantities) + (1 if have_verdict else 0)
+    w = min(COL2 * 1.25, 2.15 * ncol)
+    fig, axes = plt.subplots(len(maps), ncol, figsize=(w, 1.85 * len(maps) + 0.3), squeeze=False,
+                             constrained_layout=True)
+    for irow, (row, m) in enumerate(zip(axes, maps)):
+        xe, ye = edges(m["U_r"]), edges(m["f"])
+        small = len(m["U_r"]) * len(m["f"]) <= 64
+        for ax, (key, label, cmap) in zip(row, quantities):
+            z = np.ma.masked_invalid(m[key].T)
+            pc = ax.pcolormesh(xe, ye, z, cmap=cmap, shading="flat")
+            cb = fig.colorbar(pc, ax=ax, pad=0.02, fraction=0.07)
+            cb.ax.tick_params(labelsize=7)
+            if small:
+                for i, u in enumerate(m["U_r"]):
+                    for j, fq in enumerate(m["f"]):
+                        v = m[key][i, j]
+                        if not math.isnan(v):
+                            lum = np.mean(pc.cmap(pc.norm(v))[:3])
+                            ax.text(u, fq, f"{v:.2g}", ha="center", va="center", fontsize=6,
+                                    color="black" if lum > 0.5 else "white")
+            if irow == 0:
+                ax.set_title(label)
+        if have_verdict:
+            ax = row[-1]
+            cmap = ListedColormap([c for _, _, c in VERDICT_CLASSES])
+            norm = BoundaryNorm(np.arange(-0.5, len(VERDICT_CLASSES) + 0.5), cmap.N)
+            v = m.get("verdict")
+            if v is None:
+                v = np.full(m["eta"].shape, math.nan)
+            ax.pcolormesh(xe, ye, np.ma.masked_invalid(v.T), cmap=cmap, norm=norm, shading="flat")
+            if small:
+                for i, u in enumerate(m["U_r"]):
+                    for j, fq in enumerate(m["f"]):
+                        c = v[i, j]
+                        if not math.isnan(c):
+                            txt = {0: "1", 1: str(int(m["period"][i, j])), 2: "QP", 3: "C", 4: "?"}[int(c)]
+                            ax.text(u, fq, txt, ha="center", va="center", fontsize=6,
+                                    color="white" if int(c) in (0, 3) else "black")
+            if irow == 0:
+                ax.set_title("chaos verdict")
+        for ax in row:
+            ax.set_facecolor("white")
+            ax.patch.set_hatch("////")  # cells without a successful run
+            ax.patch.set_edgecolor("0.82")
+            ax.set_xlim(xe[0], xe[-1])
+            ax.set_ylim(ye[0], ye[-1])
+            if len(m["U_r"]) <= 12:  # ticks on the grid's values
+                ax.set_xticks(m["U_r"], [f"{u:g}" for u in m["U_r"]])
+            if len(m["f"]) <= 12:
+                ax.set_yticks(m["f"], [f"{v:g}" for v in m["f"]])
+            ax.set_xlabel("$U/r$")
+            ax.tick_params(direction="out", top=False, right=False)
+        row[0].set_ylabel(f"{m['name']}\n$f$ (Hz)")
+    if have_verdict:
+        handles = [plt.Rectangle((0, 0), 1, 1, color=c) for _, _, c in VERDICT_CLASSES]
+        handles.append(plt.Rectangle((0, 0), 1, 1, fc="white", ec="0.82", hatch="////"))
+        labels = [l for _, l, _ in VERDICT_CLASSES] + ["no successful run"]
+        axes[-1][-1].legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7)
+    if a.title:
+        fig.suptitle(a.title)
+    save(fig, a.output or default_out("maps", a.inputs))
+
+
+# ---------------------------------------------------------------------------------------------
+def build_parser():
+    p = argparse.ArgumentParser(prog="gdsweep plot", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog="Each KIND has its own --help. Exit codes: 0 done, 2 missing data or bad arguments.")
+    sub = p.add_subparsers(dest="kind", metavar="KIND", required=True)
+
+    def common(sp, inputs_help):
+        sp.add_argument("inputs", nargs="+", metavar="INPUT", help=inputs_help)
+        sp.add_argument("-o", "--output", help="output path without extension (OUT.png and OUT.pdf are written); "
+                                               "default: <first input>_<kind> in the current folder")
+        sp.add_argument("--title", help="figure title (default: from the run)")
+
+    sp = sub.add_parser("trajectory", help="floor, ceiling and the grains' vertical extent vs t (paper Fig. 2)")
+    common(sp, "one run file")
+    sp.add_argument("--periods", type=parse_periods, metavar="A:B",
+                    help="window in drive periods from t = 0, e.g. 10:13 (default: the last 3 stored)")
+    sp.add_argument("--drive", action="store_true", help="also draw the platform displacement u")
+    sp.set_defaults(func=plot_trajectory)
+
+    sp = sub.add_parser("phase", help="z' vs z over the measured periods, a panel per run (paper Fig. 4)")
+    common(sp, "run files, one panel each")
+    sp.add_argument("--cols", type=int, default=3, help="panels per row (default 3)")
+    sp.set_defaults(func=plot_phase)
+
+    sp = sub.add_parser("poincare", help="stroboscopic (z, z') points of the measured periods")
+    common(sp, "run files, one panel each")
+    sp.add_argument("--cols", type=int, default=3, help="panels per row (default 3)")
+    sp.add_argument("--orbit", action="store_true", help="draw the continuous orbit behind the points")
+    sp.set_defaults(func=plot_poincare)
+
+    sp = sub.add_parser("spectrum", help="power spectrum of a stored signal, harmonics of the drive marked")
+    common(sp, "run files (overlaid)")
+    sp.add_argument("--signal", default="z", help="signal under /signals (default z; e.g. F, F_part, grain_com_z)")
+    sp.add_argument("--fmax", type=float, help="upper limit in multiples of the drive frequency (default 12.5)")
+    sp.add_argument("--relative", action="store_true", help="frequency axis in units of the drive frequency")
+    sp.set_defaults(func=plot_spectrum)
+
+    sp = sub.add_parser("response", help="m/m_p and eta vs A_G/g at fixed f, one curve per geometry (paper Fig. 3)")
+    common(sp, "a sweep folder, run files, or summary CSV files")
+    sp.add_argument("--frequency", type=float, help="drive frequency to draw, Hz (default: the one with most runs)")
+    sp.add_argument("--logx", action="store_true", help="logarithmic A_G/g axis")
+    sp.set_defaults(func=plot_response)
+
+    sp = sub.add_parser("maps", help="heat maps of m/m_p, eta, A_G/g and the chaos verdict over (U, f) per geometry")
+    common(sp, "a sweep folder (its store.h5 maps, else its runs/), run files, or CSV files")
+    sp.add_argument("--from-runs", action="store_true", help="build the maps from the run files even if store.h5 has maps")
+    sp.set_defaults(func=plot_maps)
+    return p
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    style()
+    try:
+        args.func(args)
+    except DataError as e:
+        print(f"gdsweep plot: error: {e}", file=sys.stderr)
+        return EXIT_DATA
+    except (KeyError, OSError) as e:
+        print(f"gdsweep plot: error: {e}", file=sys.stderr)
+        return EXIT_DATA
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

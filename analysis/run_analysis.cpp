@@ -1,0 +1,357 @@
+#include "analysis/run_analysis.hpp"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "analysis/poincare.hpp"
+#include "engine/run_output.hpp"
+#include "gdsweep/version.hpp"
+
+namespace gds::analysis {
+
+ChaosVerdict analyse_strobe(const std::vector<double>& z, const std::vector<double>& zdot,
+                            double scale_z, double scale_zdot, const VerdictOptions& opt) {
+  if (z.size() != zdot.size()) throw std::invalid_argument("analyse_strobe: z and zdot lengths differ");
+  Section s;
+  s.x = z;
+  s.v = zdot;
+  s.scale_x = scale_z;
+  s.scale_v = scale_zdot;
+  return classify_section(s, opt);
+}
+
+namespace {
+
+constexpr const char* kSpectrumSignals[] = {"z", "F", "F_part", "grain_com_z"};
+
+double param(const h5::Group& params, const std::string& key) {
+  if (!params.exists(key)) throw h5::Error("missing dataset /scene/parameters/" + key);
+  return params.read_scalar(key);
+}
+
+std::string unit_of(const h5::Group& g, const std::string& name) {
+  // The wrapper reads group attributes only; dataset attributes go through the C API.
+  std::string out;
+  const hid_t ds = H5Dopen2(g.id(), name.c_str(), H5P_DEFAULT);
+  if (ds < 0) return out;
+  if (H5Aexists(ds, "unit") > 0) {
+    const hid_t a = H5Aopen(ds, "unit", H5P_DEFAULT);
+    const hid_t t = H5Aget_type(a);
+    const std::size_t n = H5Tget_size(t);
+    std::string buf(n, '\0');
+    const hid_t mt = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mt, n);
+    if (H5Aread(a, mt, buf.data()) >= 0) out = buf.c_str();
+    H5Tclose(mt);
+    H5Tclose(t);
+    H5Aclose(a);
+  }
+  H5Dclose(ds);
+  return out;
+}
+
+double stdev(const std::vector<double>& x, std::size_t a, std::size_t b) {
+  if (b <= a + 1) return 0.0;
+  double m = 0.0;
+  for (std::size_t i = a; i < b; ++i) m += x[i];
+  m /= static_cast<double>(b - a);
+  double s = 0.0;
+  for (std::size_t i = a; i < b; ++i) s += (x[i] - m) * (x[i] - m);
+  return std::sqrt(s / static_cast<double>(b - a));
+}
+
+// The stored signals over the measurement window.
+struct MeasuredWindow {
+  std::vector<double> t;
+  double dt = 0.0, t0 = 0.0;
+  std::size_t start = 0;  ///< first sample of the measurement window
+  std::size_t end = 0;    ///< one past the last sample needed for `periods` whole periods
+  std::size_t periods = 0;
+  double per = 0.0;       ///< samples per period
+};
+
+}  // namespace
+
+RunAnalysis analyse_run(const h5::Group& root, const RunAnalysisOptions& opt) {
+  RunAnalysis a;
+  a.status = root.has_attr("status") ? root.attr_string("status") : "unknown";
+  if (!root.exists("scene")) throw h5::Error("missing group /scene");
+  const h5::Group scene = root.open_group("scene");
+  if (!scene.exists("parameters")) throw h5::Error("missing group /scene/parameters");
+  const h5::Group params = scene.open_group("parameters");
+  const double f = param(params, "drive.frequency");
+  const double T = 1.0 / f, omega = 2.0 * std::numbers::pi * f;
+  const double transient = param(params, "time.transient"), duration = param(params, "time.duration");
+  const auto first_period = static_cast<long long>(std::ceil(transient / T - 1e-9));
+  const auto last_period = static_cast<long long>(std::floor(duration / T + 1e-9));
+  long long periods = std::max(0LL, last_period - first_period);
+
+  h5::Group results;
+  if (root.exists("results")) results = root.open_group("results");
+  const bool have_results = root.exists("results") && results.exists("eta");  // none for a failed run
+  if (have_results && results.exists("periods")) {
+    const auto p = std::llround(results.read_scalar("periods"));
+    if (p > 0) periods = std::min(periods, p);  // an early stop measures fewer periods
+  }
+  const double t_ms = static_cast<double>(first_period) * T;
+
+  // ---- continuous signals ----
+  const bool have_signals = root.exists("signals") && root.open_group("signals").exists("t");
+  h5::Group sig;
+  MeasuredWindow w;
+  if (have_signals) {
+    sig = root.open_group("signals");
+    w.t = sig.read_doubles("t");
+    if (w.t.size() >= 3) {
+      w.t0 = w.t.front();
+      w.dt = (w.t.back() - w.t.front()) / static_cast<double>(w.t.size() - 1);
+      w.per = T / w.dt;
+      const double eps = 1e-6 * w.dt;
+      while (w.start < w.t.size() && w.t[w.start] < t_ms - eps) ++w.start;
+      // Whole periods from the first measured sample; step one sample back into the transient's
+      // end if the last samples do not reach (non-integer samples per period).
+      auto fits = [&](std::size_t s, std::size_t n) {
+        return s < w.t.size() && w.t[s] + static_cast<double>(n) * T <= w.t.back() + eps;
+      };
+      std::size_t n = static_cast<std::size_t>(periods);
+      if (!fits(w.start, n) && w.start > 0 && fits(w.start - 1, n)) --w.start;
+      while (n > 0 && !fits(w.start, n)) --n;
+      w.periods = n;
+      if (n > 0)
+        w.end = std::min(w.t.size(), w.start + static_cast<std::size_t>(std::ceil(static_cast<double>(n) * w.per - 1e-9)) + 1);
+      if (w.periods < static_cast<std::size_t>(periods))
+        a.notes.push_back("signals cover " + std::to_string(w.periods) + " of " + std::to_string(periods) + " measured periods");
+    } else {
+      a.notes.push_back("fewer than 3 signal samples: no spectra or recomputed fundamentals");
+    }
+  } else {
+    a.notes.push_back("no /signals: no spectra or recomputed fundamentals");
+  }
+  auto has_signal = [&](const char* name) { return have_signals && w.periods > 0 && sig.exists(name); };
+
+  // ---- normalisation of the section ----
+  if (has_signal("z") && has_signal("zdot")) {
+    const auto z = sig.read_doubles("z"), zd = sig.read_doubles("zdot");
+    a.scale_z = stdev(z, w.start, std::min(w.end, z.size()));
+    a.scale_zdot = stdev(zd, w.start, std::min(w.end, zd.size()));
+    a.scale_source = "signals";
+  }
+  if (!(a.scale_z > 0.0 && a.scale_zdot > 0.0) && have_results && results.exists("A_G")) {
+    const double A = results.read_scalar("A_G");
+    a.scale_z = A / (omega * omega) / std::numbers::sqrt2;
+    a.scale_zdot = A / omega / std::numbers::sqrt2;
+    a.scale_source = "fundamental";
+  }
+  if (!(a.scale_z > 0.0 && a.scale_zdot > 0.0)) {
+    a.scale_z = a.scale_zdot = 0.0;
+    a.scale_source = "section";
+  }
+
+  // ---- verdict from the measured stroboscopic samples ----
+  if (root.exists("strobe") && root.open_group("strobe").exists("z")) {
+    const h5::Group st = root.open_group("strobe");
+    for (const char* name : {"zdot", "measured"})
+      if (!st.exists(name)) throw h5::Error(std::string("missing dataset /strobe/") + name);
+    const auto z = st.read_doubles("z"), zd = st.read_doubles("zdot");
+    const auto measured = st.read_ints("measured");
+    if (z.size() != zd.size() || z.size() != measured.size()) throw h5::Error("/strobe: z, zdot and measured lengths differ");
+    std::vector<double> zm, zdm;
+    for (std::size_t i = 0; i < z.size(); ++i)
+      if (measured[i]) zm.push_back(z[i]), zdm.push_back(zd[i]);
+    a.verdict = analyse_strobe(zm, zdm, a.scale_z, a.scale_zdot, opt.verdict);
+  } else if (has_signal("z") && has_signal("zdot")) {
+    a.notes.push_back("no /strobe: section interpolated from the stored z, zdot");
+    const auto z = sig.read_doubles("z"), zd = sig.read_doubles("zdot");
+    Section s = stroboscopic_section(z, zd, w.dt, omega, w.start);
+    a.verdict = classify_section(s, opt.verdict);
+  } else {
+    throw h5::Error("missing dataset /strobe/z (and no /signals/z, /signals/zdot to build a section from)");
+  }
+
+  // ---- spectra ----
+  for (const char* name : kSpectrumSignals) {
+    if (!has_signal(name)) continue;
+    const auto x = sig.read_doubles(name);
+    if (x.size() != w.t.size()) {
+      a.notes.push_back(std::string("/signals/") + name + " length differs from t: skipped");
+      continue;
+    }
+    const auto len = std::min<std::size_t>(x.size() - w.start,
+                                           static_cast<std::size_t>(std::llround(static_cast<double>(w.periods) * w.per)));
+    if (len < 16) continue;
+    SignalSpectrum s;
+    s.signal = name;
+    s.unit = unit_of(sig, name);
+    const PowerSpectrum ps = power_spectrum(std::span<const double>(x).subspan(w.start, len), w.dt, Window::hann, true);
+    s.split = spectral_split(ps, f, opt.verdict.poincare.max_period);
+    s.harmonics = harmonic_amplitudes(ps, f, opt.harmonics);
+    s.df = ps.df;
+    s.periods = static_cast<double>(len) / w.per;
+    a.spectra.push_back(std::move(s));
+  }
+
+  // ---- fundamentals from the stored F and Gamma ----
+  if (has_signal("F") && has_signal("Gamma")) {
+    auto F = sig.read_doubles("F"), G = sig.read_doubles("Gamma");
+    if (F.size() == w.t.size() && G.size() == w.t.size()) {
+      F.resize(w.end);
+      G.resize(w.end);
+      const double M = param(params, "primary.mass"), g = param(params, "gravity");
+      const double r = param(params, "particles.radius");
+      const double m_p = param(params, "particles.count") * param(params, "particles.density") * 4.0 / 3.0 *
+                         std::numbers::pi * r * r * r;
+      RecomputedFundamentals rf;
+      rf.loss = loss_factor_and_apparent_mass(F, G, w.dt, omega, M, w.start, w.t0, g);
+      rf.mass_ratio = m_p > 0 ? rf.loss.apparent_mass / m_p : 0.0;
+      rf.sample_interval = w.dt;
+      rf.samples_per_period = w.per;
+      if (have_results) {
+        rf.have_on_the_fly = true;
+        rf.eta_on_the_fly = results.read_scalar("eta");
+        rf.mass_ratio_on_the_fly = results.read_scalar("mass_ratio");
+        rf.A_G_over_g_on_the_fly = results.read_scalar("A_G_over_g");
+        rf.A_F_on_the_fly = results.read_scalar("A_F");
+        rf.A_G_on_the_fly = results.read_scalar("A_G");
+      }
+      a.fundamentals = rf;
+    } else {
+      a.notes.push_back("/signals/F or Gamma length differs from t: fundamentals not recomputed");
+    }
+  } else {
+    a.notes.push_back("F and Gamma not both stored: fundamentals not recomputed");
+  }
+  return a;
+}
+
+namespace {
+
+// A string dataset that carries a `unit` attribute like every other quantity (empty: text).
+void write_text(const h5::Group& g, const std::string& name, const std::string& value) {
+  g.write_string(name, value);
+  const hid_t ds = H5Dopen2(g.id(), name.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw h5::Error("HDF5: open dataset " + name);
+  const hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, 1);
+  const hid_t sp = H5Screate(H5S_SCALAR);
+  const hid_t at = H5Acreate2(ds, "unit", t, sp, H5P_DEFAULT, H5P_DEFAULT);
+  const char empty[1] = {'\0'};
+  const herr_t st = at >= 0 ? H5Awrite(at, t, empty) : -1;
+  if (at >= 0) H5Aclose(at);
+  H5Sclose(sp);
+  H5Tclose(t);
+  H5Dclose(ds);
+  if (st < 0) throw h5::Error("HDF5: unit attribute of " + name);
+}
+
+}  // namespace
+
+void write_analysis(const h5::Group& root, const RunAnalysis& a) {
+  if (root.exists("analysis") && H5Ldelete(root.id(), "analysis", H5P_DEFAULT) < 0)
+    throw h5::Error("HDF5: cannot replace the existing /analysis group");
+  const h5::Group g = root.create_group("analysis");
+  const ChaosVerdict& v = a.verdict;
+  g.attr("format", std::string("gdsweep-analysis"));
+  g.attr("format_version", static_cast<std::int64_t>(kAnalysisFormatVersion));
+  g.attr("version", std::string(build::kVersion));
+  g.attr("git_commit", std::string(build::kGitCommit));
+  g.attr("created_utc", utc_now_iso());
+  g.attr("verdict", std::string(to_string(v.regime)));
+  g.attr("reason", std::string(to_string(v.reason)));
+  g.attr("summary", v.summary);
+  std::string notes;
+  for (const auto& n : a.notes) notes += (notes.empty() ? "" : "; ") + n;
+  g.attr("notes", notes);
+
+  write_text(g, "verdict", to_string(v.regime));
+  write_text(g, "reason", to_string(v.reason));
+  write_text(g, "summary", v.summary);
+  write_text(g, "scale_source", a.scale_source);
+  g.write_scalar("period", static_cast<double>(v.period), "1");
+  g.write_scalar("section_points", static_cast<double>(v.periods), "1");
+  g.write_scalar("scale_z", a.scale_z, "m");
+  g.write_scalar("scale_zdot", a.scale_zdot, "m s-1");
+
+  // Poincare: D_k for k = 1..max_period (index k-1), and at the verdict's period (or k = 1).
+  const auto& p = v.poincare;
+  if (p.dispersion.size() > 1) {
+    g.write("poincare_dispersion_k", std::vector<double>(p.dispersion.begin() + 1, p.dispersion.end()), "1");
+    const std::size_t k = (v.regime == Regime::periodic && v.period > 0 && v.period < p.dispersion.size()) ? v.period : 1;
+    g.write_scalar("poincare_dispersion", p.dispersion[k], "1");
+    if (p.order.size() > k) g.write_scalar("poincare_order_score", p.order[k], "1");
+  }
+  write_text(g, "poincare_kind", to_string(p.kind));
+  if (v.zero_one) {
+    g.write_scalar("K", v.zero_one->K, "1");
+    g.write_scalar("K_q25", v.zero_one->K_q25, "1");
+    g.write_scalar("K_q75", v.zero_one->K_q75, "1");
+  }
+  if (v.lyapunov) {
+    g.write_scalar("lyapunov_per_period", v.lyapunov->exponent, "period-1");
+    g.write_scalar("lyapunov_fit_r2", v.lyapunov->fit_r2, "1");
+  }
+  if (v.determinism) {
+    g.write_scalar("determinism_error", v.determinism->error, "1");
+    g.write_scalar("determinism_surrogate_error", v.determinism->surrogate_error, "1");
+    const double floor = v.determinism->surrogate_min > 0 ? v.determinism->surrogate_min : v.determinism->surrogate_error;
+    g.write_scalar("determinism_ratio", floor > 0 ? v.determinism->error / floor : 1.0, "1");
+  }
+
+  if (!a.spectra.empty()) {
+    const h5::Group sp = g.create_group("spectra");
+    for (const auto& s : a.spectra) {
+      const h5::Group q = sp.create_group(s.signal);
+      q.write_scalar("harmonic_fraction", s.split.harmonic_fraction, "1");
+      q.write_scalar("subharmonic_fraction", s.split.subharmonic_fraction, "1");
+      q.write_scalar("broadband_fraction", s.split.broadband_fraction, "1");
+      const std::string u2 = s.unit.empty() ? "1" : "(" + s.unit + ")2";
+      q.write_scalar("total_power", s.split.total_power, u2);
+      q.write("harmonic_amplitudes", s.harmonics, s.unit.empty() ? "1" : s.unit);
+      if (s.split.subharmonic_by_denominator.size() > 2)
+        q.write("subharmonic_fraction_q", std::vector<double>(s.split.subharmonic_by_denominator.begin() + 2,
+                                                              s.split.subharmonic_by_denominator.end()), "1");
+      q.write_scalar("df", s.df, "Hz");
+      q.write_scalar("periods", s.periods, "1");
+    }
+  }
+
+  if (a.fundamentals) {
+    const auto& rf = *a.fundamentals;
+    const auto& L = rf.loss;
+    const h5::Group q = g.create_group("fundamentals");
+    q.attr("method", std::string("trapezoidal rule over the stored F and Gamma (analysis/fundamentals.hpp)"));
+    q.write_scalar("A_F", L.force.amplitude, "N");
+    q.write_scalar("phi_F", L.force.phase, "rad");
+    q.write_scalar("A_G", L.acceleration.amplitude, "m s-2");
+    q.write_scalar("phi_G", L.acceleration.phase, "rad");
+    q.write_scalar("loss_angle", L.loss_angle, "rad");
+    q.write_scalar("eta", L.eta, "1");
+    q.write_scalar("apparent_mass", L.apparent_mass, "kg");
+    q.write_scalar("mass_ratio", rf.mass_ratio, "1");
+    q.write_scalar("A_G_over_g", L.scaled_acceleration, "1");
+    q.write_scalar("periods", static_cast<double>(L.force.periods), "1");
+    q.write_scalar("sample_interval", rf.sample_interval, "s");
+    q.write_scalar("samples_per_period", rf.samples_per_period, "1");
+    if (rf.have_on_the_fly) {
+      q.write_scalar("eta_minus_on_the_fly", L.eta - rf.eta_on_the_fly, "1");
+      q.write_scalar("mass_ratio_minus_on_the_fly", rf.mass_ratio - rf.mass_ratio_on_the_fly, "1");
+      auto rel = [](double x, double ref) { return ref != 0.0 ? x / ref - 1.0 : 0.0; };
+      q.write_scalar("A_F_relative_difference", rel(L.force.amplitude, rf.A_F_on_the_fly), "1");
+      q.write_scalar("A_G_relative_difference", rel(L.acceleration.amplitude, rf.A_G_on_the_fly), "1");
+    }
+  }
+}
+
+RunAnalysis analyse_run_file(const std::string& path, const RunAnalysisOptions& opt) {
+  h5::File file(path, h5::File::Mode::read_write);
+  const h5::Group root = file.root();
+  RunAnalysis a = analyse_run(root, opt);
+  write_analysis(root, a);
+  file.flush();
+  return a;
+}
+
+}  // namespace gds::analysis

@@ -1,0 +1,95 @@
+// `gdsweep plot KIND INPUT... [-o OUT] [options]`: the figures (trajectory, phase, poincare,
+// spectrum, response, maps) are drawn by analysis/plots/gdsweep_plot.py with Debian's matplotlib;
+// this runs it and passes its exit code through. Every argument after `plot` goes to the script
+// unchanged (`gdsweep plot --help`, `gdsweep plot phase --help` show its help).
+//
+// The script: $GDSWEEP_PLOT_SCRIPT if set, else the source tree's copy (compile definition below).
+// The interpreter: $GDSWEEP_PYTHON if set, else /usr/bin/python3 (the one with h5py/matplotlib).
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/input_error.hpp"
+#include "sweeps/cli/commands.hpp"
+
+// The build gives the source tree (sweeps/CMakeLists.txt: GDSWEEP_SOURCE_DIR); an explicit
+// GDSWEEP_PLOT_SCRIPT_DEFAULT (e.g. an installed copy) takes precedence.
+#ifndef GDSWEEP_PLOT_SCRIPT_DEFAULT
+#ifdef GDSWEEP_SOURCE_DIR
+#define GDSWEEP_PLOT_SCRIPT_DEFAULT GDSWEEP_SOURCE_DIR "/analysis/plots/gdsweep_plot.py"
+#else
+#define GDSWEEP_PLOT_SCRIPT_DEFAULT ""
+#endif
+#endif
+
+namespace gds::cli {
+
+namespace {
+
+std::string env_or(const char* name, const std::string& fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::string(v) : fallback;
+}
+
+int plot_command(const std::vector<std::string>& args) {
+  const std::string script = env_or("GDSWEEP_PLOT_SCRIPT", GDSWEEP_PLOT_SCRIPT_DEFAULT);
+  const std::string python = env_or("GDSWEEP_PYTHON", "/usr/bin/python3");
+  if (script.empty() || !std::filesystem::is_regular_file(script)) {
+    std::cerr << "gdsweep: error: plotting script not found (\"" << script
+              << "\"); set GDSWEEP_PLOT_SCRIPT to the path of analysis/plots/gdsweep_plot.py\n";
+    return kExitBadInput;
+  }
+  if (::access(python.c_str(), X_OK) != 0) {
+    std::cerr << "gdsweep: error: Python interpreter " << python
+              << " not found; set GDSWEEP_PYTHON to a python3 with matplotlib, h5py and numpy\n";
+    return kExitBadInput;
+  }
+  std::vector<std::string> argv_s{python, script};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& s : argv_s) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  std::cout.flush();
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    std::cerr << "gdsweep: error: cannot start " << python << ": " << std::strerror(errno) << "\n";
+    return kExitIoError;
+  }
+  if (pid == 0) {
+    ::execv(python.c_str(), argv.data());
+    std::cerr << "gdsweep: error: cannot run " << python << ": " << std::strerror(errno) << "\n";
+    ::_exit(127);
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return kExitIoError;
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return 1;
+}
+
+}  // namespace
+
+Action add_plot_command(CLI::App& app) {
+  auto args = std::make_shared<std::vector<std::string>>();
+  CLI::App* cmd = app.add_subcommand(
+      "plot",
+      "Figures as PNG and PDF: plot KIND INPUT... [-o OUT], KIND = trajectory, phase, poincare, spectrum, response, maps "
+      "(gdsweep plot --help for the script's help)");
+  // Everything after `plot` belongs to the script, including -h/--help.
+  cmd->prefix_command();
+  cmd->set_help_flag();
+  cmd->allow_extras();
+  cmd->final_callback([cmd, args] { *args = cmd->remaining(); });
+  return [args] { return plot_command(*args); };
+}
+
+}  // namespace gds::cli
