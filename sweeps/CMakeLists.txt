@@ -1,4 +1,35 @@
 # sweeps/: plans, scheduler, storage, resume, MPI; and the gdsweep command line (cli/).
-add_executable(gdsweep cli/main.cpp cli/cmd_run.cpp)
-target_link_libraries(gdsweep PRIVATE gdsweep_engine CLI11::CLI11 gdsweep_warnings)
+option(GDSWEEP_MPI "Distribute sweeps over MPI ranks (mpirun -np K gdsweep sweep ...)" OFF)
+
+add_library(gdsweep_sweeps STATIC
+  h5util.cpp
+  maps.cpp
+  mpi.cpp
+  plan.cpp
+  progress.cpp
+  scheduler.cpp
+  store.cpp
+  sweep.cpp
+)
+target_link_libraries(gdsweep_sweeps
+  PUBLIC gdsweep_engine OpenMP::OpenMP_CXX Threads::Threads
+  PRIVATE gdsweep_warnings)
+if(GDSWEEP_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  target_link_libraries(gdsweep_sweeps PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(gdsweep_sweeps PRIVATE GDSWEEP_WITH_MPI=1)
+endif()
+
+add_executable(gdsweep cli/main.cpp cli/cmd_run.cpp cli/cmd_sweep.cpp)
+target_link_libraries(gdsweep PRIVATE gdsweep_engine gdsweep_sweeps CLI11::CLI11 gdsweep_warnings)
+# `gdsweep analyse` and `gdsweep plot` (analysis/), when present
+foreach(src cli/cmd_analyse.cpp cli/cmd_plot.cpp)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
+    target_sources(gdsweep PRIVATE ${src})
+  endif()
+endforeach()
+if(TARGET gdsweep_analysis)
+  target_link_libraries(gdsweep PRIVATE gdsweep_analysis)
+endif()
+target_compile_definitions(gdsweep PRIVATE GDSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(gdsweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

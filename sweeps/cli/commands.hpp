@@ -10,6 +10,9 @@ using Action = std::function<int()>;
 
 Action add_run_command(CLI::App& app);
 Action add_scene_command(CLI::App& app);
+Action add_sweep_command(CLI::App& app);   // gdsweep sweep PLAN -o DIR
+Action add_status_command(CLI::App& app);  // gdsweep status DIR
+Action add_maps_command(CLI::App& app);    // gdsweep maps DIR
 
 // Shared helpers.
 // "key=value" overrides of scene keys (value in TOML syntax: 0.5, "funnel", true).

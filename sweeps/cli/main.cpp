@@ -14,6 +14,9 @@ int main(int argc, char** argv) {
   std::vector<gds::cli::Action> actions;
   actions.push_back(gds::cli::add_run_command(app));
   actions.push_back(gds::cli::add_scene_command(app));
+  actions.push_back(gds::cli::add_sweep_command(app));
+  actions.push_back(gds::cli::add_status_command(app));
+  actions.push_back(gds::cli::add_maps_command(app));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,156 @@
+// `gdsweep sweep PLAN -o DIR`: run a plan into a sweep folder (resumes when rerun);
+// `gdsweep status DIR`: what is done, failed, pending; `gdsweep maps DIR`: maps, CSV and figures.
+#include <omp.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "engine/input_error.hpp"
+#include "sweeps/cli/commands.hpp"
+#include "sweeps/maps.hpp"
+#include "sweeps/mpi.hpp"
+#include "sweeps/progress.hpp"
+#include "sweeps/sweep.hpp"
+
+namespace gds::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SweepArgs {
+  std::string plan, dir, progress = "auto";
+  int threads = 0;
+  bool dry_run = false, force = false;
+  double max_walltime = 0;
+};
+
+int sweep_command(const SweepArgs& a) {
+  sweep::Plan plan;
+  try {
+    plan = sweep::load_plan(a.plan);
+  } catch (const InputError& e) {
+    return report_input_error(e);
+  }
+  sweep::MpiSession mpi;
+  const int threads = a.threads > 0 ? a.threads : omp_get_max_threads();
+  if (a.dry_run) {
+    if (mpi.rank() == 0) sweep::print_dry_run(plan, sweep::Paths{a.dir}, threads * mpi.ranks(), std::cout);
+    return 0;
+  }
+  sweep::SweepOptions opt;
+  opt.dir = a.dir;
+  opt.threads = threads;
+  opt.force = a.force;
+  opt.max_walltime_s = a.max_walltime;
+  opt.progress = a.progress;
+  mpi.configure(opt);
+  sweep::SignalGuard guard;
+  sweep::SweepReport rep;
+  try {
+    rep = sweep::run_sweep(plan, opt);
+  } catch (const InputError& e) {
+    return mpi.rank() == 0 ? report_input_error(e) : kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "gdsweep: sweep failed: " << e.what() << "\n";
+    return kExitIoError;
+  }
+  if (mpi.rank() != 0) return rep.complete ? 0 : sweep::kExitInterrupted;
+  std::printf("%s: %zu runs: %zu reused, %zu run now, %zu failed%s; %s on %d thread(s)%s\n", plan.name.c_str(), rep.total, rep.reused,
+              rep.ran, rep.failed, rep.complete ? "" : ", not finished", sweep::Progress::format_duration(rep.wall_s).c_str(), threads,
+              mpi.ranks() > 1 ? (" x " + std::to_string(mpi.ranks()) + " ranks").c_str() : "");
+  std::printf("store: %s/store.h5\n", a.dir.c_str());
+  if (!rep.complete) {
+    const char* why = sweep::stop_signalled() ? "interrupted" : "stopped at the wall-time limit";
+    std::fprintf(stderr, "gdsweep: %s; %zu run(s) checkpointed, %zu not started. Resume with the same command:\n  gdsweep sweep %s -o %s\n", why,
+                 rep.interrupted, rep.skipped, a.plan.c_str(), a.dir.c_str());
+    return sweep::kExitInterrupted;
+  }
+  if (rep.failed) std::printf("%zu failed run(s) recorded with their reason: gdsweep status %s\n", rep.failed, a.dir.c_str());
+  return 0;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int maps_command(const std::string& dir, bool plot) {
+  const sweep::Paths p{dir};
+  try {
+    const auto m = sweep::read_manifest(p);
+    if (!m) throw InputError("DIR", "\"" + dir + "\"", "is not a gdsweep sweep folder (no sweep.toml)");
+    const auto rows = sweep::load_rows(p, *m);
+    sweep::rebuild_store(p, *m, rows, read_text(p.plan_copy()));
+    const auto maps = sweep::build_maps(*m, rows);
+    const auto files = sweep::write_maps_csv(p.maps_dir(), maps);
+    std::printf("%zu map(s) written to %s (/maps, U and f as dimension scales)\n", maps.size(), p.store().c_str());
+    for (const auto& f : files) std::printf("  %s\n", f.c_str());
+    if (rows.size() < m->runs.size()) std::printf("note: %zu of %zu runs are not stored yet; their cells are NaN\n", m->runs.size() - rows.size(), m->runs.size());
+  } catch (const InputError& e) {
+    return report_input_error(e);
+  } catch (const std::exception& e) {
+    std::cerr << "gdsweep: maps failed: " << e.what() << "\n";
+    return kExitIoError;
+  }
+  if (plot) {
+    const std::string script = std::string(GDSWEEP_SOURCE_DIR) + "/sweeps/plot_maps.py";
+    if (!fs::exists(script)) {
+      std::fprintf(stderr, "gdsweep: no figures: %s not found\n", script.c_str());
+      return 0;
+    }
+    const std::string cmd = "python3 '" + script + "' '" + dir + "'";
+    if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "gdsweep: figures not drawn (python3 with numpy and matplotlib needed): %s\n", cmd.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+Action add_sweep_command(CLI::App& app) {
+  auto a = std::make_shared<SweepArgs>();
+  auto* cmd = app.add_subcommand("sweep", "Run a sweep plan into a folder; rerun the same command to resume");
+  cmd->add_option("plan", a->plan, "Plan file (.toml)")->required();
+  cmd->add_option("-o,--output", a->dir, "Sweep folder (created; holds runs/, store.h5, ...)")->required();
+  cmd->add_option("--threads", a->threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--dry-run", a->dry_run, "List the runs, their state, their count and the estimated cost; run nothing");
+  cmd->add_option("--max-walltime", a->max_walltime, "Stop cleanly (checkpoints) after this many seconds")->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--force", a->force, "Run into a folder that holds a sweep of another base scene");
+  cmd->add_option("--progress", a->progress, "Progress display: auto (bar on a terminal, lines otherwise), bar, lines, none")
+      ->check(CLI::IsMember({"auto", "bar", "lines", "none"}));
+  return [a] { return sweep_command(*a); };
+}
+
+Action add_status_command(CLI::App& app) {
+  auto dir = std::make_shared<std::string>();
+  auto digest = std::make_shared<bool>(false);
+  auto* cmd = app.add_subcommand("status", "Show what a sweep folder holds: done, failed (with reasons), interrupted, pending");
+  cmd->add_option("dir", *dir, "Sweep folder")->required();
+  cmd->add_flag("--digest", *digest, "Also print the digest of the result content (equal digests: bit-identical results)");
+  return [dir, digest] {
+    try {
+      return sweep::print_status(sweep::Paths{*dir}, *digest, std::cout);
+    } catch (const InputError& e) {
+      return report_input_error(e);
+    } catch (const std::exception& e) {
+      std::cerr << "gdsweep: status failed: " << e.what() << "\n";
+      return kExitIoError;
+    }
+  };
+}
+
+Action add_maps_command(CLI::App& app) {
+  auto dir = std::make_shared<std::string>();
+  auto no_plot = std::make_shared<bool>(false);
+  auto* cmd = app.add_subcommand("maps", "Build eta(U,f), m/m_p(U,f), A_G/g(U,f) per geometry into the store, as CSV and as figures");
+  cmd->add_option("dir", *dir, "Sweep folder")->required();
+  cmd->add_flag("--no-plot", *no_plot, "Do not draw figures");
+  return [dir, no_plot] { return maps_command(*dir, !*no_plot); };
+}
+
+}  // namespace gds::cli

@@ -1,0 +1,204 @@
+#include "sweeps/maps.hpp"
+
+#include <hdf5_hl.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "engine/h5.hpp"
+#include "sweeps/h5util.hpp"
+
+namespace gds::sweep {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string num_text(double v) {
+  if (std::isnan(v)) return "nan";
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+struct Acc {
+  double s = 0, s2 = 0;
+  long long n = 0;
+  void add(double v) {
+    if (!std::isfinite(v)) return;
+    s += v; s2 += v * v; ++n;
+  }
+  double mean() const { return n ? s / static_cast<double>(n) : NAN; }
+  double stddev() const {
+    if (n < 2) return n ? 0.0 : NAN;
+    const double m = mean();
+    return std::sqrt(std::max(0.0, (s2 - static_cast<double>(n) * m * m) / static_cast<double>(n - 1)));
+  }
+};
+
+}  // namespace
+
+std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRow>& rows) {
+  const int iU = m.column("U"), iUr = m.column("U_r"), iF = m.column("f");
+  // every column besides U, U_r, f, seed and geometry is held fixed within a map
+  std::vector<int> extra_num;
+  for (std::size_t c = 0; c < m.numeric_columns.size(); ++c) {
+    const auto& k = m.numeric_columns[c];
+    if (k != "U" && k != "U_r" && k != "f" && k != "seed") extra_num.push_back(static_cast<int>(c));
+  }
+  std::vector<int> extra_text;
+  for (std::size_t c = 0; c < m.text_columns.size(); ++c)
+    if (m.text_columns[c] != "geometry") extra_text.push_back(static_cast<int>(c));
+
+  std::vector<Map> maps;
+  std::map<std::string, std::size_t> index;
+  std::vector<std::vector<const ManifestRun*>> members;
+  for (const auto& r : m.runs) {
+    std::string name = r.geometry;
+    std::vector<std::pair<std::string, std::string>> fixed;
+    for (int c : extra_num) fixed.emplace_back(m.numeric_columns[c], num_text(r.numbers[c]));
+    for (int c : extra_text) fixed.emplace_back(m.text_columns[c], r.texts[c]);
+    for (const auto& [k, v] : fixed) name += "," + k + "=" + v;
+    auto [it, fresh] = index.emplace(name, maps.size());
+    if (fresh) {
+      Map mp;
+      mp.name = name;
+      mp.geometry = r.geometry;
+      mp.fixed = fixed;
+      maps.push_back(std::move(mp));
+      members.emplace_back();
+    }
+    members[it->second].push_back(&r);
+  }
+
+  for (std::size_t k = 0; k < maps.size(); ++k) {
+    Map& mp = maps[k];
+    std::map<double, double> u_r;
+    std::set<double> fs_;
+    for (const auto* r : members[k]) {
+      u_r.emplace(r->numbers[iU], r->numbers[iUr]);
+      fs_.insert(r->numbers[iF]);
+    }
+    for (const auto& [u, ur] : u_r) { mp.U.push_back(u); mp.U_r.push_back(ur); }
+    mp.f.assign(fs_.begin(), fs_.end());
+    const std::size_t nU = mp.U.size(), nF = mp.f.size();
+    std::vector<Acc> eta(nU * nF), mr(nU * nF), ag(nU * nF);
+    mp.runs.assign(nU * nF, 0);
+    mp.failed.assign(nU * nF, 0);
+    for (const auto* r : members[k]) {
+      const std::size_t a = static_cast<std::size_t>(std::lower_bound(mp.U.begin(), mp.U.end(), r->numbers[iU]) - mp.U.begin());
+      const std::size_t b = static_cast<std::size_t>(std::lower_bound(mp.f.begin(), mp.f.end(), r->numbers[iF]) - mp.f.begin());
+      const std::size_t cell = a * nF + b;
+      ++mp.runs[cell];
+      auto it = rows.find(r->id);
+      if (it == rows.end()) continue;
+      if (it->second.failed()) { ++mp.failed[cell]; continue; }
+      eta[cell].add(it->second.eta);
+      mr[cell].add(it->second.mass_ratio);
+      ag[cell].add(it->second.A_G_over_g);
+    }
+    for (std::size_t c = 0; c < nU * nF; ++c) {
+      mp.eta.push_back(eta[c].mean());
+      mp.eta_std.push_back(eta[c].stddev());
+      mp.mass_ratio.push_back(mr[c].mean());
+      mp.mass_ratio_std.push_back(mr[c].stddev());
+      mp.A_G_over_g.push_back(ag[c].mean());
+    }
+  }
+  return maps;
+}
+
+void write_maps(hid_t parent, const std::vector<Map>& maps) {
+  const h5u::Obj g = h5u::group(parent, "maps");
+  h5u::attr(g.id, "description",
+            "per geometry (and value of any other axis): maps over (U, f) with U and f as dimension scales; replicate seeds averaged");
+  for (const auto& mp : maps) {
+    const h5u::Obj mg = h5u::group(g.id, mp.name);
+    h5u::attr(mg.id, "geometry", mp.geometry);
+    for (const auto& [k, v] : mp.fixed) h5u::attr(mg.id, k, v);
+    h5u::doubles(mg.id, "U", mp.U, "m");
+    h5u::doubles(mg.id, "f", mp.f, "Hz");
+    h5u::doubles(mg.id, "U_r", mp.U_r, "1");
+    const h5u::Obj U = h5u::open(mg.id, "U"), F = h5u::open(mg.id, "f");
+    H5DSset_scale(U.id, "U");
+    H5DSset_scale(F.id, "f");
+    const std::size_t nU = mp.U.size(), nF = mp.f.size();
+    auto attach = [&](const std::string& name, const std::string& long_name) {
+      const h5u::Obj d = h5u::open(mg.id, name);
+      H5DSattach_scale(d.id, U.id, 0);
+      H5DSattach_scale(d.id, F.id, 1);
+      H5DSset_label(d.id, 0, "U");
+      H5DSset_label(d.id, 1, "f");
+      h5u::attr(d.id, "long_name", long_name);
+    };
+    h5u::matrix(mg.id, "eta", mp.eta, nU, nF, "1");
+    attach("eta", "loss factor eta = tan(phi), eq. (5)");
+    h5u::matrix(mg.id, "eta_std", mp.eta_std, nU, nF, "1");
+    attach("eta_std", "standard deviation of eta over replicate seeds");
+    h5u::matrix(mg.id, "mass_ratio", mp.mass_ratio, nU, nF, "1");
+    attach("mass_ratio", "apparent mass of the grains over their mass m/m_p, eq. (6)");
+    h5u::matrix(mg.id, "mass_ratio_std", mp.mass_ratio_std, nU, nF, "1");
+    attach("mass_ratio_std", "standard deviation of m/m_p over replicate seeds");
+    h5u::matrix(mg.id, "A_G_over_g", mp.A_G_over_g, nU, nF, "1");
+    attach("A_G_over_g", "scaled acceleration A_G/g");
+    h5u::int_matrix(mg.id, "runs", mp.runs, nU, nF, "1");
+    attach("runs", "planned runs in the cell");
+    h5u::int_matrix(mg.id, "failed", mp.failed, nU, nF, "1");
+    attach("failed", "failed runs in the cell");
+  }
+}
+
+std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::vector<Map>& maps) {
+  fs::create_directories(maps_dir);
+  std::vector<std::string> files;
+  for (const auto& mp : maps) {
+    std::string fname = mp.name;
+    for (char& c : fname)
+      if (c == '/' || c == ' ' || c == ',' || c == '=') c = c == '=' ? '-' : '_';
+    const std::string path = maps_dir + "/" + fname + ".csv";
+    std::ofstream out(path, std::ios::trunc);
+    out << "geometry";
+    for (const auto& kv : mp.fixed) out << "," << kv.first;
+    out << ",U_m,U_r,f_Hz,runs,failed,eta,eta_std,mass_ratio,mass_ratio_std,A_G_over_g\n";
+    for (std::size_t a = 0; a < mp.U.size(); ++a)
+      for (std::size_t b = 0; b < mp.f.size(); ++b) {
+        const std::size_t c = a * mp.f.size() + b;
+        out << mp.geometry;
+        for (const auto& kv : mp.fixed) out << "," << kv.second;
+        out << "," << num_text(mp.U[a]) << "," << num_text(mp.U_r[a]) << "," << num_text(mp.f[b]) << "," << mp.runs[c] << ","
+            << mp.failed[c] << "," << num_text(mp.eta[c]) << "," << num_text(mp.eta_std[c]) << "," << num_text(mp.mass_ratio[c]) << ","
+            << num_text(mp.mass_ratio_std[c]) << "," << num_text(mp.A_G_over_g[c]) << "\n";
+      }
+    if (!out.flush()) throw h5::Error("cannot write " + path);
+    files.push_back(path);
+  }
+  return files;
+}
+
+namespace {
+herr_t collect(hid_t, const char* name, const H5L_info_t*, void* data) {
+  static_cast<std::vector<std::string>*>(data)->push_back(name);
+  return 0;
+}
+}  // namespace
+
+std::vector<std::string> map_names(const std::string& store_path) {
+  h5::quiet_errors();
+  std::vector<std::string> names;
+  const hid_t f = H5Fopen(store_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw h5::Error("cannot open " + store_path);
+  const hid_t g = H5Gopen2(f, "maps", H5P_DEFAULT);
+  if (g >= 0) {
+    hsize_t idx = 0;
+    H5Literate(g, H5_INDEX_NAME, H5_ITER_INC, &idx, collect, &names);
+    H5Gclose(g);
+  }
+  H5Fclose(f);
+  return names;
+}
+
+}  // namespace gds::sweep

@@ -1,0 +1,40 @@
+#pragma once
+// Maps over (U, f), per geometry: eta, m/m_p and A_G/g on the grid of the distinct U and f values
+// of the sweep. Replicate seeds are averaged (the count is kept); any other axis makes one map
+// per value combination ("slice"). Written into the store under /maps with U and f attached as
+// HDF5 dimension scales, and as CSV files in DIR/maps/.
+#include <hdf5.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "sweeps/store.hpp"
+
+namespace gds::sweep {
+
+struct Map {
+  std::string name;      // geometry, then ",key=value" for every other axis held fixed
+  std::string geometry;
+  std::vector<std::pair<std::string, std::string>> fixed;  // the other axes' values
+  std::vector<double> U, U_r, f;  // m, 1, Hz (sorted, distinct)
+  // row-major [iU][if]; NaN where no successful run
+  std::vector<double> eta, mass_ratio, A_G_over_g;
+  std::vector<double> eta_std, mass_ratio_std;  // over replicates (0 for one replicate)
+  std::vector<long long> runs, failed;          // runs in the cell, of which failed
+  double at(const std::vector<double>& m, std::size_t iU, std::size_t iF) const { return m[iU * f.size() + iF]; }
+};
+
+std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRow>& rows);
+
+// Writes /maps/<name>/{U, U_r, f, eta, mass_ratio, A_G_over_g, ...} into `parent` (a group of
+// the store being built). U and f are dimension scales attached to every 2-D map.
+void write_maps(hid_t parent, const std::vector<Map>& maps);
+
+// DIR/maps/<name>.csv, one line per (U, f) cell. Returns the files written.
+std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::vector<Map>& maps);
+
+// Reads back /maps/<name>/<dataset> names of a store (for tests and `gdsweep status`).
+std::vector<std::string> map_names(const std::string& store_path);
+
+}  // namespace gds::sweep

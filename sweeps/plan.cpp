@@ -1,0 +1,415 @@
+#include "sweeps/plan.hpp"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "engine/input_error.hpp"
+#include "engine/placement.hpp"
+#include "engine/scene_io.hpp"
+
+namespace gds::sweep {
+
+namespace fs = std::filesystem;
+
+std::string hex64(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+std::string run_id(const Scene& scene) { return hex64(fnv1a(scene_to_toml(scene))); }
+
+double expected_cost(const Scene& s) {
+  const double steps = s.time.duration_s / s.time.dt_s;
+  double factor = 1.0;
+  if (s.cone.enabled) factor += 0.5;
+  if (s.obstacles.layout != ObstacleLayout::none) factor += 0.25;
+  // A dense, barely fluidised packing (scaled acceleration below ~2) has many lasting contacts
+  // and costs several times a fluidised one: estimate the acceleration from the empty-cavity
+  // linear response of the mass plus grains.
+  if (s.drive.mode == DriveMode::spring_mass) {
+    const double w = 2.0 * M_PI * s.drive.frequency_Hz;
+    const double m_p = s.particles.count * s.particles.density_kg_per_m3 * 4.0 / 3.0 * M_PI * std::pow(s.particles.radius_m, 3);
+    const double M = s.primary.mass_kg + m_p, K = s.primary.stiffness_N_per_m, C = s.primary.damping_N_s_per_m;
+    const double gain = std::hypot(K, C * w) / std::hypot(K - M * w * w, C * w);
+    const double gamma = s.drive.amplitude_m * w * w * gain / std::max(s.gravity_m_per_s2, 1e-9);
+    factor *= 1.0 + 3.0 / (1.0 + std::pow(gamma / 1.5, 4));
+  }
+  return steps * std::max(s.particles.count, 1) * factor;
+}
+
+namespace {
+
+// A plan key as the user wrote it, and the scene key it stands for.
+std::string alias(const std::string& key) {
+  if (key == "U") return "drive.amplitude";
+  if (key == "U_r") return "drive.amplitude_r";
+  if (key == "f") return "drive.frequency";
+  return key;
+}
+
+std::string number_text(double v) {
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string value_text(const toml::node& n) {
+  if (auto s = n.as_string()) return s->get();
+  if (auto f = n.as_floating_point()) return number_text(f->get());
+  if (auto i = n.as_integer()) return std::to_string(i->get());
+  if (auto b = n.as_boolean()) return b->get() ? "true" : "false";
+  std::ostringstream os;
+  if (auto a = n.as_array()) os << *a;
+  else if (auto t = n.as_table()) os << *t;
+  return os.str();
+}
+
+bool value_number(const toml::node& n, double& out) {
+  if (auto f = n.as_floating_point()) { out = f->get(); return true; }
+  if (auto i = n.as_integer()) { out = static_cast<double>(i->get()); return true; }
+  if (auto b = n.as_boolean()) { out = b->get() ? 1.0 : 0.0; return true; }
+  return false;
+}
+
+struct Leaf {
+  std::string key;
+  const toml::node* node;
+  std::size_t line, column;
+};
+
+bool is_range_spec(const toml::table& t) {
+  static const std::set<std::string> spec = {"lin", "log", "n", "values", "replicates", "first"};
+  if (t.empty()) return false;
+  for (const auto& [k, v] : t)
+    if (!spec.count(std::string(k.str()))) return false;
+  return true;
+}
+
+// Flattens nested tables (scene-file layout or dotted keys) into "section.key" leaves in file
+// order. Tables that are range specs are leaves when `specs` is set.
+void flatten(const toml::table& t, const std::string& prefix, bool specs, std::vector<Leaf>& out) {
+  for (const auto& [k, v] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const auto* sub = v.as_table(); sub && !(specs && is_range_spec(*sub))) {
+      flatten(*sub, key, specs, out);
+      continue;
+    }
+    out.push_back({key, &v, v.source().begin.line, v.source().begin.column});
+  }
+}
+
+void sort_leaves(std::vector<Leaf>& leaves) {
+  std::stable_sort(leaves.begin(), leaves.end(), [](const Leaf& a, const Leaf& b) {
+    return a.line != b.line ? a.line < b.line : a.column < b.column;
+  });
+  // particles.radius first: lengths given in units of r depend on it
+  std::stable_partition(leaves.begin(), leaves.end(), [](const Leaf& l) { return alias(l.key) == "particles.radius"; });
+}
+
+// Applies one key and rethrows errors under the plan's own key name.
+void apply(Scene& s, const std::string& where, const std::string& key, const toml::node& v) {
+  try {
+    apply_scene_override(s, alias(key), v);
+  } catch (const InputError& e) {
+    const std::string named = where + key;
+    throw InputError(named, e.value(), e.key() == alias(key) ? e.rule() : e.key() + ": " + e.rule());
+  }
+}
+
+std::string geometry_label(const std::string& spec) {
+  const fs::path p(spec);
+  return p.extension() == ".toml" ? p.stem().string() : spec;
+}
+
+Scene load_geometry(const std::string& spec, const std::string& base_dir, const std::string& key) {
+  std::string path = spec;
+  const fs::path p(spec);
+  if (p.extension() == ".toml" && p.is_relative()) path = (fs::path(base_dir) / p).string();
+  try {
+    return load_scene(path);
+  } catch (const InputError& e) {
+    throw InputError(key, "\"" + spec + "\"", e.what());
+  }
+}
+
+struct AxisValues {
+  Axis axis;
+  toml::array values;
+};
+
+AxisValues parse_axis(const Leaf& leaf) {
+  AxisValues a;
+  a.axis.key = leaf.key;
+  a.axis.scene_key = leaf.key == "geometry" ? "geometry" : alias(leaf.key);
+  const std::string where = "axes." + leaf.key;
+  const toml::node& n = *leaf.node;
+  if (const auto* arr = n.as_array()) {
+    a.values = *arr;
+  } else if (const auto* t = n.as_table()) {
+    auto num = [&](const toml::node* x, const std::string& what) {
+      double v;
+      if (!x || !value_number(*x, v) || !std::isfinite(v)) throw InputError(where + "." + what, x ? value_text(*x) : "(missing)", "must be a number");
+      return v;
+    };
+    if (const auto* vals = t->get("values")) {
+      if (!vals->is_array()) throw InputError(where + ".values", value_text(*vals), "must be a list");
+      a.values = *vals->as_array();
+    } else if (const auto* rep = t->get("replicates")) {
+      const auto* ri = rep->as_integer();
+      if (!ri || ri->get() < 1) throw InputError(where + ".replicates", value_text(*rep), "must be an integer >= 1");
+      long long first = 1;
+      if (const auto* f = t->get("first")) {
+        const auto* fi = f->as_integer();
+        if (!fi || fi->get() < 0) throw InputError(where + ".first", value_text(*f), "must be an integer >= 0");
+        first = fi->get();
+      }
+      for (long long i = 0; i < ri->get(); ++i) a.values.push_back(first + i);
+    } else {
+      const bool lin = t->contains("lin"), lg = t->contains("log");
+      if (lin == lg) throw InputError(where, "{...}", "a range needs exactly one of lin = [a, b] or log = [a, b] (with n = count), or values = [...]");
+      const std::string kind = lin ? "lin" : "log";
+      const auto* ends = t->get(kind)->as_array();
+      if (!ends || ends->size() != 2) throw InputError(where + "." + kind, value_text(*t->get(kind)), "must be [first, last]");
+      const auto* nn = t->get("n");
+      if (!nn || !nn->as_integer()) throw InputError(where + ".n", nn ? value_text(*nn) : "(missing)", "a range needs n = number of points (an integer)");
+      const long long n_pts = nn->as_integer()->get();
+      if (n_pts < 1) throw InputError(where + ".n", std::to_string(n_pts), "must be >= 1 (an axis needs at least one value)");
+      const double lo = num(&(*ends)[0], kind + "[0]"), hi = num(&(*ends)[1], kind + "[1]");
+      if (lg && !(lo > 0 && hi > 0)) throw InputError(where + ".log", value_text(*ends), "a log range needs positive ends");
+      const bool ints = (*ends)[0].is_integer() && (*ends)[1].is_integer() && lin;
+      for (long long i = 0; i < n_pts; ++i) {
+        double v;
+        if (i == 0) v = lo;
+        else if (i == n_pts - 1) v = hi;
+        else if (lin) v = lo + (hi - lo) * static_cast<double>(i) / static_cast<double>(n_pts - 1);
+        else v = std::exp(std::log(lo) + (std::log(hi) - std::log(lo)) * static_cast<double>(i) / static_cast<double>(n_pts - 1));
+        if (ints) a.values.push_back(static_cast<long long>(std::llround(v)));
+        else a.values.push_back(v);
+      }
+    }
+  } else {
+    a.values.push_back(n);  // a single value: an axis of one point
+  }
+  if (a.values.empty()) throw InputError(where, "[]", "an axis needs at least one value");
+  for (const auto& v : a.values) {
+    if (a.axis.scene_key == "geometry" && !v.is_string())
+      throw InputError(where, value_text(v), "geometry values are preset names or scene files (strings)");
+    a.axis.labels.push_back(a.axis.scene_key == "geometry" ? geometry_label(value_text(v)) : value_text(v));
+  }
+  return a;
+}
+
+void finish_run(PlannedRun& r) {
+  try {
+    validate_scene(r.scene);
+  } catch (const InputError& e) {
+    r.valid = false;
+    r.invalid_reason = std::string("invalid scene: ") + e.what();
+  }
+  r.id = run_id(r.scene);
+  r.cost = expected_cost(r.scene);
+  r.settle_key = r.valid ? settle_key(r.scene) : 0;
+}
+
+std::map<std::string, std::string> toml_lines(const std::string& text) {
+  std::map<std::string, std::string> out;
+  std::istringstream in(text);
+  std::string line, section;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (line[0] == '[') { section = line.substr(1, line.find(']') - 1); continue; }
+    const auto eq = line.find(" = ");
+    if (eq == std::string::npos) continue;
+    out[(section.empty() ? "" : section + ".") + line.substr(0, eq)] = line.substr(eq + 3);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
+  const auto la = toml_lines(scene_to_toml(a)), lb = toml_lines(scene_to_toml(b));
+  std::vector<std::string> out;
+  for (const auto& [k, v] : la) {
+    auto it = lb.find(k);
+    if (it == lb.end()) out.push_back(k + " " + v + " -> (none)");
+    else if (it->second != v) out.push_back(k + " " + v + " -> " + it->second);
+  }
+  for (const auto& [k, v] : lb)
+    if (!la.count(k)) out.push_back(k + " (none) -> " + v);
+  return out;
+}
+
+Plan parse_plan(const std::string& text, const std::string& origin, const std::string& base_dir) {
+  toml::table tbl;
+  try {
+    tbl = toml::parse(text, origin);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream where;
+    where << origin << ":" << e.source().begin.line << ":" << e.source().begin.column;
+    throw InputError(where.str(), "(file)", "malformed TOML: " + std::string(e.description()));
+  }
+  static const std::set<std::string> top = {"name", "base", "set", "axes", "points", "checkpoint"};
+  for (const auto& [k, v] : tbl)
+    if (!top.count(std::string(k.str())))
+      throw InputError(std::string(k.str()), value_text(v), "unknown plan key; a plan has: name, base, [set], [axes], [[points]], [checkpoint]");
+
+  Plan plan;
+  plan.origin = origin;
+  plan.text = text;
+  plan.name = tbl["name"].value_or(fs::path(origin).stem().string());
+  if (auto b = tbl["base"]; b && !b.is_string()) throw InputError("base", value_text(*b.node()), "must be a preset name or a scene file");
+  plan.base_spec = tbl["base"].value_or(std::string("flat"));
+
+  if (auto c = tbl["checkpoint"]) {
+    const auto* ct = c.as_table();
+    if (!ct) throw InputError("checkpoint", value_text(*c.node()), "must be a table");
+    for (const auto& [k, v] : *ct) {
+      const std::string key(k.str());
+      double x;
+      if (!value_number(v, x) || x < 0) throw InputError("checkpoint." + key, value_text(v), "must be a number >= 0");
+      if (key == "every_periods") plan.checkpoint.every_periods = static_cast<long long>(x);
+      else if (key == "every_wall_s") plan.checkpoint.every_wall_s = x;
+      else throw InputError("checkpoint." + key, value_text(v), "unknown key; valid: every_periods, every_wall_s");
+    }
+  }
+
+  // [set]: overrides of every run, applied after the base (or geometry) scene.
+  std::vector<Leaf> set_items;
+  if (auto s = tbl["set"]) {
+    if (!s.is_table()) throw InputError("set", value_text(*s.node()), "must be a table of scene keys");
+    flatten(*s.as_table(), "", false, set_items);
+    sort_leaves(set_items);
+  }
+  auto apply_set = [&](Scene& sc) {
+    for (const auto& l : set_items) apply(sc, "set.", l.key, *l.node);
+  };
+  plan.base = load_geometry(plan.base_spec, base_dir, "base");
+  apply_set(plan.base);
+  try {
+    validate_scene(plan.base);
+  } catch (const InputError& e) {
+    throw InputError("base", "\"" + plan.base_spec + "\"", std::string("with [set] applied: ") + e.what());
+  }
+  plan.base_toml = scene_to_toml(plan.base);
+  plan.base_hash = fnv1a(plan.base_toml);
+
+  // [axes]
+  std::vector<AxisValues> axes;
+  if (auto a = tbl["axes"]) {
+    if (!a.is_table()) throw InputError("axes", value_text(*a.node()), "must be a table: key = [values] or key = {lin|log = [a, b], n = N}");
+    std::vector<Leaf> leaves;
+    flatten(*a.as_table(), "", true, leaves);
+    sort_leaves(leaves);
+    for (const auto& l : leaves) axes.push_back(parse_axis(l));
+  }
+  // geometry axis first in application order (it replaces the scene); the rest in file order
+  std::vector<Scene> geometries;
+  int geo_axis = -1;
+  for (std::size_t i = 0; i < axes.size(); ++i) {
+    plan.axes.push_back(axes[i].axis);
+    if (axes[i].axis.scene_key != "geometry") continue;
+    if (geo_axis >= 0) throw InputError("axes.geometry", "(twice)", "only one geometry axis");
+    geo_axis = static_cast<int>(i);
+    for (const auto& v : axes[i].values) geometries.push_back(load_geometry(v.as_string()->get(), base_dir, "axes.geometry"));
+  }
+  // validate each axis key once, on the base, so that an unknown key fails before expansion
+  for (const auto& a : axes) {
+    if (a.axis.scene_key == "geometry") continue;
+    Scene probe = plan.base;
+    apply(probe, "axes.", a.axis.key, a.values[0]);
+  }
+
+  std::set<std::string> seen;
+  auto add = [&](PlannedRun&& r) {
+    finish_run(r);
+    if (!seen.insert(r.id).second) { ++plan.duplicates; return; }
+    plan.runs.push_back(std::move(r));
+  };
+
+  if (!axes.empty()) {
+    std::vector<std::size_t> idx(axes.size(), 0);
+    while (true) {
+      PlannedRun r;
+      r.scene = geo_axis >= 0 ? geometries[idx[geo_axis]] : plan.base;
+      if (geo_axis >= 0) apply_set(r.scene);
+      r.geometry = geo_axis >= 0 ? axes[geo_axis].axis.labels[idx[geo_axis]] : geometry_label(plan.base_spec);
+      for (std::size_t i = 0; i < axes.size(); ++i) {
+        const auto& v = axes[i].values[idx[i]];
+        Coord c{axes[i].axis.key, axes[i].axis.labels[idx[i]], 0, false};
+        c.numeric = value_number(v, c.number);
+        r.coords.push_back(c);
+        if (static_cast<int>(i) != geo_axis) apply(r.scene, "axes.", axes[i].axis.key, v);
+      }
+      add(std::move(r));
+      // odometer, last axis fastest
+      std::size_t d = axes.size();
+      while (d > 0) {
+        --d;
+        if (++idx[d] < axes[d].values.size()) break;
+        idx[d] = 0;
+        if (d == 0) { d = axes.size() + 1; break; }
+      }
+      if (d == axes.size() + 1) break;
+    }
+  }
+
+  if (auto p = tbl["points"]) {
+    const auto* arr = p.as_array();
+    if (!arr) throw InputError("points", value_text(*p.node()), "must be an array of tables ([[points]])");
+    for (std::size_t i = 0; i < arr->size(); ++i) {
+      const std::string where = "points[" + std::to_string(i) + "].";
+      const auto* pt = (*arr)[i].as_table();
+      if (!pt) throw InputError("points[" + std::to_string(i) + "]", value_text((*arr)[i]), "must be a table of scene keys");
+      std::vector<Leaf> leaves;
+      flatten(*pt, "", false, leaves);
+      sort_leaves(leaves);
+      PlannedRun r;
+      r.scene = plan.base;
+      r.geometry = geometry_label(plan.base_spec);
+      for (const auto& l : leaves)
+        if (l.key == "geometry") {
+          if (!l.node->is_string()) throw InputError(where + "geometry", value_text(*l.node), "must be a preset name or a scene file");
+          r.scene = load_geometry(l.node->as_string()->get(), base_dir, where + "geometry");
+          apply_set(r.scene);
+          r.geometry = geometry_label(l.node->as_string()->get());
+        }
+      for (const auto& l : leaves) {
+        Coord c{l.key, l.key == "geometry" ? r.geometry : value_text(*l.node), 0, false};
+        c.numeric = l.key != "geometry" && value_number(*l.node, c.number);
+        r.coords.push_back(c);
+        if (l.key != "geometry") apply(r.scene, where, l.key, *l.node);
+      }
+      add(std::move(r));
+    }
+  }
+
+  if (plan.runs.empty() && axes.empty()) {
+    // no axes, no points: the base alone is a one-run sweep
+    PlannedRun r;
+    r.scene = plan.base;
+    r.geometry = geometry_label(plan.base_spec);
+    add(std::move(r));
+  }
+  return plan;
+}
+
+Plan load_plan(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError("plan", "\"" + path + "\"", "cannot be opened (missing or unreadable)");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const fs::path p(path);
+  return parse_plan(ss.str(), path, p.has_parent_path() ? p.parent_path().string() : ".");
+}
+
+}  // namespace gds::sweep

@@ -1,0 +1,74 @@
+#pragma once
+// Sweep plans (TOML): a base scene, overrides for every run, axes whose product is the grid, and
+// explicit points. Every run is identified by the hash of its canonical resolved scene, so the
+// same point is recognised across plans, axis orders and resumes. Layout in sweeps/README.md.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "engine/scene.hpp"
+
+namespace gds::sweep {
+
+// One coordinate of a run: the axis key as written in the plan ("geometry", "U_r",
+// "contact.mu", ...), the value as text, and as a number when it is one (NaN otherwise).
+struct Coord {
+  std::string key;
+  std::string text;
+  double number = 0;
+  bool numeric = false;
+};
+
+struct PlannedRun {
+  std::string id;            // 16 hex digits: fnv1a of scene_to_toml(scene)
+  std::string geometry;      // label of the geometry (preset name or scene-file stem)
+  std::vector<Coord> coords; // one per plan axis (grid runs), or the keys a point sets
+  Scene scene;
+  bool valid = true;         // false: the scene breaks a rule (recorded as failed, not run)
+  std::string invalid_reason;
+  double cost = 0;           // expected cost in grain-steps (longest first; dry-run estimate)
+  std::uint64_t settle_key = 0;
+};
+
+struct Axis {
+  std::string key;                  // as written (aliases kept for display)
+  std::string scene_key;            // resolved scene key, or "geometry"
+  std::vector<std::string> labels;  // one per value
+  std::size_t size() const { return labels.size(); }
+};
+
+struct CheckpointSettings {
+  long long every_periods = 0;
+  double every_wall_s = 30.0;
+};
+
+struct Plan {
+  std::string origin;      // file path or "plan"
+  std::string text;        // the plan file as given
+  std::string name;        // [sweep] name, default: the file stem
+  std::string base_spec;   // preset name or scene file
+  Scene base;              // base with [set] applied (validated)
+  std::uint64_t base_hash = 0;
+  std::string base_toml;   // scene_to_toml(base)
+  std::vector<Axis> axes;  // in file order
+  std::vector<PlannedRun> runs;  // grid (last axis fastest), then points; duplicates removed
+  std::size_t duplicates = 0;    // points that resolved to an already listed scene
+  CheckpointSettings checkpoint;
+};
+
+// Parses a plan; every error is an InputError naming the key. `base_dir` resolves relative
+// scene-file paths (the plan file's folder).
+Plan parse_plan(const std::string& text, const std::string& origin = "plan", const std::string& base_dir = ".");
+Plan load_plan(const std::string& path);
+
+// The run identity of a resolved scene.
+std::string run_id(const Scene& scene);
+std::string hex64(std::uint64_t v);
+
+// Expected cost of a run in grain-steps (driven steps x max(grains, 1) x a geometry factor).
+double expected_cost(const Scene& scene);
+
+// Scene keys that differ between two resolved scenes (for the conflicting-base message).
+std::vector<std::string> scene_differences(const Scene& a, const Scene& b);
+
+}  // namespace gds::sweep

@@ -1,0 +1,495 @@
+#include "sweeps/store.hpp"
+
+#include <hdf5.h>
+#include <hdf5_hl.h>
+#include <toml++/toml.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "engine/h5.hpp"
+#include "engine/input_error.hpp"
+#include "engine/run_output.hpp"
+#include "engine/scene_io.hpp"
+#include "sweeps/h5util.hpp"
+#include "sweeps/maps.hpp"
+
+namespace gds::sweep {
+
+namespace fs = std::filesystem;
+
+int Manifest::column(const std::string& col) const {
+  for (std::size_t i = 0; i < numeric_columns.size(); ++i)
+    if (numeric_columns[i] == col) return static_cast<int>(i);
+  return -1;
+}
+
+bool status_is_done(const std::string& s) {
+  return s == "completed" || s == "converged_early" || s == "unstable" || s == "invalid" || s == "error";
+}
+
+namespace {
+
+std::string num_text(double v) {
+  if (std::isnan(v)) return "nan";
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+double text_num(const std::string& s) {
+  if (s == "nan") return NAN;
+  double v = NAN;
+  std::from_chars(s.data(), s.data() + s.size(), v);
+  return v;
+}
+
+// The scene value of a plan key (aliases and `_r` lengths resolved); false if not a scalar.
+bool resolved_number(const Scene& s, const std::vector<SceneEntry>& entries, const std::string& key, double& out, std::string& unit) {
+  std::string k = key;
+  if (k == "U") k = "drive.amplitude";
+  else if (k == "U_r") k = "drive.amplitude_r";
+  else if (k == "f") k = "drive.frequency";
+  double scale = 1.0;
+  if (k.size() > 2 && k.compare(k.size() - 2, 2, "_r") == 0) {
+    k = k.substr(0, k.size() - 2);
+    scale = 1.0 / s.particles.radius_m;
+  }
+  for (const auto& e : entries)
+    if (e.key == k) {
+      out = e.value * scale;
+      unit = scale == 1.0 ? e.unit : "1";
+      return true;
+    }
+  return false;
+}
+
+void write_text_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    if (!out) throw h5::Error("cannot write " + tmp);
+    out << text;
+    if (!out.flush()) throw h5::Error("cannot write " + tmp);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw h5::Error("cannot rename " + tmp + " to " + path);
+  }
+}
+
+std::string quote(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (c == '\n') { out += "\\n"; continue; }
+    out += c;
+  }
+  return out + "\"";
+}
+
+std::string list(const std::vector<std::string>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + quote(v[i]);
+  return out + "]";
+}
+
+std::vector<std::string> read_list(const toml::node* n) {
+  std::vector<std::string> out;
+  if (const auto* a = n ? n->as_array() : nullptr)
+    for (const auto& e : *a) out.push_back(e.value_or(std::string()));
+  return out;
+}
+
+void atomic_h5(const std::string& path, const std::function<void(const std::string& tmp)>& write) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  try {
+    write(tmp);
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) throw h5::Error("cannot rename " + tmp + " to " + path);
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
+}
+
+}  // namespace
+
+Manifest make_manifest(const Plan& plan) {
+  Manifest m;
+  m.name = plan.name;
+  m.base_hash = hex64(plan.base_hash);
+  for (const auto& a : plan.axes) m.axes.push_back(a.key);
+  m.numeric_columns = {"U", "U_r", "f", "seed"};
+  m.numeric_units = {"m", "1", "Hz", "1"};
+  m.text_columns = {"geometry"};
+  static const std::set<std::string> builtin = {"geometry", "U", "U_r", "f", "seed", "drive.amplitude", "drive.amplitude_r", "drive.frequency"};
+  // every other key a run is placed by (axes, then keys of explicit points), numeric if the scene has it as a scalar
+  std::vector<std::string> keys;
+  for (const auto& a : plan.axes) keys.push_back(a.key);
+  for (const auto& r : plan.runs)
+    for (const auto& c : r.coords) keys.push_back(c.key);
+  std::vector<std::string> extra_num, extra_text;
+  std::set<std::string> seen;
+  for (const auto& k : keys) {
+    if (builtin.count(k) || !seen.insert(k).second) continue;
+    double v;
+    std::string unit;
+    if (resolved_number(plan.base, scene_entries(plan.base), k, v, unit)) {
+      m.numeric_columns.push_back(k);
+      m.numeric_units.push_back(unit);
+    } else {
+      m.text_columns.push_back(k);
+    }
+  }
+  for (const auto& r : plan.runs) {
+    ManifestRun mr;
+    mr.id = r.id;
+    mr.geometry = r.geometry;
+    mr.cost = r.cost;
+    mr.valid = r.valid;
+    mr.invalid_reason = r.invalid_reason;
+    const auto entries = scene_entries(r.scene);
+    for (const auto& col : m.numeric_columns) {
+      double v = NAN;
+      std::string unit;
+      if (!resolved_number(r.scene, entries, col, v, unit)) v = NAN;
+      mr.numbers.push_back(v);
+    }
+    for (const auto& col : m.text_columns) {
+      if (col == "geometry") { mr.texts.push_back(r.geometry); continue; }
+      std::string t;
+      for (const auto& c : r.coords)
+        if (c.key == col) t = c.text;
+      mr.texts.push_back(t);
+    }
+    m.runs.push_back(std::move(mr));
+  }
+  return m;
+}
+
+void write_manifest(const Paths& p, const Manifest& m) {
+  std::ostringstream os;
+  os << "# gdsweep sweep manifest: every planned run of the last plan given for this folder\n";
+  os << "format = \"gdsweep-sweep-manifest\"\nformat_version = " << kStoreFormatVersion << "\n";
+  os << "name = " << quote(m.name) << "\nbase_hash = " << quote(m.base_hash) << "\n";
+  os << "axes = " << list(m.axes) << "\nnumeric_columns = " << list(m.numeric_columns) << "\n";
+  os << "numeric_units = " << list(m.numeric_units) << "\ntext_columns = " << list(m.text_columns) << "\n";
+  for (const auto& r : m.runs) {
+    std::vector<std::string> nums;
+    for (double v : r.numbers) nums.push_back(num_text(v));
+    os << "\n[[runs]]\nid = " << quote(r.id) << "\ngeometry = " << quote(r.geometry) << "\ncost = " << quote(num_text(r.cost))
+       << "\nvalid = " << (r.valid ? "true" : "false") << "\n";
+    if (!r.valid) os << "reason = " << quote(r.invalid_reason) << "\n";
+    os << "numbers = " << list(nums) << "\ntexts = " << list(r.texts) << "\n";
+  }
+  write_text_atomic(p.manifest(), os.str());
+}
+
+std::optional<Manifest> read_manifest(const Paths& p) {
+  if (!fs::exists(p.manifest())) return std::nullopt;
+  toml::table t;
+  try {
+    t = toml::parse_file(p.manifest());
+  } catch (const toml::parse_error& e) {
+    throw InputError(p.manifest(), "(file)", "is not a readable sweep manifest: " + std::string(e.description()));
+  }
+  Manifest m;
+  m.name = t["name"].value_or(std::string());
+  m.base_hash = t["base_hash"].value_or(std::string());
+  m.axes = read_list(t["axes"].node());
+  m.numeric_columns = read_list(t["numeric_columns"].node());
+  m.numeric_units = read_list(t["numeric_units"].node());
+  m.text_columns = read_list(t["text_columns"].node());
+  if (const auto* runs = t["runs"].as_array())
+    for (const auto& n : *runs) {
+      const auto* rt = n.as_table();
+      if (!rt) continue;
+      ManifestRun r;
+      r.id = (*rt)["id"].value_or(std::string());
+      r.geometry = (*rt)["geometry"].value_or(std::string());
+      r.cost = text_num((*rt)["cost"].value_or(std::string("nan")));
+      r.valid = (*rt)["valid"].value_or(true);
+      r.invalid_reason = (*rt)["reason"].value_or(std::string());
+      for (const auto& s : read_list((*rt)["numbers"].node())) r.numbers.push_back(text_num(s));
+      r.texts = read_list((*rt)["texts"].node());
+      r.numbers.resize(m.numeric_columns.size(), NAN);
+      r.texts.resize(m.text_columns.size());
+      m.runs.push_back(std::move(r));
+    }
+  return m;
+}
+
+namespace {
+
+void write_sweep_attrs(const h5::Group& root, const PlannedRun& run) {
+  root.attr("run_id", run.id);
+  const auto sw = root.create_group("sweep");
+  sw.attr("run_id", run.id);
+  sw.attr("geometry", run.geometry);
+  for (const auto& c : run.coords) {
+    if (c.numeric) sw.attr(c.key, c.number);
+    else sw.attr(c.key, c.text);
+  }
+}
+
+}  // namespace
+
+void write_run_record(const Paths& p, const PlannedRun& run, const RunResult& result) {
+  atomic_h5(p.run_file(run.id), [&](const std::string& tmp) {
+    h5::File f(tmp, h5::File::Mode::truncate);
+    write_run(result, f.root());
+    write_sweep_attrs(f.root(), run);
+  });
+}
+
+void write_failed_record(const Paths& p, const PlannedRun& run, const std::string& status, const std::string& reason) {
+  atomic_h5(p.run_file(run.id), [&](const std::string& tmp) {
+    h5::File f(tmp, h5::File::Mode::truncate);
+    const auto root = f.root();
+    root.attr("format", std::string("gdsweep-run"));
+    root.attr("format_version", static_cast<std::int64_t>(kRunFormatVersion));
+    root.attr("status", status);
+    const auto scene = root.create_group("scene");
+    scene.attr("toml", scene_to_toml(run.scene));
+    scene.attr("name", run.scene.name);
+    const auto res = root.create_group("results");
+    res.attr("status", status);
+    res.attr("failure_reason", reason);
+    write_sweep_attrs(root, run);
+  });
+}
+
+std::optional<RunRow> read_run_row(const std::string& path) {
+  if (!fs::exists(path)) return std::nullopt;
+  try {
+    h5::File f(path, h5::File::Mode::read);
+    const auto root = f.root();
+    if (!root.has_attr("status") || !root.exists("results")) return std::nullopt;
+    RunRow r;
+    r.status = root.attr_string("status");
+    const auto res = root.open_group("results");
+    if (res.has_attr("failure_reason")) r.reason = res.attr_string("failure_reason");
+    if (r.status == "unstable") {
+      if (res.has_attr("failure_time_s")) r.reason += " (t = " + num_text(res.attr_double("failure_time_s")) + " s)";
+      if (res.has_attr("hint") && !res.attr_string("hint").empty()) r.reason += "; hint: " + res.attr_string("hint");
+    }
+    if (res.exists("A_F")) {
+      r.A_F = res.read_scalar("A_F");
+      r.phi_F = res.read_scalar("phi_F");
+      r.A_G = res.read_scalar("A_G");
+      r.phi_G = res.read_scalar("phi_G");
+      r.eta = res.read_scalar("eta");
+      r.mass_ratio = res.read_scalar("mass_ratio");
+      r.A_G_over_g = res.read_scalar("A_G_over_g");
+      r.periods = res.read_scalar("periods");
+    }
+    if (root.exists("energy")) r.energy_relative_residual = root.open_group("energy").read_scalar("relative_residual");
+    if (root.exists("provenance")) {
+      const auto prov = root.open_group("provenance");
+      if (prov.has_attr("wall_time_s")) r.wall_time_s = prov.attr_double("wall_time_s");
+    }
+    return r;
+  } catch (const h5::Error&) {
+    return std::nullopt;
+  }
+}
+
+std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m) {
+  std::map<std::string, RunRow> rows;
+  for (const auto& r : m.runs)
+    if (auto row = read_run_row(p.run_file(r.id))) rows[r.id] = *row;
+  return rows;
+}
+
+void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string, RunRow>& rows, const std::string& plan_text) {
+  atomic_h5(p.store(), [&](const std::string& tmp) {
+    h5u::File f(tmp);
+    const hid_t root = f.root();
+    const std::size_t n = m.runs.size();
+    std::size_t done = 0, failed = 0;
+    std::vector<std::string> ids, status, reason;
+    std::vector<std::vector<std::string>> texts(m.text_columns.size());
+    std::vector<std::vector<double>> nums(m.numeric_columns.size());
+    std::vector<double> A_F, phi_F, A_G, phi_G, eta, mr, ag, periods, resid, wall;
+    for (const auto& run : m.runs) {
+      ids.push_back(run.id);
+      for (std::size_t c = 0; c < texts.size(); ++c) texts[c].push_back(run.texts[c]);
+      for (std::size_t c = 0; c < nums.size(); ++c) nums[c].push_back(run.numbers[c]);
+      RunRow row;
+      if (auto it = rows.find(run.id); it != rows.end()) {
+        row = it->second;
+        ++done;
+        failed += row.failed() ? 1 : 0;
+      } else {
+        const bool ck = fs::exists(p.checkpoint(run.id) + ".a") || fs::exists(p.checkpoint(run.id) + ".b");
+        row.status = ck ? "interrupted" : "pending";
+      }
+      status.push_back(row.status);
+      reason.push_back(row.reason);
+      A_F.push_back(row.A_F); phi_F.push_back(row.phi_F); A_G.push_back(row.A_G); phi_G.push_back(row.phi_G);
+      eta.push_back(row.eta); mr.push_back(row.mass_ratio); ag.push_back(row.A_G_over_g);
+      periods.push_back(row.periods); resid.push_back(row.energy_relative_residual); wall.push_back(row.wall_time_s);
+    }
+    h5u::attr(root, "format", "gdsweep-sweep");
+    h5u::attr(root, "format_version", static_cast<long long>(kStoreFormatVersion));
+    h5u::attr(root, "name", m.name);
+    h5u::attr(root, "base_hash", m.base_hash);
+    h5u::attr(root, "runs_total", static_cast<long long>(n));
+    h5u::attr(root, "runs_done", static_cast<long long>(done));
+    h5u::attr(root, "runs_failed", static_cast<long long>(failed));
+    h5u::attr(root, "complete", static_cast<long long>(done == n ? 1 : 0));
+    h5u::attr(root, "plan", plan_text);
+
+    const h5u::Obj sum = h5u::group(root, "summary");
+    h5u::attr(sum.id, "rows", static_cast<long long>(n));
+    h5u::attr(sum.id, "description", "one row per planned run, in plan order; result columns are NaN for runs that are pending or failed");
+    h5u::strings(sum.id, "id", ids);
+    for (std::size_t c = 0; c < texts.size(); ++c) h5u::strings(sum.id, m.text_columns[c], texts[c]);
+    for (std::size_t c = 0; c < nums.size(); ++c) h5u::doubles(sum.id, m.numeric_columns[c], nums[c], m.numeric_units[c]);
+    h5u::strings(sum.id, "status", status);
+    h5u::strings(sum.id, "reason", reason);
+    h5u::doubles(sum.id, "A_F", A_F, "N");
+    h5u::doubles(sum.id, "phi_F", phi_F, "rad");
+    h5u::doubles(sum.id, "A_G", A_G, "m s-2");
+    h5u::doubles(sum.id, "phi_G", phi_G, "rad");
+    h5u::doubles(sum.id, "eta", eta, "1");
+    h5u::doubles(sum.id, "mass_ratio", mr, "1");
+    h5u::doubles(sum.id, "A_G_over_g", ag, "1");
+    h5u::doubles(sum.id, "periods", periods, "1");
+    h5u::doubles(sum.id, "energy_relative_residual", resid, "1");
+    h5u::doubles(sum.id, "wall_time_s", wall, "s");
+
+    const h5u::Obj runs = h5u::group(root, "runs");
+    for (const auto& run : m.runs)
+      if (rows.count(run.id)) h5u::external_link(runs.id, run.id, "runs/" + run.id + ".h5", "/");
+
+    write_maps(root, build_maps(m, rows));
+  });
+}
+
+void remove_stale_temporaries(const Paths& p) {
+  for (const auto& d : {p.dir, p.runs_dir(), p.settled_dir()}) {
+    if (!fs::is_directory(d)) continue;
+    for (const auto& e : fs::directory_iterator(d))
+      if (e.is_regular_file() && e.path().filename().string().find(".tmp") != std::string::npos) fs::remove(e.path());
+  }
+}
+
+// ---- digest ---------------------------------------------------------------------------------
+
+namespace {
+
+struct Hasher {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  void bytes(const void* p, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) { h ^= c[i]; h *= 0x100000001b3ULL; }
+  }
+  void text(const std::string& s) { const std::uint64_t n = s.size(); bytes(&n, sizeof n); bytes(s.data(), s.size()); }
+};
+
+bool excluded(const std::string& name) {
+  static const std::set<std::string> ex = {"provenance", "wall_time_s", "created_utc", "settle_wall_time_s", "ns_per_particle_step"};
+  return ex.count(name) > 0;
+}
+
+// Hashes the type class, the shape and the values (vlen strings by their text).
+void hash_values(Hasher& h, hid_t obj, bool is_attr) {
+  const hid_t ft = is_attr ? H5Aget_type(obj) : H5Dget_type(obj);
+  const hid_t sp = is_attr ? H5Aget_space(obj) : H5Dget_space(obj);
+  const int cls = H5Tget_class(ft);
+  h.bytes(&cls, sizeof cls);
+  const int nd = H5Sget_simple_extent_ndims(sp);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(nd, 0)));
+  if (nd > 0) H5Sget_simple_extent_dims(sp, dims.data(), nullptr);
+  h.bytes(dims.data(), dims.size() * sizeof(hsize_t));
+  const hssize_t count = H5Sget_simple_extent_npoints(sp);
+  if (cls == H5T_VLEN || cls == H5T_REFERENCE || cls == H5T_COMPOUND) {
+    // dimension-scale bookkeeping (object references, in memory as pointers): shape only
+  } else if (cls == H5T_STRING && H5Tis_variable_str(ft) > 0) {
+    std::vector<char*> v(static_cast<std::size_t>(count));
+    const hid_t mt = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mt, H5T_VARIABLE);
+    if ((is_attr ? H5Aread(obj, mt, v.data()) : H5Dread(obj, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data())) >= 0) {
+      for (char* s : v) h.text(s ? s : "");
+      H5Dvlen_reclaim(mt, sp, H5P_DEFAULT, v.data());
+    }
+    H5Tclose(mt);
+  } else {
+    const hid_t mt = H5Tget_native_type(ft, H5T_DIR_ASCEND);
+    std::vector<unsigned char> buf(static_cast<std::size_t>(count) * H5Tget_size(mt));
+    if (!buf.empty() && (is_attr ? H5Aread(obj, mt, buf.data()) : H5Dread(obj, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data())) >= 0)
+      h.bytes(buf.data(), buf.size());
+    H5Tclose(mt);
+  }
+  H5Sclose(sp);
+  H5Tclose(ft);
+}
+
+herr_t collect_attr(hid_t, const char* name, const H5A_info_t*, void* data) {
+  static_cast<std::vector<std::string>*>(data)->push_back(name);
+  return 0;
+}
+herr_t collect_link(hid_t, const char* name, const H5L_info_t*, void* data) {
+  static_cast<std::vector<std::string>*>(data)->push_back(name);
+  return 0;
+}
+
+void hash_object(Hasher& h, hid_t obj, const std::string& path) {
+  h.text(path);
+  std::vector<std::string> attrs;
+  hsize_t idx = 0;
+  H5Aiterate2(obj, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attr, &attrs);
+  std::sort(attrs.begin(), attrs.end());
+  for (const auto& a : attrs) {
+    if (excluded(a)) continue;
+    h.text("@" + a);
+    const hid_t at = H5Aopen(obj, a.c_str(), H5P_DEFAULT);
+    if (at < 0) continue;
+    hash_values(h, at, true);
+    H5Aclose(at);
+  }
+  const H5I_type_t t = H5Iget_type(obj);
+  if (t == H5I_DATASET) {
+    hash_values(h, obj, false);
+    return;
+  }
+  if (t != H5I_GROUP && t != H5I_FILE) return;
+  std::vector<std::string> names;
+  idx = 0;
+  H5Literate(obj, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_link, &names);
+  std::sort(names.begin(), names.end());
+  for (const auto& n : names) {
+    if (excluded(n)) continue;
+    const hid_t child = H5Oopen(obj, n.c_str(), H5P_DEFAULT);  // follows external links
+    if (child < 0) {
+      h.text(path + "/" + n + " (unresolved)");
+      continue;
+    }
+    hash_object(h, child, path + "/" + n);
+    H5Oclose(child);
+  }
+}
+
+}  // namespace
+
+std::string store_digest(const std::string& store_path) {
+  h5::quiet_errors();
+  const hid_t f = H5Fopen(store_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw h5::Error("cannot open " + store_path);
+  Hasher h;
+  const hid_t root = H5Gopen2(f, "/", H5P_DEFAULT);
+  hash_object(h, root, "");
+  H5Gclose(root);
+  H5Fclose(f);
+  return hex64(h.h);
+}
+
+}  // namespace gds::sweep

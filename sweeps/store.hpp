@@ -1,0 +1,97 @@
+#pragma once
+// The sweep folder and its HDF5 store (layout in sweeps/README.md):
+//   DIR/sweep.toml          manifest: plan name, base-scene hash, every planned run and its coordinates
+//   DIR/plan.toml           the plan as last given;  DIR/base_scene.toml  its resolved base scene
+//   DIR/runs/<id>.h5        one file per finished run (written to a temporary file, then renamed)
+//   DIR/checkpoints/<id>.*  checkpoints of runs in progress (removed when the run is stored)
+//   DIR/settled/<key>.h5    settled packings shared by runs of the same geometry, grains and seed
+//   DIR/store.h5            summary table + per-run groups (external links to runs/<id>.h5) + maps,
+//                           rebuilt from one thread into a temporary file and renamed
+// Every function that touches HDF5 must be called from one thread at a time.
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/run.hpp"
+#include "sweeps/plan.hpp"
+
+namespace gds::sweep {
+
+inline constexpr int kStoreFormatVersion = 1;
+
+struct Paths {
+  std::string dir;
+  std::string manifest() const { return dir + "/sweep.toml"; }
+  std::string plan_copy() const { return dir + "/plan.toml"; }
+  std::string base_scene() const { return dir + "/base_scene.toml"; }
+  std::string runs_dir() const { return dir + "/runs"; }
+  std::string run_file(const std::string& id) const { return runs_dir() + "/" + id + ".h5"; }
+  std::string checkpoints_dir() const { return dir + "/checkpoints"; }
+  std::string checkpoint(const std::string& id) const { return checkpoints_dir() + "/" + id; }
+  std::string settled_dir() const { return dir + "/settled"; }
+  std::string settled_file(std::uint64_t key) const { return settled_dir() + "/" + hex64(key) + ".h5"; }
+  std::string store() const { return dir + "/store.h5"; }
+  std::string maps_dir() const { return dir + "/maps"; }
+};
+
+// What the summary table knows about a planned run before it has run.
+struct ManifestRun {
+  std::string id, geometry;
+  double cost = 0;
+  bool valid = true;
+  std::string invalid_reason;
+  std::vector<double> numbers;     // one per Manifest::numeric_columns
+  std::vector<std::string> texts;  // one per Manifest::text_columns
+};
+
+struct Manifest {
+  std::string name;
+  std::string base_hash;                     // hex64 of the resolved base scene
+  std::vector<std::string> axes;             // plan axis keys, in file order
+  std::vector<std::string> numeric_columns;  // U, U_r, f, seed, then numeric axis keys
+  std::vector<std::string> numeric_units;
+  std::vector<std::string> text_columns;     // geometry, then text axis keys
+  std::vector<ManifestRun> runs;             // plan order
+  int column(const std::string& col) const;  // index in numeric_columns, -1 if absent
+};
+
+Manifest make_manifest(const Plan& plan);
+void write_manifest(const Paths& p, const Manifest& m);
+std::optional<Manifest> read_manifest(const Paths& p);
+
+// The result columns of one run, read back from its run file.
+struct RunRow {
+  std::string status;  // completed, converged_early, unstable, invalid, error
+  std::string reason;  // why it failed (empty otherwise)
+  double A_F = NAN, phi_F = NAN, A_G = NAN, phi_G = NAN, eta = NAN, mass_ratio = NAN, A_G_over_g = NAN;
+  double periods = NAN, energy_relative_residual = NAN, wall_time_s = NAN;
+  bool failed() const { return status != "completed" && status != "converged_early"; }
+};
+
+// Statuses of runs whose run file exists (the run is done, successfully or not).
+bool status_is_done(const std::string& status);
+
+// Atomic writes of one run file (temporary file + rename). Writer thread only.
+void write_run_record(const Paths& p, const PlannedRun& run, const RunResult& result);
+void write_failed_record(const Paths& p, const PlannedRun& run, const std::string& status, const std::string& reason);
+// Reads the result columns; nullopt if the file is missing or not a complete run file.
+std::optional<RunRow> read_run_row(const std::string& path);
+
+// Loads the rows of every run of the manifest that has a run file.
+std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m);
+
+// Rebuilds DIR/store.h5 (summary, per-run links, maps) atomically. `checkpointed` lists runs
+// with a checkpoint (status "interrupted" in the summary).
+void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string, RunRow>& rows, const std::string& plan_text);
+
+// Deletes leftovers of killed writers (*.tmp.* files) in the sweep folder.
+void remove_stale_temporaries(const Paths& p);
+
+// A digest of the store's result content: every dataset and attribute of store.h5 and of the
+// linked run files, in name order, except wall-clock quantities (any `provenance` group,
+// `wall_time_s`, `created_utc`). Equal digests mean bit-identical results.
+std::string store_digest(const std::string& store_path);
+
+}  // namespace gds::sweep

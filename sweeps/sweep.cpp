@@ -1,0 +1,427 @@
+#include "sweeps/sweep.hpp"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <set>
+#include <sstream>
+
+#include "engine/h5.hpp"
+#include "engine/input_error.hpp"
+#include "engine/scene_io.hpp"
+#include "sweeps/progress.hpp"
+#include "sweeps/scheduler.hpp"
+
+namespace gds::sweep {
+
+namespace fs = std::filesystem;
+
+// ---- signals --------------------------------------------------------------------------------
+
+namespace {
+std::atomic<int> g_signal{0};
+struct sigaction g_old_int, g_old_term;
+
+extern "C" void on_signal(int sig) {
+  if (g_signal.exchange(sig) != 0) {
+    const char msg[] = "\ngdsweep: second signal, exiting now (finished runs are stored; checkpoints stay usable)\n";
+    (void)!write(STDERR_FILENO, msg, sizeof msg - 1);
+    _exit(128 + sig);
+  }
+  const char msg[] = "\ngdsweep: stopping: running runs write a checkpoint (signal again to exit at once)\n";
+  (void)!write(STDERR_FILENO, msg, sizeof msg - 1);
+}
+}  // namespace
+
+SignalGuard::SignalGuard() {
+  struct sigaction sa;
+  std::memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &g_old_int);
+  sigaction(SIGTERM, &sa, &g_old_term);
+}
+SignalGuard::~SignalGuard() {
+  sigaction(SIGINT, &g_old_int, nullptr);
+  sigaction(SIGTERM, &g_old_term, nullptr);
+}
+bool stop_signalled() { return g_signal.load() != 0; }
+int stop_signal_number() { return g_signal.load(); }
+void reset_stop_signal() { g_signal = 0; }
+
+// ---- folder ---------------------------------------------------------------------------------
+
+namespace {
+
+void write_text(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << text;
+    if (!out.flush()) throw InputError("-o", "\"" + path + "\"", "cannot be written");
+  }
+  fs::rename(tmp, path);
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+void prepare_dir(const Plan& plan, const Paths& p, bool force) {
+  const std::string shown = "\"" + p.dir + "\"";
+  if (fs::exists(p.dir) && !fs::is_directory(p.dir)) throw InputError("-o", shown, "exists and is not a folder");
+  if (fs::is_directory(p.dir)) {
+    const auto old = read_manifest(p);
+    if (old) {
+      if (old->base_hash != hex64(plan.base_hash) && !force) {
+        std::string diff;
+        try {
+          const Scene before = parse_scene_toml(read_text(p.base_scene()), p.base_scene());
+          const auto d = scene_differences(before, plan.base);
+          for (std::size_t i = 0; i < d.size() && i < 8; ++i) diff += (i ? "; " : "") + d[i];
+          if (d.size() > 8) diff += "; ...";
+        } catch (const std::exception&) {
+          diff = "base scene hash " + old->base_hash + " -> " + hex64(plan.base_hash);
+        }
+        throw InputError("-o", shown,
+                         "holds a sweep of another base scene (" + diff +
+                             "); choose another output folder, or pass --force to run this plan into it (the runs of the old plan stay in runs/ "
+                             "but leave the summary)");
+      }
+    } else if (!fs::is_empty(p.dir) && !force) {
+      throw InputError("-o", shown, "exists and is not a gdsweep sweep folder (no sweep.toml); choose another folder or pass --force");
+    }
+  }
+  fs::create_directories(p.runs_dir());
+  fs::create_directories(p.checkpoints_dir());
+  fs::create_directories(p.settled_dir());
+  if (::access(p.dir.c_str(), W_OK) != 0) throw InputError("-o", shown, "is not writable");
+  write_text(p.plan_copy(), plan.text);
+  write_text(p.base_scene(), plan.base_toml);
+  write_manifest(p, make_manifest(plan));
+}
+
+// ---- the sweep --------------------------------------------------------------------------------
+
+namespace {
+
+void remove_checkpoints(const Paths& p, const std::string& id) {
+  if (!fs::is_directory(p.checkpoints_dir())) return;
+  for (const auto& e : fs::directory_iterator(p.checkpoints_dir()))
+    if (e.path().filename().string().rfind(id, 0) == 0) fs::remove(e.path());
+}
+
+// The settled-state file as engine/placement.cpp writes it (read here: see the report about
+// read_settled's argument-order bug).
+SettledState read_settled_file(const std::string& path) {
+  h5::File f(path, h5::File::Mode::read);
+  const auto g = f.root().open_group("settled");
+  SettledState st;
+  st.key = static_cast<std::uint64_t>(g.attr_int("key"));
+  st.settle_time_s = g.attr_double("settle_time_s");
+  st.settle_steps = g.attr_int("settle_steps");
+  st.final_ke_per_grain_J = g.attr_double("final_ke_per_grain_J");
+  auto matrix = [&](const char* name) {
+    std::size_t rows = 0, cols = 0;
+    const std::vector<double> v = g.read_matrix(name, rows, cols);
+    if (cols != 3 || v.size() != rows * 3) throw h5::Error(std::string("settled/") + name + " is not an N x 3 matrix");
+    SoA3 a(static_cast<Eigen::Index>(rows), 3);
+    for (std::size_t i = 0; i < rows; ++i)
+      for (int c = 0; c < 3; ++c) a(static_cast<Eigen::Index>(i), c) = v[i * 3 + static_cast<std::size_t>(c)];
+    return a;
+  };
+  st.x_rel = matrix("x_rel");
+  st.v = matrix("v");
+  st.w = matrix("w");
+  return st;
+}
+
+void save_settled_atomic(const Paths& p, const SettledState& st) {
+  const std::string path = p.settled_file(st.key);
+  if (fs::exists(path)) return;
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  save_settled(st, tmp);
+  fs::rename(tmp, path);
+}
+
+long long plan_grains(const Plan& plan, std::uint64_t key) {
+  for (const auto& r : plan.runs)
+    if (r.valid && r.settle_key == key) return r.scene.particles.count;
+  return -1;
+}
+
+}  // namespace
+
+SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Paths paths{opt.dir};
+  const bool root = opt.rank == 0;
+  if (root) {
+    prepare_dir(plan, paths, opt.force);
+    remove_stale_temporaries(paths);
+  }
+  if (opt.barrier) opt.barrier();
+  const Manifest manifest = make_manifest(plan);
+
+  SweepReport rep;
+  rep.total = plan.runs.size();
+  std::map<std::string, RunRow> rows = load_rows(paths, manifest);
+  std::vector<std::size_t> todo;
+  std::vector<double> cost;
+  double cost_todo = 0;
+  for (std::size_t i = 0; i < plan.runs.size(); ++i) {
+    auto it = rows.find(plan.runs[i].id);
+    if (it != rows.end() && status_is_done(it->second.status)) {
+      ++rep.reused;
+      rep.failed += it->second.failed() ? 1 : 0;
+      continue;
+    }
+    rows.erase(plan.runs[i].id);
+    todo.push_back(i);
+    cost.push_back(plan.runs[i].cost);
+    cost_todo += plan.runs[i].cost;
+  }
+  std::vector<std::size_t> order;
+  for (std::size_t k : longest_first(cost)) order.push_back(todo[k]);
+
+  // settled packings already in the folder
+  SettledCache cache;
+  std::set<std::uint64_t> keys;
+  for (std::size_t i : todo)
+    if (plan.runs[i].valid) keys.insert(plan.runs[i].settle_key);
+  for (auto key : keys) {
+    const std::string f = paths.settled_file(key);
+    if (!fs::exists(f)) continue;
+    try {
+      const SettledState st = read_settled_file(f);
+      if (st.key == key && st.x_rel.rows() == plan_grains(plan, key)) cache.preload(st);
+    } catch (const std::exception&) {
+      // unreadable: settle again
+    }
+  }
+
+  std::atomic<bool> stop{false};
+  auto stop_now = [&] {
+    if (stop.load()) return true;
+    if (stop_signalled()) stop = true;
+    if (opt.max_walltime_s > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= opt.max_walltime_s) stop = true;
+    if (opt.stop && opt.stop()) stop = true;
+    return stop.load();
+  };
+
+  if (root) rebuild_store(paths, manifest, rows, plan.text);
+  const int threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
+  Progress progress(rep.total, rep.reused, cost_todo, root ? opt.progress : "none", stderr, opt.progress_every_s);
+  std::atomic<std::size_t> running{0};
+  ProgressCounts counts;
+  counts.done = rep.reused;
+  counts.failed = rep.failed;
+  auto last_rebuild = std::chrono::steady_clock::now();
+
+  auto work = [&](std::size_t i) {
+    const PlannedRun& r = plan.runs[i];
+    Outcome o;
+    o.index = i;
+    if (!r.valid) {
+      o.kind = Outcome::Kind::failed;
+      o.status = "invalid";
+      o.reason = r.invalid_reason;
+      return o;
+    }
+    ++running;
+    struct Dec { std::atomic<std::size_t>& c; ~Dec() { --c; } } dec{running};
+    std::shared_ptr<const SettledState> st;
+    try {
+      bool fresh = false;
+      st = cache.get(r.scene, fresh);
+      if (fresh) o.new_settled = st;
+    } catch (const std::exception& e) {
+      o.kind = Outcome::Kind::failed;
+      o.status = "error";
+      o.reason = e.what();
+      return o;
+    }
+    RunOptions ro;
+    ro.settled = *st;
+    ro.label = r.id;
+    ro.checkpoint_path = paths.checkpoint(r.id);
+    ro.checkpoint_every_periods = plan.checkpoint.every_periods;
+    ro.checkpoint_every_wall_s = plan.checkpoint.every_wall_s;
+    ro.stop_requested = stop_now;
+    try {
+      o.result = run_scene(r.scene, ro);
+      o.kind = o.result.status == RunStatus::interrupted ? Outcome::Kind::interrupted : Outcome::Kind::result;
+    } catch (const InputError& e) {
+      o.kind = Outcome::Kind::failed;
+      o.status = "invalid";
+      o.reason = e.what();
+    } catch (const std::exception& e) {
+      o.kind = Outcome::Kind::failed;
+      o.status = "error";
+      o.reason = e.what();
+    }
+    return o;
+  };
+
+  auto sink = [&](Outcome&& o) {
+    const PlannedRun& r = plan.runs[o.index];
+    if (o.kind == Outcome::Kind::interrupted) {
+      ++rep.interrupted;
+      return;
+    }
+    if (o.kind == Outcome::Kind::result) write_run_record(paths, r, o.result);
+    else write_failed_record(paths, r, o.status, o.reason);
+    if (o.new_settled) save_settled_atomic(paths, *o.new_settled);
+    remove_checkpoints(paths, r.id);
+    const auto row = read_run_row(paths.run_file(r.id));
+    if (!row) throw h5::Error("the run file " + paths.run_file(r.id) + " cannot be read back");
+    rows[r.id] = *row;
+    ++rep.ran;
+    ++counts.done;
+    counts.cost_done += r.cost;
+    if (row->failed()) {
+      ++rep.failed;
+      ++counts.failed;
+    }
+    if (opt.stop_after >= 0 && static_cast<long long>(rep.ran) >= opt.stop_after) stop = true;
+    counts.running = running.load();
+    progress.update(counts);
+    if (root && std::chrono::duration<double>(std::chrono::steady_clock::now() - last_rebuild).count() >= opt.rebuild_every_s) {
+      rebuild_store(paths, manifest, rows, plan.text);
+      last_rebuild = std::chrono::steady_clock::now();
+    }
+  };
+
+  ScheduleHooks hooks;
+  hooks.stop = stop_now;
+  hooks.tick = [&] {
+    stop_now();
+    counts.running = running.load();
+    progress.update(counts);
+  };
+  if (opt.next_task) {
+    // MPI: tasks are taken from a global counter over the same order on every rank
+    rep.skipped = run_parallel_global(order, threads, work, sink, hooks, opt.next_task);
+  } else {
+    rep.skipped = run_parallel(order, threads, work, sink, hooks);
+  }
+  counts.running = 0;
+  progress.finish(counts);
+  if (opt.barrier) opt.barrier();
+  if (root) {
+    rows = load_rows(paths, manifest);  // every rank's runs
+    rebuild_store(paths, manifest, rows, plan.text);
+  }
+  std::size_t done = 0;
+  for (const auto& r : plan.runs)
+    if (rows.count(r.id)) ++done;
+  rep.complete = done == plan.runs.size();
+  rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return rep;
+}
+
+// ---- dry run, status ----------------------------------------------------------------------
+
+double ns_per_grain_step(const Paths& p, const Manifest* m) {
+  double wall = 0, cost = 0;
+  if (m && fs::is_directory(p.runs_dir()))
+    for (const auto& r : m->runs) {
+      auto row = read_run_row(p.run_file(r.id));
+      if (row && std::isfinite(row->wall_time_s) && !row->failed()) {
+        wall += row->wall_time_s;
+        cost += r.cost;
+      }
+    }
+  return cost > 0 ? 1e9 * wall / cost : 30.0;
+}
+
+void print_dry_run(const Plan& plan, const Paths& p, int threads, std::ostream& out) {
+  const Manifest m = make_manifest(plan);
+  const auto rows = fs::is_directory(p.runs_dir()) ? load_rows(p, m) : std::map<std::string, RunRow>{};
+  const double ns = ns_per_grain_step(p, &m);
+  out << "plan " << plan.name << ": base " << plan.base_spec << " (" << hex64(plan.base_hash) << ")";
+  if (!plan.axes.empty()) {
+    out << ", axes";
+    for (const auto& a : plan.axes) out << " " << a.key << "[" << a.size() << "]";
+  }
+  out << "\n";
+  if (const auto old = read_manifest(p); old && old->base_hash != hex64(plan.base_hash))
+    out << "note: " << p.dir << " holds a sweep of another base scene; the sweep would be refused without --force\n";
+  out << std::left << std::setw(18) << "id" << std::setw(14) << "geometry";
+  for (std::size_t c = 1; c < m.text_columns.size(); ++c) out << std::setw(14) << m.text_columns[c];
+  for (const auto& c : m.numeric_columns) out << std::setw(12) << c;
+  out << std::setw(12) << "state" << "est. core-s\n";
+  std::size_t to_run = 0, invalid = 0;
+  double todo_s = 0;
+  for (std::size_t i = 0; i < m.runs.size(); ++i) {
+    const auto& r = m.runs[i];
+    std::string state = "to run";
+    if (auto it = rows.find(r.id); it != rows.end()) state = it->second.status;
+    else if (!r.valid) { state = "invalid"; ++invalid; }
+    else if (fs::exists(p.checkpoint(r.id) + ".a") || fs::exists(p.checkpoint(r.id) + ".b")) state = "checkpoint";
+    const double s = r.cost * ns * 1e-9;
+    if (!rows.count(r.id) && r.valid) { ++to_run; todo_s += s; }
+    out << std::setw(18) << r.id << std::setw(14) << r.geometry;
+    for (std::size_t c = 1; c < r.texts.size(); ++c) out << std::setw(14) << r.texts[c];
+    for (double v : r.numbers) {
+      std::ostringstream os;
+      os << std::setprecision(5) << v;
+      out << std::setw(12) << os.str();
+    }
+    out << std::setw(12) << state << std::fixed << std::setprecision(1) << s << std::defaultfloat << "\n";
+    if (!r.valid) out << "    " << r.invalid_reason << "\n";
+  }
+  out << m.runs.size() << " runs";
+  if (plan.duplicates) out << " (" << plan.duplicates << " duplicate points merged)";
+  out << ": " << rows.size() << " stored, " << to_run << " to run, " << invalid << " invalid\n";
+  out << std::setprecision(3) << "estimated cost: " << todo_s << " core-s (" << ns << " ns per grain-step, "
+      << (ns == 30.0 ? "default" : "measured from the stored runs") << "), about " << Progress::format_duration(todo_s / std::max(threads, 1))
+      << " on " << threads << " thread(s), settling not included\n";
+}
+
+int print_status(const Paths& p, bool digest, std::ostream& out) {
+  const auto m = read_manifest(p);
+  if (!m) throw InputError("DIR", "\"" + p.dir + "\"", "is not a gdsweep sweep folder (no sweep.toml)");
+  const auto rows = load_rows(p, *m);
+  std::size_t ok = 0, failed = 0, ck = 0, pending = 0;
+  for (const auto& r : m->runs) {
+    auto it = rows.find(r.id);
+    if (it != rows.end()) (it->second.failed() ? failed : ok)++;
+    else if (fs::exists(p.checkpoint(r.id) + ".a") || fs::exists(p.checkpoint(r.id) + ".b")) ++ck;
+    else ++pending;
+  }
+  std::size_t orphans = 0;
+  if (fs::is_directory(p.runs_dir())) {
+    std::set<std::string> ids;
+    for (const auto& r : m->runs) ids.insert(r.id + ".h5");
+    for (const auto& e : fs::directory_iterator(p.runs_dir()))
+      if (e.path().extension() == ".h5" && !ids.count(e.path().filename().string())) ++orphans;
+  }
+  out << "sweep " << m->name << " in " << p.dir << ": " << m->runs.size() << " runs: " << ok << " done, " << failed << " failed, " << ck
+      << " interrupted (checkpointed), " << pending << " pending\n";
+  if (orphans) out << orphans << " stored run(s) not in the current plan (kept in runs/, not in the summary)\n";
+  for (const auto& r : m->runs)
+    if (auto it = rows.find(r.id); it != rows.end() && it->second.failed())
+      out << "  failed " << r.id << " (" << r.geometry << "): " << it->second.status << ": " << it->second.reason << "\n";
+  out << (ok + failed == m->runs.size() ? "complete" : "incomplete: rerun the same gdsweep sweep command to continue") << "\n";
+  if (fs::exists(p.store())) {
+    out << "store: " << p.store() << "\n";
+    if (digest) out << "result digest: " << store_digest(p.store()) << "\n";
+  }
+  return 0;
+}
+
+}  // namespace gds::sweep

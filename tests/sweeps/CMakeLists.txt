@@ -1,0 +1,8 @@
+# Tests of the sweep layer: plans, scheduler, store, resume, maps, the sweep commands.
+gdsweep_add_test(test_sweeps test_plan.cpp test_sweep.cpp)
+target_link_libraries(test_sweeps PRIVATE gdsweep_sweeps)
+
+gdsweep_add_test(test_sweep_cli test_sweep_cli.cpp)
+target_link_libraries(test_sweep_cli PRIVATE gdsweep_sweeps)
+target_compile_definitions(test_sweep_cli PRIVATE GDSWEEP_BINARY="$<TARGET_FILE:gdsweep>")
+add_dependencies(test_sweep_cli gdsweep)

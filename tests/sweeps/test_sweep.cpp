@@ -1,0 +1,239 @@
+// Whole sweeps on tiny scenes: determinism across thread counts, failed runs recorded, the store
+// readable, resume (run granularity), changed plans, conflicting base, maps with dimension scales.
+#include <gtest/gtest.h>
+#include <hdf5_hl.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "engine/h5.hpp"
+#include "engine/input_error.hpp"
+#include "sweeps/maps.hpp"
+#include "sweeps/scheduler.hpp"
+#include "sweeps/store.hpp"
+#include "sweeps/sweep.hpp"
+#include "tiny.hpp"
+
+using namespace gds;
+using namespace gds::sweep;
+namespace fs = std::filesystem;
+
+namespace {
+
+SweepOptions quiet(const std::string& dir, int threads) {
+  SweepOptions o;
+  o.dir = dir;
+  o.threads = threads;
+  o.progress = "none";
+  return o;
+}
+
+std::vector<double> column(const std::string& store, const std::string& name) {
+  h5::File f(store, h5::File::Mode::read);
+  return f.root().open_group("summary").read_doubles(name);
+}
+
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+class Sweep : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    reference_dir = tiny::fresh_dir("reference");
+    const auto rep = run_sweep(parse_plan(tiny::plan()), quiet(reference_dir, 1));
+    ASSERT_TRUE(rep.complete);
+    ASSERT_EQ(rep.ran, 8u);
+    reference_digest = store_digest(Paths{reference_dir}.store());
+  }
+  static std::string reference_dir, reference_digest;
+};
+std::string Sweep::reference_dir, Sweep::reference_digest;
+
+}  // namespace
+
+TEST(Scheduler, LongestFirstAndEveryTaskOnce) {
+  EXPECT_EQ(longest_first({1, 5, 3, 5}), (std::vector<std::size_t>{1, 3, 2, 0}));
+  std::vector<int> seen(50, 0);
+  std::vector<std::size_t> order(50);
+  for (std::size_t i = 0; i < 50; ++i) order[i] = i;
+  std::thread::id writer;
+  bool one_writer = true;
+  run_parallel(
+      order, 2,
+      [](std::size_t i) {
+        Outcome o;
+        o.index = i;
+        return o;
+      },
+      [&](Outcome&& o) {
+        if (writer == std::thread::id()) writer = std::this_thread::get_id();
+        one_writer &= writer == std::this_thread::get_id();
+        ++seen[o.index];
+      });
+  for (int s : seen) EXPECT_EQ(s, 1);
+  EXPECT_TRUE(one_writer);
+}
+
+TEST_F(Sweep, TwoThreadsGiveBitIdenticalResults) {
+  const std::string dir = tiny::fresh_dir("two_threads");
+  const auto rep = run_sweep(parse_plan(tiny::plan()), quiet(dir, 2));
+  EXPECT_TRUE(rep.complete);
+  EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);
+  for (const char* c : {"eta", "mass_ratio", "A_G_over_g", "A_F", "phi_F", "A_G", "phi_G"})
+    EXPECT_TRUE(same_bits(column(Paths{dir}.store(), c), column(Paths{reference_dir}.store(), c))) << c;
+}
+
+TEST_F(Sweep, StoreIsReadableWithoutOurCode) {
+  const Paths p{reference_dir};
+  h5::File f(p.store(), h5::File::Mode::read);
+  const auto root = f.root();
+  EXPECT_EQ(root.attr_string("format"), "gdsweep-sweep");
+  EXPECT_EQ(root.attr_int("complete"), 1);
+  const auto s = root.open_group("summary");
+  const auto eta = s.read_doubles("eta");
+  ASSERT_EQ(eta.size(), 8u);
+  for (double e : eta) EXPECT_TRUE(std::isfinite(e));
+  // per-run groups through the external links: results, scene, signals, strobe, provenance
+  const auto m = read_manifest(p);
+  ASSERT_TRUE(m);
+  const auto run = root.open_group("runs").open_group(m->runs[3].id);
+  EXPECT_EQ(run.read_scalar("results/eta"), eta[3]);
+  EXPECT_TRUE(run.exists("signals"));
+  EXPECT_TRUE(run.exists("strobe"));
+  EXPECT_TRUE(run.exists("provenance"));
+  EXPECT_EQ(run.open_group("sweep").attr_string("geometry"), m->runs[3].geometry);
+  // no temporary files left
+  for (const auto& e : fs::recursive_directory_iterator(reference_dir))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+}
+
+TEST_F(Sweep, MapsHaveDimensionScales) {
+  const Paths p{reference_dir};
+  const auto names = map_names(p.store());
+  EXPECT_EQ(names, (std::vector<std::string>{"flat", "obstacles"}));
+  h5::quiet_errors();
+  const hid_t f = H5Fopen(p.store().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const hid_t U = H5Dopen2(f, "/maps/flat/U", H5P_DEFAULT), F = H5Dopen2(f, "/maps/flat/f", H5P_DEFAULT);
+  const hid_t eta = H5Dopen2(f, "/maps/flat/eta", H5P_DEFAULT);
+  EXPECT_GT(H5DSis_scale(U), 0);
+  EXPECT_GT(H5DSis_scale(F), 0);
+  EXPECT_GT(H5DSis_attached(eta, U, 0), 0);
+  EXPECT_GT(H5DSis_attached(eta, F, 1), 0);
+  H5Dclose(U);
+  H5Dclose(F);
+  H5Dclose(eta);
+  H5Fclose(f);
+  h5::File hf(p.store(), h5::File::Mode::read);
+  std::size_t rows = 0, cols = 0;
+  const auto m = hf.root().open_group("maps/flat").read_matrix("eta", rows, cols);
+  EXPECT_EQ(rows, 2u);  // U
+  EXPECT_EQ(cols, 2u);  // f
+  // the map cell is the run's value: U = 1.5 r (row 1), f = 15 Hz (column 1) is plan run 3
+  EXPECT_EQ(m[1 * 2 + 1], column(p.store(), "eta")[3]);
+  const auto man = read_manifest(p);
+  const auto files = write_maps_csv(tiny::fresh_dir("csv"), build_maps(*man, load_rows(p, *man)));
+  ASSERT_EQ(files.size(), 2u);
+  std::ifstream in(files[0]);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("geometry,U_m,U_r,f_Hz,runs,failed,eta", 0), 0u) << header;
+}
+
+TEST_F(Sweep, ResumeSkipsFinishedRunsAndGivesTheSameStore) {
+  const std::string dir = tiny::fresh_dir("resume");
+  SweepOptions o = quiet(dir, 1);
+  o.stop_after = 3;  // as if interrupted after three runs
+  const auto first = run_sweep(parse_plan(tiny::plan()), o);
+  EXPECT_FALSE(first.complete);
+  EXPECT_EQ(first.ran, 3u);
+  // the run in flight when the stop came is checkpointed (or finished, before checkpoints)
+  EXPECT_EQ(first.ran + first.interrupted + first.skipped, 8u);
+  {
+    h5::File f(Paths{dir}.store(), h5::File::Mode::read);  // readable mid-sweep, pending rows listed
+    EXPECT_EQ(f.root().attr_int("runs_done"), 3);
+    EXPECT_EQ(f.root().attr_int("complete"), 0);
+  }
+  const auto second = run_sweep(parse_plan(tiny::plan()), quiet(dir, 2));
+  EXPECT_TRUE(second.complete);
+  EXPECT_EQ(second.reused, 3u);
+  EXPECT_EQ(second.ran, 5u);
+  EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);
+  // a third time: nothing to do
+  const auto third = run_sweep(parse_plan(tiny::plan()), quiet(dir, 2));
+  EXPECT_EQ(third.ran, 0u);
+  EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);
+}
+
+TEST_F(Sweep, AddedPointsRunExistingOnesAreReused) {
+  const std::string dir = tiny::fresh_dir("added");
+  fs::copy(reference_dir, dir, fs::copy_options::recursive);
+  const std::string bigger = std::string("name = \"tiny\"\nbase = \"flat\"\n") + tiny::kSet +
+                             "\n[axes]\ngeometry = [\"flat\", \"obstacles\"]\nU_r = [0.5, 1.5]\nf = [12.0, 15.0, 18.0]\n";
+  const auto rep = run_sweep(parse_plan(bigger), quiet(dir, 2));
+  EXPECT_TRUE(rep.complete);
+  EXPECT_EQ(rep.reused, 8u);
+  EXPECT_EQ(rep.ran, 4u);
+  const auto eta = column(Paths{dir}.store(), "eta");
+  ASSERT_EQ(eta.size(), 12u);
+  EXPECT_EQ(eta[0], column(Paths{reference_dir}.store(), "eta")[0]);
+}
+
+TEST_F(Sweep, ConflictingBaseIsRefusedUnlessForced) {
+  const std::string dir = tiny::fresh_dir("conflict");
+  fs::copy(reference_dir, dir, fs::copy_options::recursive);
+  std::string other = tiny::plan();
+  other.replace(other.find("\"time.duration\" = 0.2"), 21, "\"time.duration\" = 0.3");
+  const Plan p = parse_plan(other);
+  try {
+    prepare_dir(p, Paths{dir}, false);
+    FAIL() << "a different base scene must be refused";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), "-o");
+    EXPECT_NE(std::string(e.what()).find("time.duration 0.20000000000000001 -> 0.29999999999999999"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--force"), std::string::npos);
+  }
+  EXPECT_NO_THROW(prepare_dir(p, Paths{dir}, true));
+  EXPECT_EQ(read_manifest(Paths{dir})->base_hash, hex64(p.base_hash));
+  // a folder that is not a sweep folder is refused too
+  const std::string junk = tiny::fresh_dir("junk");
+  fs::create_directories(junk);
+  std::ofstream(junk + "/notes.txt") << "mine";
+  EXPECT_THROW(prepare_dir(p, Paths{junk}, false), InputError);
+}
+
+TEST(SweepFailures, FailedRunsAreRecordedAndTheSweepGoesOn) {
+  const std::string dir = tiny::fresh_dir("failures");
+  const std::string plan = std::string("name = \"fail\"\nbase = \"flat\"\n") + tiny::kSet + R"(
+[[points]]
+U_r = 1.0
+
+[[points]]
+U_r = 1.0
+"time.transient" = 0.5      # longer than the run: invalid
+
+[[points]]
+U_r = 1.0
+"checks.max_overlap_fraction" = 1e-9   # any contact counts as a blow-up: unstable
+)";
+  const auto rep = run_sweep(parse_plan(plan), quiet(dir, 2));
+  EXPECT_TRUE(rep.complete);
+  EXPECT_EQ(rep.ran, 3u);
+  EXPECT_EQ(rep.failed, 2u);
+  const Paths p{dir};
+  const auto m = read_manifest(p);
+  const auto rows = load_rows(p, *m);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows.at(m->runs[0].id).status, "completed");
+  EXPECT_EQ(rows.at(m->runs[1].id).status, "invalid");
+  EXPECT_NE(rows.at(m->runs[1].id).reason.find("time.transient"), std::string::npos);
+  EXPECT_EQ(rows.at(m->runs[2].id).status, "unstable");
+  EXPECT_FALSE(rows.at(m->runs[2].id).reason.empty());
+  h5::File f(p.store(), h5::File::Mode::read);
+  EXPECT_EQ(f.root().attr_int("runs_failed"), 2);
+  // failed runs are done: a rerun does not retry them
+  EXPECT_EQ(run_sweep(parse_plan(plan), quiet(dir, 2)).ran, 0u);
+}

@@ -1,0 +1,191 @@
+// The sweep commands as a user runs them: bad plans, --dry-run, status, maps, and interruptions:
+// SIGINT (clean stop, resume message, exit 5) and SIGKILL at several points, each resumed to a
+// store whose result content is identical to that of an uninterrupted sweep.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "sweeps/store.hpp"
+#include "tiny.hpp"
+
+namespace fs = std::filesystem;
+using namespace gds::sweep;
+
+namespace {
+
+struct Proc {
+  pid_t pid = -1;
+  std::string out_path, err_path;
+};
+
+Proc spawn(const std::vector<std::string>& args, const std::string& tag) {
+  Proc p;
+  p.out_path = tiny::fresh_dir(tag + ".out");
+  p.err_path = tiny::fresh_dir(tag + ".err");
+  p.pid = fork();
+  if (p.pid == 0) {
+    std::freopen(p.out_path.c_str(), "w", stdout);
+    std::freopen(p.err_path.c_str(), "w", stderr);
+    std::vector<char*> argv;
+    std::string bin = GDSWEEP_BINARY;
+    argv.push_back(bin.data());
+    std::vector<std::string> copy = args;
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(bin.c_str(), argv.data());
+    _exit(127);
+  }
+  return p;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Exit code, or 128 + signal.
+int wait_for(const Proc& p) {
+  int st = 0;
+  waitpid(p.pid, &st, 0);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+Result run(const std::vector<std::string>& args, const std::string& tag = "cmd") {
+  const Proc p = spawn(args, tag);
+  const int code = wait_for(p);
+  return {code, slurp(p.out_path), slurp(p.err_path)};
+}
+
+std::string write_plan(const std::string& name, const std::string& text) {
+  const std::string path = tiny::fresh_dir(name + ".toml");
+  std::ofstream(path) << text;
+  return path;
+}
+
+class SweepCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    plan_path = write_plan("cli_plan", tiny::plan());
+    reference = tiny::fresh_dir("cli_reference");
+    const auto r = run({"sweep", plan_path, "-o", reference, "--threads", "2", "--progress", "lines"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    reference_digest = store_digest(Paths{reference}.store());
+  }
+  static std::string plan_path, reference, reference_digest;
+};
+std::string SweepCli::plan_path, SweepCli::reference, SweepCli::reference_digest;
+
+// Every run file and the store are complete, readable HDF5 files.
+void expect_readable(const std::string& dir) {
+  const Paths p{dir};
+  if (fs::exists(p.store())) {
+    EXPECT_NO_THROW(store_digest(p.store())) << "store.h5 unreadable";
+  }
+  if (fs::is_directory(p.runs_dir()))
+    for (const auto& e : fs::directory_iterator(p.runs_dir())) {
+      if (e.path().string().find(".tmp.") != std::string::npos) continue;  // a killed writer's temporary, never renamed
+      EXPECT_TRUE(read_run_row(e.path().string()).has_value()) << e.path();
+    }
+}
+
+}  // namespace
+
+TEST_F(SweepCli, BadPlanIsExitTwoNamingTheKey) {
+  const auto r = run({"sweep", write_plan("bad", tiny::plan("\"contact.muu\" = [0.1]\n")), "-o", tiny::fresh_dir("bad_out")});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("axes.contact.muu"), std::string::npos) << r.err;
+  const auto e = run({"sweep", write_plan("empty", tiny::plan("\"contact.mu\" = []\n")), "-o", tiny::fresh_dir("bad_out2")});
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.err.find("at least one value"), std::string::npos) << e.err;
+}
+
+TEST_F(SweepCli, DryRunListsRunsAndCostAndWritesNothing) {
+  const std::string dir = tiny::fresh_dir("dry");
+  const auto r = run({"sweep", plan_path, "-o", dir, "--dry-run", "--threads", "2"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("8 runs: 0 stored, 8 to run"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("estimated cost"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir));
+  // on a finished folder: everything stored, the estimate measured from the runs
+  const auto d = run({"sweep", plan_path, "-o", reference, "--dry-run"});
+  EXPECT_NE(d.out.find("8 stored, 0 to run"), std::string::npos) << d.out;
+  EXPECT_NE(d.out.find("measured"), std::string::npos) << d.out;
+}
+
+TEST_F(SweepCli, StatusAndMaps) {
+  const auto s = run({"status", reference, "--digest"});
+  EXPECT_EQ(s.code, 0);
+  EXPECT_NE(s.out.find("8 done, 0 failed"), std::string::npos) << s.out;
+  EXPECT_NE(s.out.find("result digest: " + reference_digest), std::string::npos) << s.out;
+  const std::string dir = tiny::fresh_dir("maps");
+  fs::copy(reference, dir, fs::copy_options::recursive);
+  const auto m = run({"maps", dir, "--no-plot"});
+  EXPECT_EQ(m.code, 0) << m.err;
+  EXPECT_TRUE(fs::exists(dir + "/maps/flat.csv"));
+  EXPECT_TRUE(fs::exists(dir + "/maps/obstacles.csv"));
+  EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);  // maps rebuilt from the same runs
+  EXPECT_EQ(run({"status", tiny::fresh_dir("nothing")}).code, 2);
+}
+
+TEST_F(SweepCli, SigintStopsCleanlyAndResumesToTheSameStore) {
+  const std::string dir = tiny::fresh_dir("sigint");
+  const Proc p = spawn({"sweep", plan_path, "-o", dir, "--threads", "1", "--progress", "lines"}, "sigint");
+  // wait until at least one run is stored, then interrupt
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60)) {
+    if (fs::is_directory(dir + "/runs") && !fs::is_empty(dir + "/runs")) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(p.pid, SIGINT);
+  const int code = wait_for(p);
+  const std::string err = slurp(p.err_path);
+  if (code == 0) GTEST_SKIP() << "the sweep finished before the signal";
+  EXPECT_EQ(code, 5) << err;
+  EXPECT_NE(err.find("Resume with the same command"), std::string::npos) << err;
+  expect_readable(dir);
+  const auto r = run({"sweep", plan_path, "-o", dir, "--threads", "2", "--progress", "none"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("reused"), std::string::npos);
+  EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);
+}
+
+TEST_F(SweepCli, SigkillAtSeveralPointsNeverLeavesAnUnreadableFile) {
+  const std::string dir = tiny::fresh_dir("sigkill");
+  for (int delay_ms : {150, 600, 1200}) {
+    const Proc p = spawn({"sweep", plan_path, "-o", dir, "--threads", "2", "--progress", "none"}, "sigkill");
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    kill(p.pid, SIGKILL);
+    wait_for(p);
+    expect_readable(dir);
+  }
+  const auto r = run({"sweep", plan_path, "-o", dir, "--threads", "2", "--progress", "none"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  expect_readable(dir);
+  EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);
+}
+
+TEST_F(SweepCli, ConflictingBaseIsRefusedWithAClearMessage) {
+  const std::string dir = tiny::fresh_dir("cli_conflict");
+  fs::copy(reference, dir, fs::copy_options::recursive);
+  std::string other = tiny::plan();
+  other.replace(other.find("\"particles.count\" = 20"), 22, "\"particles.count\" = 21");
+  const auto r = run({"sweep", write_plan("other", other), "-o", dir, "--dry-run"});
+  EXPECT_NE(r.out.find("would be refused without --force"), std::string::npos) << r.out;
+  const auto s = run({"sweep", write_plan("other2", other), "-o", dir, "--max-walltime", "0.001"});
+  EXPECT_EQ(s.code, 2);
+  EXPECT_NE(s.err.find("particles.count 20 -> 21"), std::string::npos) << s.err;
+}
