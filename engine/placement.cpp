@@ -179,10 +179,15 @@ SettledState read_settled(const std::string& path) {
     st.settle_time_s = g.attr_double("settle_time_s");
     st.settle_steps = g.attr_int("settle_steps");
     st.final_ke_per_grain_J = g.attr_double("final_ke_per_grain_J");
-    std::size_t rows = 0, cols = 0;
-    st.x_rel = from_rows(g.read_matrix("x_rel", rows, cols), rows);
-    st.v = from_rows(g.read_matrix("v", rows, cols), rows);
-    st.w = from_rows(g.read_matrix("w", rows, cols), rows);
+    auto read = [&](const char* name) {
+      std::size_t rows = 0, cols = 0;
+      const auto data = g.read_matrix(name, rows, cols);  // sets rows: read before from_rows
+      if (rows > 0 && cols != 3) throw h5::Error(std::string(name) + ": expected 3 columns");
+      return from_rows(data, rows);
+    };
+    st.x_rel = read("x_rel");
+    st.v = read("v");
+    st.w = read("w");
     return st;
   } catch (const h5::Error& e) {
     throw InputError("settled state", "\"" + path + "\"", std::string("cannot be read: ") + e.what());
