@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -50,6 +51,33 @@ FourierSums read_sums(const h5::Group& g, const std::string& name) {
   return s;
 }
 
+void write_lists(const h5::Group& l, const NeighborLists& L) {
+  l.write("pair_i", ints(L.pair_i));
+  l.write("pair_j", ints(L.pair_j));
+  for (int w = 0; w < kWallCount; ++w) l.write("wall" + std::to_string(w), ints(L.wall[w]));
+  l.write("cone", ints(L.cone));
+  std::vector<std::int64_t> ob;
+  for (const auto& [i, o] : L.obstacle) { ob.push_back(i); ob.push_back(o); }
+  l.write("obstacle", ob);
+}
+
+NeighborLists read_lists(const h5::Group& l, int n, int n_obstacles) {
+  NeighborLists L;
+  L.pair_i = ints_back(l.read_ints("pair_i"));
+  L.pair_j = ints_back(l.read_ints("pair_j"));
+  for (int w = 0; w < kWallCount; ++w) L.wall[w] = ints_back(l.read_ints("wall" + std::to_string(w)));
+  L.cone = ints_back(l.read_ints("cone"));
+  const auto ob = l.read_ints("obstacle");
+  for (std::size_t k = 0; k + 1 < ob.size(); k += 2) L.obstacle.emplace_back(static_cast<int>(ob[k]), static_cast<int>(ob[k + 1]));
+  auto bad_index = [n](const std::vector<int>& v) { return std::any_of(v.begin(), v.end(), [n](int i) { return i < 0 || i >= n; }); };
+  if (L.pair_i.size() != L.pair_j.size() || bad_index(L.pair_i) || bad_index(L.pair_j) || bad_index(L.cone)) throw h5::Error("corrupt neighbour lists");
+  for (const auto& w : L.wall)
+    if (bad_index(w)) throw h5::Error("corrupt wall lists");
+  for (const auto& [i, o] : L.obstacle)
+    if (i < 0 || i >= n || o < 0 || o >= n_obstacles) throw h5::Error("corrupt obstacle lists");
+  return L;
+}
+
 void write_file(const std::string& path, const System& sys, const Recorder& rec, const SettledState& settled, const RunLoopState& loop) {
   h5::File f(path, h5::File::Mode::truncate);
   const auto root = f.root();
@@ -77,15 +105,9 @@ void write_file(const std::string& path, const System& sys, const Recorder& rec,
   s.attr("displacement_bound", sys.displacement_bound());
   s.attr("rebuilds", static_cast<std::int64_t>(sys.rebuild_count()));
 
-  const auto& L = sys.lists();
-  const auto l = root.create_group("lists");
-  l.write("pair_i", ints(L.pair_i));
-  l.write("pair_j", ints(L.pair_j));
-  for (int w = 0; w < kWallCount; ++w) l.write("wall" + std::to_string(w), ints(L.wall[w]));
-  l.write("cone", ints(L.cone));
-  std::vector<std::int64_t> ob;
-  for (const auto& [i, o] : L.obstacle) { ob.push_back(i); ob.push_back(o); }
-  l.write("obstacle", ob);
+  write_lists(root.create_group("lists"), sys.lists());
+  write_lists(root.create_group("near_lists"), sys.near_lists());
+  s.attr("near_displacement_bound", sys.near_displacement_bound());
 
   const auto r = root.create_group("recorder");
   const Recorder::State st = rec.state();
@@ -150,21 +172,12 @@ void read_file(const std::string& path, System& sys, Recorder& rec, SettledState
   sys.cavity() = {c[0], c[1], c[2]};
   sys.energy() = {en[0], en[1], en[2], en[3], en[4]};
 
-  const auto l = root.open_group("lists");
-  NeighborLists L;
-  L.pair_i = ints_back(l.read_ints("pair_i"));
-  L.pair_j = ints_back(l.read_ints("pair_j"));
-  for (int w = 0; w < kWallCount; ++w) L.wall[w] = ints_back(l.read_ints("wall" + std::to_string(w)));
-  L.cone = ints_back(l.read_ints("cone"));
-  const auto ob = l.read_ints("obstacle");
-  for (std::size_t k = 0; k + 1 < ob.size(); k += 2) L.obstacle.emplace_back(static_cast<int>(ob[k]), static_cast<int>(ob[k + 1]));
   const int n = gs.size();
-  auto bad_index = [n](const std::vector<int>& v) { return std::any_of(v.begin(), v.end(), [n](int i) { return i < 0 || i >= n; }); };
-  if (L.pair_i.size() != L.pair_j.size() || bad_index(L.pair_i) || bad_index(L.pair_j)) throw h5::Error("corrupt neighbour lists");
-  for (const auto& w : L.wall) if (bad_index(w)) throw h5::Error("corrupt wall lists");
-  for (const auto& [i, o] : L.obstacle)
-    if (i < 0 || i >= n || o < 0 || o >= static_cast<int>(sys.geometry().obstacles.size())) throw h5::Error("corrupt obstacle lists");
-  sys.restore_internals(L, {lf[0], lf[1], lf[2], lf[3]}, s.attr_double("displacement_bound"), static_cast<int>(s.attr_int("rebuilds")));
+  const int n_obstacles = static_cast<int>(sys.geometry().obstacles.size());
+  const NeighborLists L = read_lists(root.open_group("lists"), n, n_obstacles);
+  const NeighborLists N = read_lists(root.open_group("near_lists"), n, n_obstacles);
+  sys.restore_internals(L, N, {lf[0], lf[1], lf[2], lf[3]}, s.attr_double("displacement_bound"), s.attr_double("near_displacement_bound"),
+                        static_cast<int>(s.attr_int("rebuilds")));
   sys.set_clock(root.attr_double("time"), root.attr_int("step"));
 
   const auto r = root.open_group("recorder");

@@ -77,29 +77,64 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
   }
 
   // Walls, cone and obstacles: a grain is listed when its centre is within r + skin of them.
-  const double reach = radius_ + skin_;
   for (auto& w : out.wall) w.clear();
   out.cone.clear();
   out.obstacle.clear();
-  for (int i = 0; i < n; ++i) {
-    const double zr = x(i, 2) - z_cav;
-    if (zr < reach) out.wall[kFloor].push_back(i);
-    if (geo_.ceiling_m - zr < reach) out.wall[kCeiling].push_back(i);
-    if (x(i, 0) + hs < reach) out.wall[kWallXMinus].push_back(i);
-    if (hs - x(i, 0) < reach) out.wall[kWallXPlus].push_back(i);
-    if (x(i, 1) + hs < reach) out.wall[kWallYMinus].push_back(i);
-    if (hs - x(i, 1) < reach) out.wall[kWallYPlus].push_back(i);
-    if (geo_.has_cone && zr < geo_.cone.z_top + reach) {
-      Eigen::Vector2d dir;
-      const double rho = std::hypot(x(i, 0), x(i, 1));
-      if (cone_distance(geo_.cone, rho, zr, dir) < reach) out.cone.push_back(i);
+  for (int i = 0; i < n; ++i) classify_walls(x, z_cav, i, radius_ + skin_, out);
+  for (int i = 0; i < n; ++i) classify_obstacles(x, z_cav, i, radius_ + skin_, out);
+}
+
+void NeighborBuilder::classify_walls(const SoA3& x, double z_cav, int i, double reach, NeighborLists& out) const {
+  const double hs = geo_.half_side_m, zr = x(i, 2) - z_cav;
+  if (zr < reach) out.wall[kFloor].push_back(i);
+  if (geo_.ceiling_m - zr < reach) out.wall[kCeiling].push_back(i);
+  if (x(i, 0) + hs < reach) out.wall[kWallXMinus].push_back(i);
+  if (hs - x(i, 0) < reach) out.wall[kWallXPlus].push_back(i);
+  if (x(i, 1) + hs < reach) out.wall[kWallYMinus].push_back(i);
+  if (hs - x(i, 1) < reach) out.wall[kWallYPlus].push_back(i);
+  if (geo_.has_cone && zr < geo_.cone.z_top + reach) {
+    Eigen::Vector2d dir;
+    if (cone_distance(geo_.cone, std::hypot(x(i, 0), x(i, 1)), zr, dir) < reach) out.cone.push_back(i);
+  }
+}
+
+void NeighborBuilder::classify_obstacles(const SoA3& x, double z_cav, int i, double reach, NeighborLists& out) const {
+  for (std::size_t k = 0; k < geo_.obstacles.size(); ++k) {
+    const auto& o = geo_.obstacles[k];
+    const double dx = x(i, 0) - o.centre_m[0], dy = x(i, 1) - o.centre_m[1], dz = x(i, 2) - z_cav - o.centre_m[2];
+    const double lim = reach + o.radius_m;
+    if (dx * dx + dy * dy + dz * dz < lim * lim) out.obstacle.emplace_back(i, static_cast<int>(k));
+  }
+}
+
+void NeighborBuilder::refine(const SoA3& x, double z_cav, const NeighborLists& outer, double inner_skin, NeighborLists& near) const {
+  const double cut = 2.0 * radius_ + inner_skin, cut2 = cut * cut, reach = radius_ + inner_skin;
+  near.pair_i.clear();
+  near.pair_j.clear();
+  for (std::size_t q = 0; q < outer.pair_i.size(); ++q) {
+    const int i = outer.pair_i[q], j = outer.pair_j[q];
+    const double dx = x(i, 0) - x(j, 0), dy = x(i, 1) - x(j, 1), dz = x(i, 2) - x(j, 2);
+    if (dx * dx + dy * dy + dz * dz < cut2) {
+      near.pair_i.push_back(i);
+      near.pair_j.push_back(j);
     }
-    for (std::size_t k = 0; k < geo_.obstacles.size(); ++k) {
-      const auto& o = geo_.obstacles[k];
-      const double dx = x(i, 0) - o.centre_m[0], dy = x(i, 1) - o.centre_m[1], dz = zr - o.centre_m[2];
-      const double lim = reach + o.radius_m;
-      if (dx * dx + dy * dy + dz * dz < lim * lim) out.obstacle.emplace_back(i, static_cast<int>(k));
-    }
+  }
+  for (auto& w : near.wall) w.clear();
+  near.cone.clear();
+  near.obstacle.clear();
+  // candidates: the grains of the outer wall and cone lists (a grain far from every wall is in none)
+  std::vector<int>& seen = scratch_;
+  seen.clear();
+  for (const auto& w : outer.wall) seen.insert(seen.end(), w.begin(), w.end());
+  seen.insert(seen.end(), outer.cone.begin(), outer.cone.end());
+  std::sort(seen.begin(), seen.end());
+  seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
+  for (const int i : seen) classify_walls(x, z_cav, i, reach, near);
+  for (const auto& [i, k] : outer.obstacle) {
+    const auto& o = geo_.obstacles[k];
+    const double dx = x(i, 0) - o.centre_m[0], dy = x(i, 1) - o.centre_m[1], dz = x(i, 2) - z_cav - o.centre_m[2];
+    const double lim = reach + o.radius_m;
+    if (dx * dx + dy * dy + dz * dz < lim * lim) near.obstacle.emplace_back(i, k);
   }
 }
 

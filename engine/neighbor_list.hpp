@@ -1,8 +1,10 @@
 #pragma once
-// Neighbour search in the cavity frame: a cell grid bins the grains, and Verlet lists (cut-off
-// contact distance + skin) hold the grain pairs and the grains near each wall, the cone and each
-// obstacle. The lists are rebuilt when grains may have moved half the skin relative to the
-// cavity, so every contact that can form before the next rebuild is in them. Lists are built in
+// Neighbour search in the cavity frame, on two levels. A cell grid bins the grains into outer
+// Verlet lists (contact distance + skin) of grain pairs and of grains near each wall, the cone
+// and each obstacle, rebuilt when grains may have moved half the skin relative to the cavity.
+// Near lists (contact distance + a thin inner skin) are refined from the outer ones whenever
+// grains may have moved half the inner skin: at the paper's dt a grain moves ~1e-5 r per step,
+// so the near lists hold little more than the actual contacts and are refreshed rarely. Lists are built in
 // a fixed order from positions alone: the same positions give the same lists (determinism and
 // resume both rely on it).
 #include <array>
@@ -30,6 +32,10 @@ class NeighborBuilder {
   NeighborBuilder(const CavityGeometry& geometry, double radius_m, double skin_m);
   // Builds the lists from grain positions x (lab frame) and the cavity's height z_cavity.
   void build(const SoA3& x, double z_cavity, NeighborLists& out);
+  // The near lists: the entries of `outer` within the thin `inner_skin`. The force loops run
+  // over them; they are refreshed far more often than the outer lists are rebuilt, and each
+  // refresh is one pass over the outer lists (no cell search).
+  void refine(const SoA3& x, double z_cavity, const NeighborLists& outer, double inner_skin, NeighborLists& near) const;
 
  private:
   CavityGeometry geo_;  // a copy: the builder must stay valid when its owner moves
@@ -37,6 +43,9 @@ class NeighborBuilder {
   int nx_, nz_;
   double z_lo_;
   std::vector<int> cell_start_, cell_items_, cell_of_;
+  mutable std::vector<int> scratch_;
+  void classify_walls(const SoA3& x, double z_cav, int i, double reach, NeighborLists& out) const;
+  void classify_obstacles(const SoA3& x, double z_cav, int i, double reach, NeighborLists& out) const;
 };
 
 }  // namespace gds

@@ -36,6 +36,7 @@ Scene settle_scene(const Scene& s) {
   k.record = RecordConfig{};
   k.stop = StopConfig{};
   k.checks = ChecksConfig{};
+  k.neighbor = NeighborConfig{};  // list parameters do not change the physics
   k.name.clear();
   return k;
 }

@@ -207,6 +207,9 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   p.settled_reused = loop.settled_reused;
   p.ns_per_particle_step = 1e9 * p.wall_time_s / (static_cast<double>(std::max(p.steps, 1LL)) * std::max(sys->grains().size(), 1));
   p.rebuilds = sys->rebuild_count();
+  const double session_steps = static_cast<double>(std::max(p.steps - std::max(p.resumed_from_step, 0LL), 1LL));
+  p.pair_candidates_per_step = static_cast<double>(sys->pair_candidates()) / session_steps;
+  p.contacts_per_step = static_cast<double>(sys->pair_contacts()) / session_steps;
   p.max_overlap_m = loop.max_overlap_m;
 
   if (interrupted) {

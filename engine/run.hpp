@@ -39,6 +39,7 @@ struct Provenance {
   double max_overlap_m = 0;     // over the driven phase
   bool settled_reused = false;
   long long resumed_from_step = -1;  // -1: not resumed from a checkpoint
+  double pair_candidates_per_step = 0, contacts_per_step = 0;  // grain-grain, this session
 };
 
 struct EnergySummary {

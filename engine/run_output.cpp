@@ -111,6 +111,8 @@ void write_run(const RunResult& run, const h5::Group& root) {
   prov.attr("max_overlap_m", p.max_overlap_m);
   prov.attr("settled_reused", static_cast<std::int64_t>(p.settled_reused ? 1 : 0));
   prov.attr("resumed_from_step", static_cast<std::int64_t>(p.resumed_from_step));
+  prov.attr("pair_candidates_per_step", p.pair_candidates_per_step);
+  prov.attr("contacts_per_step", p.contacts_per_step);
 
   const auto settled = root.create_group("settled");
   settled.attr("key", static_cast<std::int64_t>(run.settled.key));

@@ -127,6 +127,7 @@ const std::vector<Key>& schema() {
     k.push_back(num("settle", "max_time", "s", Rule::positive, [](Scene& s) -> double& { return s.settle.max_time_s; }));
     k.push_back(num("settle", "kinetic_energy_per_grain", "J", Rule::positive, [](Scene& s) -> double& { return s.settle.kinetic_energy_per_grain_J; }));
     k.push_back(len("neighbor", "skin", Rule::positive, [](Scene& s) -> double& { return s.neighbor.skin_m; }));
+    k.push_back(len("neighbor", "inner_skin", Rule::positive, [](Scene& s) -> double& { return s.neighbor.inner_skin_m; }));
     k.push_back(num("record", "sample_rate", "Hz", Rule::positive, [](Scene& s) -> double& { return s.record.sample_rate_Hz; }));
     k.push_back(flag("record", "strobe", [](Scene& s) -> bool& { return s.record.strobe; }));
     k.push_back(flag("record", "record_transient", [](Scene& s) -> bool& { return s.record.record_transient; }));

@@ -117,6 +117,8 @@ void validate_scene(const Scene& s) {
       throw InputError("time.dt", fmt(s.time.dt_s), "exceeds the stability bound " + fmt(bound) +
                        " s of the stiffest Hertz contact at the scene's largest impact speed " + fmt(reference_impact_speed(s)) + " m/s");
   }
+  if (s.neighbor.inner_skin_m > s.neighbor.skin_m)
+    throw InputError("neighbor.inner_skin", fmt(s.neighbor.inner_skin_m), "must not exceed neighbor.skin = " + fmt(s.neighbor.skin_m) + " m");
   if (s.neighbor.skin_m > 4.0 * r) throw InputError("neighbor.skin", fmt(s.neighbor.skin_m), "must be at most 4 grain radii");
   if (s.record.sample_rate_Hz * s.time.dt_s > 1.0 + 1e-9)
     throw InputError("record.sample_rate", fmt(s.record.sample_rate_Hz), "must not exceed 1/dt = " + fmt(1.0 / s.time.dt_s) + " Hz");

@@ -95,7 +95,8 @@ double System::cavity_force(double zdot_est) const {
 
 void System::rebuild_neighbors() {
   builder_.build(g_.x, cav_.z, lists_);
-  disp_bound_ = 0;
+  builder_.refine(g_.x, cav_.z, lists_, scene_.neighbor.inner_skin_m, near_);
+  disp_bound_ = near_bound_ = 0;
   ++rebuilds_;
 }
 
@@ -115,26 +116,31 @@ void System::step(bool track_energy) {
   const double inv_m = 1.0 / mat_.mass_kg, inv_I = 1.0 / mat_.inertia_kg_m2;
   const bool predicted = scene_.time.velocity_estimate == VelocityEstimate::predicted;
 
-  // Half kick with the forces of the last evaluation.
-  g_.v += (h * inv_m) * g_.f;
-  g_.v.col(2) -= h * g;
-  g_.w += (h * inv_I) * g_.tau;
-  if (motion_ == CavityMotion::spring_mass) cav_.zdot += h * cav_.zacc;
-
-  // Drift; bound each grain's displacement relative to the cavity for the list criterion.
-  g_.x += dt_ * g_.v;
-  const double zdot_drift = motion_ == CavityMotion::held ? 0.0 : cav_.zdot;
-  const double vmax2 = g_.size() == 0 ? 0.0 : (g_.v.col(0).square() + g_.v.col(1).square() + (g_.v.col(2) - zdot_drift).square()).maxCoeff();
-  if (motion_ == CavityMotion::spring_mass) cav_.z += dt_ * cav_.zdot;
+  // Half kick with the forces of the last evaluation, then drift; one pass over the grains.
+  // The largest speed relative to the cavity bounds every grain's displacement in the cavity
+  // frame, which is what the list criterion needs.
+  const double zdot_drift = motion_ == CavityMotion::held ? 0.0 : (motion_ == CavityMotion::spring_mass ? cav_.zdot + h * cav_.zacc : cav_.zdot);
+  const double vmax2 = kick_drift(h, inv_m, inv_I, g, zdot_drift);
+  if (motion_ == CavityMotion::spring_mass) {
+    cav_.zdot += h * cav_.zacc;
+    cav_.z += dt_ * cav_.zdot;
+  }
   t_ += dt_;
   ++step_;
-  disp_bound_ += dt_ * std::sqrt(vmax2);
+  double moved = dt_ * std::sqrt(vmax2);
   if (motion_ == CavityMotion::prescribed) {
     prescribe_cavity(t_);
     // the cavity's velocity changed during the step: widen the bound by the change
-    disp_bound_ += std::abs(cav_.zdot - zdot_drift) * dt_;
+    moved += std::abs(cav_.zdot - zdot_drift) * dt_;
   }
-  if (2.0 * disp_bound_ > scene_.neighbor.skin_m) rebuild_neighbors();
+  disp_bound_ += moved;
+  near_bound_ += moved;
+  if (2.0 * disp_bound_ > scene_.neighbor.skin_m) {
+    rebuild_neighbors();
+  } else if (2.0 * near_bound_ > scene_.neighbor.inner_skin_m) {
+    builder_.refine(g_.x, cav_.z, lists_, scene_.neighbor.inner_skin_m, near_);
+    near_bound_ = 0;
+  }
 
   // Forces at the new positions, with the half-step or the predicted end-of-step velocities.
   double zdot_est = cav_.zdot;
@@ -155,9 +161,7 @@ void System::step(bool track_energy) {
     cav_.zacc = (last_.F - scene_.primary.mass_kg * g + last_.F_part) / scene_.primary.mass_kg;
 
   // Second half kick.
-  g_.v += (h * inv_m) * g_.f;
-  g_.v.col(2) -= h * g;
-  g_.w += (h * inv_I) * g_.tau;
+  kick(h, inv_m, inv_I, g);
   if (motion_ == CavityMotion::spring_mass) cav_.zdot += h * cav_.zacc;
 
   if (track_energy) {  // trapezoid rule for Int F z' dt and Int D dt (§6)
@@ -169,6 +173,49 @@ void System::step(bool track_energy) {
   }
 }
 
+namespace {
+
+// The integration loops over one Cartesian component: plain arrays with restrict-qualified
+// parameters, so the compiler vectorises them.
+void kick_component(long n, double* __restrict v, double* __restrict w, const double* __restrict f, const double* __restrict tau,
+                    double kv, double kw, double dv) {
+  for (long i = 0; i < n; ++i) {
+    v[i] += kv * f[i] - dv;
+    w[i] += kw * tau[i];
+  }
+}
+
+void drift_component(long n, double* __restrict x, const double* __restrict v, double dt) {
+  for (long i = 0; i < n; ++i) x[i] += dt * v[i];
+}
+
+double max_speed2(long n, const double* __restrict vx, const double* __restrict vy, const double* __restrict vz, double zdot) {
+  double m = 0;
+  for (long i = 0; i < n; ++i) {
+    const double rz = vz[i] - zdot;
+    const double s = vx[i] * vx[i] + vy[i] * vy[i] + rz * rz;
+    m = s > m ? s : m;
+  }
+  return m;
+}
+
+}  // namespace
+
+// v += h f/m - h g e_z, w += h tau/I, x += dt v; returns max |v - zdot e_z|^2 over the grains.
+double System::kick_drift(double h, double inv_m, double inv_I, double g, double zdot) {
+  kick(h, inv_m, inv_I, g);
+  const long n = g_.size();
+  for (int c = 0; c < 3; ++c) drift_component(n, g_.x.col(c).data(), g_.v.col(c).data(), dt_);
+  return max_speed2(n, g_.v.col(0).data(), g_.v.col(1).data(), g_.v.col(2).data(), zdot);
+}
+
+void System::kick(double h, double inv_m, double inv_I, double g) {
+  const long n = g_.size();
+  for (int c = 0; c < 3; ++c)
+    kick_component(n, g_.v.col(c).data(), g_.w.col(c).data(), g_.f.col(c).data(), g_.tau.col(c).data(), h * inv_m, h * inv_I,
+                   c == 2 ? h * g : 0.0);
+}
+
 template <bool kEnergy>
 void System::compute_forces(const SoA3& v, const SoA3& w, double zdot) {
   g_.f.setZero();
@@ -176,14 +223,14 @@ void System::compute_forces(const SoA3& v, const SoA3& w, double zdot) {
   acc_Fpart_ = acc_D_ = acc_overlap_ = 0;
   grain_pair_forces<kEnergy>(v, w);
   const double hs = geo_.half_side_m;
-  plane_forces<kEnergy, 2, +1>(lists_.wall[kFloor], 0.0, v, w, zdot);
-  plane_forces<kEnergy, 2, -1>(lists_.wall[kCeiling], geo_.ceiling_m, v, w, zdot);
-  plane_forces<kEnergy, 0, +1>(lists_.wall[kWallXMinus], -hs, v, w, zdot);
-  plane_forces<kEnergy, 0, -1>(lists_.wall[kWallXPlus], hs, v, w, zdot);
-  plane_forces<kEnergy, 1, +1>(lists_.wall[kWallYMinus], -hs, v, w, zdot);
-  plane_forces<kEnergy, 1, -1>(lists_.wall[kWallYPlus], hs, v, w, zdot);
-  if (!lists_.cone.empty()) cone_forces<kEnergy>(v, w, zdot);
-  if (!lists_.obstacle.empty()) obstacle_forces<kEnergy>(v, w, zdot);
+  plane_forces<kEnergy, 2, +1>(near_.wall[kFloor], 0.0, v, w, zdot);
+  plane_forces<kEnergy, 2, -1>(near_.wall[kCeiling], geo_.ceiling_m, v, w, zdot);
+  plane_forces<kEnergy, 0, +1>(near_.wall[kWallXMinus], -hs, v, w, zdot);
+  plane_forces<kEnergy, 0, -1>(near_.wall[kWallXPlus], hs, v, w, zdot);
+  plane_forces<kEnergy, 1, +1>(near_.wall[kWallYMinus], -hs, v, w, zdot);
+  plane_forces<kEnergy, 1, -1>(near_.wall[kWallYPlus], hs, v, w, zdot);
+  if (!near_.cone.empty()) cone_forces<kEnergy>(v, w, zdot);
+  if (!near_.obstacle.empty()) obstacle_forces<kEnergy>(v, w, zdot);
   last_.F_part = acc_Fpart_;
   last_.dissipation_W = kEnergy ? acc_D_ : 0.0;
   last_.max_overlap_m = acc_overlap_;
@@ -197,10 +244,10 @@ template <bool kEnergy>
 void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   const double r = mat_.radius_m, contact2 = 4.0 * r * r, k = mat_.k_grain;
   const auto& X = g_.x;
-  const std::size_t np = lists_.pair_i.size();
+  const std::size_t np = near_.pair_i.size();
   if (touch_i_.size() < np) { touch_i_.resize(np); touch_j_.resize(np); }
-  const int* pi = lists_.pair_i.data();
-  const int* pj = lists_.pair_j.data();
+  const int* pi = near_.pair_i.data();
+  const int* pj = near_.pair_j.data();
   int* ti = touch_i_.data();
   int* tj = touch_j_.data();
   std::size_t nt = 0;
@@ -211,6 +258,8 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
     tj[nt] = j;
     nt += (dx * dx + dy * dy + dz * dz < contact2) ? 1 : 0;
   }
+  pair_candidates_ += static_cast<long long>(np);
+  pair_contacts_ += static_cast<long long>(nt);
   double D = 0, amax = acc_overlap_;
   for (std::size_t q = 0; q < nt; ++q) {
     const int i = ti[q], j = tj[q];
@@ -265,7 +314,7 @@ template <bool kEnergy>
 void System::cone_forces(const SoA3& v, const SoA3& w, double zdot) {
   const double r = mat_.radius_m, k = mat_.k_wall, z_cav = cav_.z;
   double D = 0, Fz = 0, amax = acc_overlap_;
-  for (const int i : lists_.cone) {
+  for (const int i : near_.cone) {
     const double x = g_.x(i, 0), y = g_.x(i, 1), zr = g_.x(i, 2) - z_cav;
     const double rho = std::hypot(x, y);
     Eigen::Vector2d dir;
@@ -293,7 +342,7 @@ template <bool kEnergy>
 void System::obstacle_forces(const SoA3& v, const SoA3& w, double zdot) {
   const double r = mat_.radius_m, z_cav = cav_.z;
   double D = 0, Fz = 0, amax = acc_overlap_;
-  for (const auto& [i, o] : lists_.obstacle) {
+  for (const auto& [i, o] : near_.obstacle) {
     const Obstacle& ob = geo_.obstacles[o];
     const Eigen::Vector3d d(g_.x(i, 0) - ob.centre_m[0], g_.x(i, 1) - ob.centre_m[1], g_.x(i, 2) - z_cav - ob.centre_m[2]);
     const double reach = r + ob.radius_m, d2 = d.squaredNorm();
@@ -322,8 +371,8 @@ double System::kinetic_energy_grains() const {
 double System::elastic_energy() const {
   const double r = mat_.radius_m, z_cav = cav_.z, hs = geo_.half_side_m;
   double U = 0;
-  for (std::size_t q = 0; q < lists_.pair_i.size(); ++q) {
-    const double a = 2.0 * r - (row3(g_.x, lists_.pair_i[q]) - row3(g_.x, lists_.pair_j[q])).norm();
+  for (std::size_t q = 0; q < near_.pair_i.size(); ++q) {
+    const double a = 2.0 * r - (row3(g_.x, near_.pair_i[q]) - row3(g_.x, near_.pair_j[q])).norm();
     if (a > 0) U += hertz_elastic_energy(mat_.k_grain, a);
   }
   auto plane = [&](const std::vector<int>& list, auto gap) {
@@ -332,18 +381,18 @@ double System::elastic_energy() const {
       if (a > 0) U += hertz_elastic_energy(mat_.k_wall, a);
     }
   };
-  plane(lists_.wall[kFloor], [&](int i) { return g_.x(i, 2) - z_cav; });
-  plane(lists_.wall[kCeiling], [&](int i) { return geo_.ceiling_m - (g_.x(i, 2) - z_cav); });
-  plane(lists_.wall[kWallXMinus], [&](int i) { return g_.x(i, 0) + hs; });
-  plane(lists_.wall[kWallXPlus], [&](int i) { return hs - g_.x(i, 0); });
-  plane(lists_.wall[kWallYMinus], [&](int i) { return g_.x(i, 1) + hs; });
-  plane(lists_.wall[kWallYPlus], [&](int i) { return hs - g_.x(i, 1); });
-  for (const int i : lists_.cone) {
+  plane(near_.wall[kFloor], [&](int i) { return g_.x(i, 2) - z_cav; });
+  plane(near_.wall[kCeiling], [&](int i) { return geo_.ceiling_m - (g_.x(i, 2) - z_cav); });
+  plane(near_.wall[kWallXMinus], [&](int i) { return g_.x(i, 0) + hs; });
+  plane(near_.wall[kWallXPlus], [&](int i) { return hs - g_.x(i, 0); });
+  plane(near_.wall[kWallYMinus], [&](int i) { return g_.x(i, 1) + hs; });
+  plane(near_.wall[kWallYPlus], [&](int i) { return hs - g_.x(i, 1); });
+  for (const int i : near_.cone) {
     Eigen::Vector2d dir;
     const double a = r - cone_distance(geo_.cone, std::hypot(g_.x(i, 0), g_.x(i, 1)), g_.x(i, 2) - z_cav, dir);
     if (a > 0) U += hertz_elastic_energy(mat_.k_wall, a);
   }
-  for (const auto& [i, o] : lists_.obstacle) {
+  for (const auto& [i, o] : near_.obstacle) {
     const auto& ob = geo_.obstacles[o];
     const Eigen::Vector3d d(g_.x(i, 0) - ob.centre_m[0], g_.x(i, 1) - ob.centre_m[1], g_.x(i, 2) - z_cav - ob.centre_m[2]);
     const double a = r + ob.radius_m - d.norm();

@@ -64,7 +64,8 @@ class System {
   const StepForces& forces() const { return last_; }
   const EnergyAccount& energy() const { return energy_; }
   EnergyAccount& energy() { return energy_; }
-  const NeighborLists& lists() const { return lists_; }
+  const NeighborLists& lists() const { return lists_; }       // outer Verlet lists
+  const NeighborLists& near_lists() const { return near_; }  // what the force loops visit
 
   double time() const { return t_; }       // drive time (s), 0 when the drive starts
   long long step_index() const { return step_; }
@@ -72,6 +73,9 @@ class System {
   double omega() const { return omega_; }
   int rebuild_count() const { return rebuilds_; }
   double displacement_bound() const { return disp_bound_; }
+  // Totals over all steps: candidate pairs examined and grain-grain contacts evaluated.
+  long long pair_candidates() const { return pair_candidates_; }
+  long long pair_contacts() const { return pair_contacts_; }
 
   void set_motion(CavityMotion m) { motion_ = m; }
   CavityMotion motion() const { return motion_; }
@@ -81,12 +85,16 @@ class System {
   // Restores what a checkpoint holds beyond the grain and cavity state: the neighbour lists as
   // they were (rebuilding them from other positions would change the contact order), the last
   // force evaluation, and the list bookkeeping.
-  void restore_internals(const NeighborLists& lists, const StepForces& last, double displacement_bound, int rebuilds) {
+  void restore_internals(const NeighborLists& lists, const NeighborLists& near, const StepForces& last, double displacement_bound,
+                         double near_bound, int rebuilds) {
     lists_ = lists;
+    near_ = near;
     last_ = last;
     disp_bound_ = displacement_bound;
+    near_bound_ = near_bound;
     rebuilds_ = rebuilds;
   }
+  double near_displacement_bound() const { return near_bound_; }
 
   // Platform motion u(t) = U cos(wt) and u'(t).
   double u(double t) const;
@@ -116,6 +124,8 @@ class System {
   template <bool kEnergy> void cone_forces(const SoA3& v, const SoA3& w, double zdot);
   template <bool kEnergy> void obstacle_forces(const SoA3& v, const SoA3& w, double zdot);
   void prescribe_cavity(double t);
+  double kick_drift(double h, double inv_m, double inv_I, double g, double zdot_drift);
+  void kick(double h, double inv_m, double inv_I, double g);
   double cavity_force(double zdot_estimate) const;
 
   Scene scene_;
@@ -125,14 +135,15 @@ class System {
   SoA3 v_est_, w_est_;  // predicted velocities (VelocityEstimate::predicted)
   CavityState cav_;
   NeighborBuilder builder_;
-  NeighborLists lists_;
+  NeighborLists lists_, near_;
   StepForces last_;
   EnergyAccount energy_;
   CavityMotion motion_ = CavityMotion::held;
   double dt_, omega_, t_ = 0;
   long long step_ = 0;
-  double disp_bound_ = 0;
+  double disp_bound_ = 0, near_bound_ = 0;
   int rebuilds_ = 0;
+  long long pair_candidates_ = 0, pair_contacts_ = 0;
   std::vector<int> touch_i_, touch_j_;  // grain pairs in contact this step (phase 1 of the pair loop)
   // accumulators of the force loops (per step)
   double acc_Fpart_ = 0, acc_D_ = 0, acc_overlap_ = 0;

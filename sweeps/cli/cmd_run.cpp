@@ -103,6 +103,7 @@ int run_command(const RunArgs& a) {
                 run.energy.dissipated_J, run.energy.residual_J, run.energy.relative_residual);
   std::printf("steps = %lld  dt = %.6g s  wall = %.3f s  settle = %.3f s%s\n", p.steps, p.dt_s, p.wall_time_s, p.settle_wall_time_s,
               p.settled_reused ? " (reused)" : "");
+  std::printf("grain pairs per step: %.0f candidates, %.0f in contact; %d list rebuilds\n", p.pair_candidates_per_step, p.contacts_per_step, p.rebuilds);
   std::printf("ns_per_particle_step = %.3f\n", p.ns_per_particle_step);
   std::printf("wrote %s\n", a.out.c_str());
   return 0;
