@@ -12,7 +12,7 @@ add_library(gdsweep_sweeps STATIC
   sweep.cpp
 )
 target_link_libraries(gdsweep_sweeps
-  PUBLIC gdsweep_engine OpenMP::OpenMP_CXX Threads::Threads
+  PUBLIC gdsweep_engine gdsweep_analysis OpenMP::OpenMP_CXX Threads::Threads
   PRIVATE gdsweep_warnings)
 if(GDSWEEP_MPI)
   find_package(MPI REQUIRED COMPONENTS CXX)
@@ -31,5 +31,6 @@ endforeach()
 if(TARGET gdsweep_analysis)
   target_link_libraries(gdsweep PRIVATE gdsweep_analysis)
 endif()
+# the source tree (cmd_plot.cpp finds analysis/plots/gdsweep_plot.py there)
 target_compile_definitions(gdsweep PRIVATE GDSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(gdsweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

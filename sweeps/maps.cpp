@@ -42,6 +42,14 @@ struct Acc {
 
 }  // namespace
 
+double verdict_code(const std::string& v, double period) {
+  if (v.empty()) return NAN;
+  if (v == "periodic") return period > 1 ? 1 : 0;
+  if (v == "quasi_periodic") return 2;
+  if (v == "chaotic") return 3;
+  return 4;
+}
+
 std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRow>& rows) {
   const int iU = m.column("U"), iUr = m.column("U_r"), iF = m.column("f");
   // every column besides U, U_r, f, seed and geometry is held fixed within a map
@@ -89,6 +97,7 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
     std::vector<Acc> eta(nU * nF), mr(nU * nF), ag(nU * nF);
     mp.runs.assign(nU * nF, 0);
     mp.failed.assign(nU * nF, 0);
+    mp.verdict.assign(nU * nF, NAN);
     for (const auto* r : members[k]) {
       const std::size_t a = static_cast<std::size_t>(std::lower_bound(mp.U.begin(), mp.U.end(), r->numbers[iU]) - mp.U.begin());
       const std::size_t b = static_cast<std::size_t>(std::lower_bound(mp.f.begin(), mp.f.end(), r->numbers[iF]) - mp.f.begin());
@@ -97,6 +106,8 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
       auto it = rows.find(r->id);
       if (it == rows.end()) continue;
       if (it->second.failed()) { ++mp.failed[cell]; continue; }
+      const double code = verdict_code(it->second.chaos_verdict, it->second.chaos_period);
+      if (!std::isnan(code) && !(mp.verdict[cell] >= code)) mp.verdict[cell] = code;
       eta[cell].add(it->second.eta);
       mr[cell].add(it->second.mass_ratio);
       ag[cell].add(it->second.A_G_over_g);
@@ -145,6 +156,12 @@ void write_maps(hid_t parent, const std::vector<Map>& maps) {
     attach("mass_ratio_std", "standard deviation of m/m_p over replicate seeds");
     h5u::matrix(mg.id, "A_G_over_g", mp.A_G_over_g, nU, nF, "1");
     attach("A_G_over_g", "scaled acceleration A_G/g");
+    h5u::matrix(mg.id, "chaos_verdict", mp.verdict, nU, nF, "1");
+    attach("chaos_verdict", "chaos verdict of the primary-mass response (least regular over replicates)");
+    {
+      const h5u::Obj d = h5u::open(mg.id, "chaos_verdict");
+      h5u::attr(d.id, "legend", kVerdictLegend);
+    }
     h5u::int_matrix(mg.id, "runs", mp.runs, nU, nF, "1");
     attach("runs", "planned runs in the cell");
     h5u::int_matrix(mg.id, "failed", mp.failed, nU, nF, "1");
@@ -163,7 +180,7 @@ std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::
     std::ofstream out(path, std::ios::trunc);
     out << "geometry";
     for (const auto& kv : mp.fixed) out << "," << kv.first;
-    out << ",U_m,U_r,f_Hz,runs,failed,eta,eta_std,mass_ratio,mass_ratio_std,A_G_over_g\n";
+    out << ",U_m,U_r,f_Hz,runs,failed,eta,eta_std,mass_ratio,mass_ratio_std,A_G_over_g,chaos_verdict_code\n";
     for (std::size_t a = 0; a < mp.U.size(); ++a)
       for (std::size_t b = 0; b < mp.f.size(); ++b) {
         const std::size_t c = a * mp.f.size() + b;
@@ -171,7 +188,7 @@ std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::
         for (const auto& kv : mp.fixed) out << "," << kv.second;
         out << "," << num_text(mp.U[a]) << "," << num_text(mp.U_r[a]) << "," << num_text(mp.f[b]) << "," << mp.runs[c] << ","
             << mp.failed[c] << "," << num_text(mp.eta[c]) << "," << num_text(mp.eta_std[c]) << "," << num_text(mp.mass_ratio[c]) << ","
-            << num_text(mp.mass_ratio_std[c]) << "," << num_text(mp.A_G_over_g[c]) << "\n";
+            << num_text(mp.mass_ratio_std[c]) << "," << num_text(mp.A_G_over_g[c]) << "," << num_text(mp.verdict[c]) << "\n";
       }
     if (!out.flush()) throw h5::Error("cannot write " + path);
     files.push_back(path);

@@ -13,6 +13,10 @@
 
 namespace gds::sweep {
 
+// Codes of the verdict map.
+inline constexpr const char* kVerdictLegend = "0 periodic (period 1), 1 periodic (period k > 1), 2 quasi_periodic, 3 chaotic, 4 undetermined";
+double verdict_code(const std::string& verdict, double period);
+
 struct Map {
   std::string name;      // geometry, then ",key=value" for every other axis held fixed
   std::string geometry;
@@ -22,6 +26,8 @@ struct Map {
   std::vector<double> eta, mass_ratio, A_G_over_g;
   std::vector<double> eta_std, mass_ratio_std;  // over replicates (0 for one replicate)
   std::vector<long long> runs, failed;          // runs in the cell, of which failed
+  // chaos verdict code (kVerdictLegend), the least regular over replicates; NaN: not analysed
+  std::vector<double> verdict;
   double at(const std::vector<double>& m, std::size_t iU, std::size_t iF) const { return m[iU * f.size() + iF]; }
 };
 

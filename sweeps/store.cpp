@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 
+#include "analysis/run_analysis.hpp"
 #include "engine/h5.hpp"
 #include "engine/input_error.hpp"
 #include "engine/run_output.hpp"
@@ -246,6 +247,15 @@ void write_run_record(const Paths& p, const PlannedRun& run, const RunResult& re
     h5::File f(tmp, h5::File::Mode::truncate);
     write_run(result, f.root());
     write_sweep_attrs(f.root(), run);
+    // the chaos indicators of the primary-mass response (analysis/run_analysis.md), when the run
+    // has what they need
+    if (result.status != RunStatus::unstable) {
+      try {
+        analysis::write_analysis(f.root(), analysis::analyse_run(f.root()));
+      } catch (const std::exception& e) {
+        f.root().open_group("sweep").attr("analysis_skipped", std::string(e.what()));
+      }
+    }
   });
 }
 
@@ -290,6 +300,13 @@ std::optional<RunRow> read_run_row(const std::string& path) {
       r.A_G_over_g = res.read_scalar("A_G_over_g");
       r.periods = res.read_scalar("periods");
     }
+    if (root.exists("analysis")) {
+      const auto an = root.open_group("analysis");
+      if (an.exists("verdict")) r.chaos_verdict = an.read_string("verdict");
+      if (an.exists("period")) r.chaos_period = an.read_scalar("period");
+      if (an.exists("K")) r.chaos_K = an.read_scalar("K");
+      if (an.exists("lyapunov_per_period")) r.lyapunov_per_period = an.read_scalar("lyapunov_per_period");
+    }
     if (root.exists("energy")) r.energy_relative_residual = root.open_group("energy").read_scalar("relative_residual");
     if (root.exists("provenance")) {
       const auto prov = root.open_group("provenance");
@@ -317,7 +334,8 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
     std::vector<std::string> ids, status, reason;
     std::vector<std::vector<std::string>> texts(m.text_columns.size());
     std::vector<std::vector<double>> nums(m.numeric_columns.size());
-    std::vector<double> A_F, phi_F, A_G, phi_G, eta, mr, ag, periods, resid, wall;
+    std::vector<double> A_F, phi_F, A_G, phi_G, eta, mr, ag, periods, resid, wall, cper, cK, lyap;
+    std::vector<std::string> verdict;
     for (const auto& run : m.runs) {
       ids.push_back(run.id);
       for (std::size_t c = 0; c < texts.size(); ++c) texts[c].push_back(run.texts[c]);
@@ -336,6 +354,7 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
       A_F.push_back(row.A_F); phi_F.push_back(row.phi_F); A_G.push_back(row.A_G); phi_G.push_back(row.phi_G);
       eta.push_back(row.eta); mr.push_back(row.mass_ratio); ag.push_back(row.A_G_over_g);
       periods.push_back(row.periods); resid.push_back(row.energy_relative_residual); wall.push_back(row.wall_time_s);
+      verdict.push_back(row.chaos_verdict); cper.push_back(row.chaos_period); cK.push_back(row.chaos_K); lyap.push_back(row.lyapunov_per_period);
     }
     h5u::attr(root, "format", "gdsweep-sweep");
     h5u::attr(root, "format_version", static_cast<long long>(kStoreFormatVersion));
@@ -364,6 +383,10 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
     h5u::doubles(sum.id, "A_G_over_g", ag, "1");
     h5u::doubles(sum.id, "periods", periods, "1");
     h5u::doubles(sum.id, "energy_relative_residual", resid, "1");
+    h5u::strings(sum.id, "chaos_verdict", verdict);
+    h5u::doubles(sum.id, "chaos_period", cper, "1");
+    h5u::doubles(sum.id, "chaos_K", cK, "1");
+    h5u::doubles(sum.id, "lyapunov_per_period", lyap, "period-1");
     h5u::doubles(sum.id, "wall_time_s", wall, "s");
 
     const h5u::Obj runs = h5u::group(root, "runs");

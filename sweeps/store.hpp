@@ -67,6 +67,9 @@ struct RunRow {
   std::string reason;  // why it failed (empty otherwise)
   double A_F = NAN, phi_F = NAN, A_G = NAN, phi_G = NAN, eta = NAN, mass_ratio = NAN, A_G_over_g = NAN;
   double periods = NAN, energy_relative_residual = NAN, wall_time_s = NAN;
+  // chaos indicators (/analysis of the run file), empty/NaN when not computed
+  std::string chaos_verdict;
+  double chaos_period = NAN, chaos_K = NAN, lyapunov_per_period = NAN;
   bool failed() const { return status != "completed" && status != "converged_early"; }
 };
 

@@ -321,14 +321,13 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
   counts.running = 0;
   progress.finish(counts);
   if (opt.barrier) opt.barrier();
-  if (root) {
-    rows = load_rows(paths, manifest);  // every rank's runs
-    rebuild_store(paths, manifest, rows, plan.text);
-  }
-  std::size_t done = 0;
-  for (const auto& r : plan.runs)
-    if (rows.count(r.id)) ++done;
-  rep.complete = done == plan.runs.size();
+  rows = load_rows(paths, manifest);  // every rank's runs
+  if (root) rebuild_store(paths, manifest, rows, plan.text);
+  std::size_t failed = 0;
+  for (const auto& [id, row] : rows) failed += row.failed() ? 1 : 0;
+  rep.ran = rows.size() - rep.reused;  // by every rank
+  rep.failed = failed;
+  rep.complete = rows.size() == plan.runs.size();
   rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <set>
 #include <sstream>
 
 #include "engine/input_error.hpp"
@@ -99,13 +100,25 @@ int maps_command(const std::string& dir, bool plot) {
     return kExitIoError;
   }
   if (plot) {
-    const std::string script = std::string(GDSWEEP_SOURCE_DIR) + "/sweeps/plot_maps.py";
-    if (!fs::exists(script)) {
-      std::fprintf(stderr, "gdsweep: no figures: %s not found\n", script.c_str());
-      return 0;
+    // figures: `gdsweep plot maps` (heat maps) and `gdsweep plot response` at each f (analysis/plots)
+    std::error_code ec;
+    const std::string self = fs::read_symlink("/proc/self/exe", ec).string();
+    const auto m = sweep::read_manifest(p);
+    std::set<double> freqs;
+    if (const int c = m->column("f"); c >= 0)
+      for (const auto& r : m->runs) freqs.insert(r.numbers[static_cast<std::size_t>(c)]);
+    std::vector<std::string> cmds = {"'" + self + "' plot maps '" + dir + "' -o '" + p.maps_dir() + "/maps'"};
+    for (double f : freqs) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%g", f);
+      cmds.push_back("'" + self + "' plot response '" + dir + "' --frequency " + buf + " -o '" + p.maps_dir() + "/response_f" + buf + "'");
     }
-    const std::string cmd = "python3 '" + script + "' '" + dir + "'";
-    if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "gdsweep: figures not drawn (python3 with numpy and matplotlib needed): %s\n", cmd.c_str());
+    std::fflush(stdout);
+    for (const auto& c : cmds)
+      if (ec || std::system(c.c_str()) != 0) {
+        std::fprintf(stderr, "gdsweep: figures not drawn (needs `gdsweep plot`, python3, numpy, matplotlib): %s\n", c.c_str());
+        break;
+      }
   }
   return 0;
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <hdf5_hl.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -236,4 +237,24 @@ U_r = 1.0
   EXPECT_EQ(f.root().attr_int("runs_failed"), 2);
   // failed runs are done: a rerun does not retry them
   EXPECT_EQ(run_sweep(parse_plan(plan), quiet(dir, 2)).ran, 0u);
+}
+
+TEST(SweepCheckpoint, RunsInterruptedMidwayResumeFromCheckpointsToTheSameStore) {
+  const std::string plan = tiny::plan("", "[checkpoint]\nevery_periods = 1\nevery_wall_s = 0\n");
+  const std::string ref = tiny::fresh_dir("ckpt_reference");
+  ASSERT_TRUE(run_sweep(parse_plan(plan), quiet(ref, 2)).complete);
+  const std::string dir = tiny::fresh_dir("ckpt_resume");
+  SweepOptions o = quiet(dir, 2);
+  const auto t0 = std::chrono::steady_clock::now();
+  o.stop = [t0] { return std::chrono::steady_clock::now() - t0 > std::chrono::milliseconds(150); };
+  const auto first = run_sweep(parse_plan(plan), o);
+  ASSERT_FALSE(first.complete);
+  EXPECT_GE(first.interrupted, 1u) << "no run was stopped midway with a checkpoint";
+  bool checkpoint_on_disk = false;
+  for (const auto& e : fs::directory_iterator(Paths{dir}.checkpoints_dir())) checkpoint_on_disk |= e.is_regular_file();
+  EXPECT_EQ(checkpoint_on_disk, first.interrupted > 0);
+  const auto second = run_sweep(parse_plan(plan), quiet(dir, 1));
+  EXPECT_TRUE(second.complete);
+  EXPECT_EQ(store_digest(Paths{dir}.store()), store_digest(Paths{ref}.store()));
+  EXPECT_TRUE(fs::is_empty(Paths{dir}.checkpoints_dir()));  // removed once the runs are stored
 }

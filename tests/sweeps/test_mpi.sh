@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# MPI with 2 ranks on localhost gives the same results as the single-process sweep, and resumes.
+# Usage: test_mpi.sh GDSWEEP_BINARY (built with -DGDSWEEP_MPI=ON)
+set -euo pipefail
+BIN=$1
+WORK=$(mktemp -d /tmp/gdsweep_mpi.XXXXXX)
+trap 'rm -rf "$WORK"' EXIT
+MPIRUN=(mpirun -np 2 --oversubscribe)
+[ "$(id -u)" -eq 0 ] && MPIRUN+=(--allow-run-as-root)
+cat > "$WORK/plan.toml" <<'PLAN'
+name = "mpi"
+base = "flat"
+[set]
+"particles.count" = 20
+"time.dt" = 5e-7
+"time.duration" = 0.2
+"time.transient" = 0.05
+"record.signals" = ["z", "F"]
+"record.sample_rate" = 500.0
+[axes]
+geometry = ["flat", "obstacles"]
+U_r = [0.5, 1.5]
+f = [12.0, 15.0]
+PLAN
+"$BIN" sweep "$WORK/plan.toml" -o "$WORK/single" --threads 2 --progress none > "$WORK/single.log"
+"${MPIRUN[@]}" "$BIN" sweep "$WORK/plan.toml" -o "$WORK/mpi" --threads 1 --progress none > "$WORK/mpi.log" 2>&1 || { cat "$WORK/mpi.log"; exit 1; }
+grep -q "x 2 ranks" "$WORK/mpi.log" || { echo "not 2 ranks:"; cat "$WORK/mpi.log"; exit 1; }
+D1=$("$BIN" status "$WORK/single" --digest | sed -n 's/^result digest: //p')
+D2=$("$BIN" status "$WORK/mpi" --digest | sed -n 's/^result digest: //p')
+echo "single process: $D1   2 ranks: $D2"
+[ -n "$D1" ] && [ "$D1" = "$D2" ]
+# resume semantics: a rerun under mpirun has nothing to do
+"${MPIRUN[@]}" "$BIN" sweep "$WORK/plan.toml" -o "$WORK/mpi" --threads 1 --progress none > "$WORK/mpi2.log" 2>&1
+grep -q "8 reused, 0 run now" "$WORK/mpi2.log" || { cat "$WORK/mpi2.log"; exit 1; }
+echo "MPI: identical results, resume skips stored runs"
