@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,6 +31,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 std::string fmt(double v, int precision = 4) {
   std::ostringstream os;
@@ -166,6 +173,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
                                    : 0;
   const bool track = scene.record.energy_balance;
   const auto t0 = Clock::now();
+  const double cpu0 = thread_cpu_s();
   auto last_ckpt = t0;
   const double wall_before = loop.wall_time_s;
   auto save = [&] {
@@ -205,7 +213,11 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   p.settle_wall_time_s = loop.settle_wall_time_s;
   p.settle_steps = res.settled.settle_steps;
   p.settled_reused = loop.settled_reused;
-  p.ns_per_particle_step = 1e9 * p.wall_time_s / (static_cast<double>(std::max(p.steps, 1LL)) * std::max(sys->grains().size(), 1));
+  const double session_steps_n = static_cast<double>(std::max(p.steps - std::max(p.resumed_from_step, 0LL), 1LL));
+  const double grains_n = std::max(sys->grains().size(), 1);
+  p.ns_per_particle_step = 1e9 * seconds_since(t0) / (session_steps_n * grains_n);
+  p.cpu_time_s = thread_cpu_s() - cpu0;
+  p.cpu_ns_per_particle_step = 1e9 * p.cpu_time_s / (session_steps_n * grains_n);
   p.rebuilds = sys->rebuild_count();
   const double session_steps = static_cast<double>(std::max(p.steps - std::max(p.resumed_from_step, 0LL), 1LL));
   p.pair_candidates_per_step = static_cast<double>(sys->pair_candidates()) / session_steps;

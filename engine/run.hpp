@@ -34,7 +34,9 @@ struct Provenance {
   double dt_s = 0;              // effective dt (after period alignment)
   double wall_time_s = 0;       // driven phase
   double settle_wall_time_s = 0;
-  double ns_per_particle_step = 0;
+  double ns_per_particle_step = 0;       // wall time of the driven phase per grain and step
+  double cpu_time_s = 0;                 // CPU time of the run's thread (driven phase)
+  double cpu_ns_per_particle_step = 0;   // the same per grain and step: robust on a busy machine
   int rebuilds = 0;
   double max_overlap_m = 0;     // over the driven phase
   bool settled_reused = false;

@@ -107,6 +107,8 @@ void write_run(const RunResult& run, const h5::Group& root) {
   prov.attr("wall_time_s", p.wall_time_s);
   prov.attr("settle_wall_time_s", p.settle_wall_time_s);
   prov.attr("ns_per_particle_step", p.ns_per_particle_step);
+  prov.attr("cpu_time_s", p.cpu_time_s);
+  prov.attr("cpu_ns_per_particle_step", p.cpu_ns_per_particle_step);
   prov.attr("neighbor_rebuilds", static_cast<std::int64_t>(p.rebuilds));
   prov.attr("max_overlap_m", p.max_overlap_m);
   prov.attr("settled_reused", static_cast<std::int64_t>(p.settled_reused ? 1 : 0));

@@ -222,6 +222,21 @@ void System::compute_forces(const SoA3& v, const SoA3& w, double zdot) {
   g_.tau.setZero();
   acc_Fpart_ = acc_D_ = acc_overlap_ = 0;
   grain_pair_forces<kEnergy>(v, w);
+  boundary_forces<kEnergy>(v, w, zdot);
+  last_.F_part = acc_Fpart_;
+  last_.dissipation_W = kEnergy ? acc_D_ : 0.0;
+  last_.max_overlap_m = acc_overlap_;
+}
+
+void System::evaluate_boundary_forces() {
+  g_.f.setZero();
+  g_.tau.setZero();
+  boundary_forces<true>(g_.v, g_.w, cav_.zdot);
+}
+
+// Walls, cone, obstacles: features a scene lacks have empty lists and cost nothing.
+template <bool kEnergy>
+void System::boundary_forces(const SoA3& v, const SoA3& w, double zdot) {
   const double hs = geo_.half_side_m;
   plane_forces<kEnergy, 2, +1>(near_.wall[kFloor], 0.0, v, w, zdot);
   plane_forces<kEnergy, 2, -1>(near_.wall[kCeiling], geo_.ceiling_m, v, w, zdot);
@@ -231,9 +246,6 @@ void System::compute_forces(const SoA3& v, const SoA3& w, double zdot) {
   plane_forces<kEnergy, 1, -1>(near_.wall[kWallYPlus], hs, v, w, zdot);
   if (!near_.cone.empty()) cone_forces<kEnergy>(v, w, zdot);
   if (!near_.obstacle.empty()) obstacle_forces<kEnergy>(v, w, zdot);
-  last_.F_part = acc_Fpart_;
-  last_.dissipation_W = kEnergy ? acc_D_ : 0.0;
-  last_.max_overlap_m = acc_overlap_;
 }
 
 // Grain-grain contacts over the Verlet list, in two passes: the first finds the touching pairs

@@ -106,6 +106,13 @@ class System {
   // One velocity-Verlet step of dt; track_energy adds the dissipation accounting.
   void step(bool track_energy);
 
+  // The kernels one at a time, at the current state (benchmarks): all forces, grain pairs only,
+  // walls/cone/obstacles only, and the near-list refresh.
+  void evaluate_forces() { compute_forces<true>(g_.v, g_.w, cav_.zdot); }
+  void evaluate_pair_forces() { g_.f.setZero(); g_.tau.setZero(); grain_pair_forces<true>(g_.v, g_.w); }
+  void evaluate_boundary_forces();
+  void refine_near_lists() { builder_.refine(g_.x, cav_.z, lists_, scene_.neighbor.inner_skin_m, near_); }
+
   // Device energy of §6: KE of M and grains, gravitational PE, elastic contact energy (J).
   double device_energy() const;
   double kinetic_energy_grains() const;
@@ -120,6 +127,7 @@ class System {
  private:
   template <bool kEnergy> void compute_forces(const SoA3& v, const SoA3& w, double zdot);
   template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);
+  template <bool kEnergy> void boundary_forces(const SoA3& v, const SoA3& w, double zdot);
   template <bool kEnergy, int kAxis, int kSign> void plane_forces(const std::vector<int>& list, double pos, const SoA3& v, const SoA3& w, double zdot);
   template <bool kEnergy> void cone_forces(const SoA3& v, const SoA3& w, double zdot);
   template <bool kEnergy> void obstacle_forces(const SoA3& v, const SoA3& w, double zdot);

@@ -105,6 +105,7 @@ int run_command(const RunArgs& a) {
               p.settled_reused ? " (reused)" : "");
   std::printf("grain pairs per step: %.0f candidates, %.0f in contact; %d list rebuilds\n", p.pair_candidates_per_step, p.contacts_per_step, p.rebuilds);
   std::printf("ns_per_particle_step = %.3f\n", p.ns_per_particle_step);
+  std::printf("cpu_ns_per_particle_step = %.3f\n", p.cpu_ns_per_particle_step);
   std::printf("wrote %s\n", a.out.c_str());
   return 0;
 }

@@ -226,9 +226,9 @@ TEST(RunAnalysis, MissingDataIsNamed) {
 // n in (start, end] with the mean removed; the analysis integrates the stored samples by the
 // trapezoidal rule over [start, end]. Over exactly whole periods (dt is aligned to the period) the
 // two differ only by half the difference of the first and last samples' terms, relative
-// ~|x_end - x_start| / (2 N |X_1|) with N ~ 5e5 steps, plus round-off: expected < 1e-6 (measured
-// 2e-8 on A_G, 1e-9 on eta, 3e-8 on m/m_p), asserted to 1e-6 (relative on the amplitudes,
-// absolute on eta, m/m_p and the phases).
+// |x_end - x_start| / (N |A|) with N ~ 5e5 steps, plus round-off; the bound is computed from the
+// stored end samples (Gamma can sit on an impact spike at either end) and asserted with a 1.5x
+// margin.
 //
 // Decimated to the preset's 1 kHz (66.7 samples per period): the impacts (microseconds long) are
 // then sampled, not integrated, so the stored F and Gamma no longer represent the step-by-step
@@ -259,12 +259,27 @@ TEST(RunAnalysis, RealRunRecomputedFundamentalsAgree) {
               rf.mass_ratio, otf.mass_ratio, rf.loss.scaled_acceleration, otf.A_G_over_g, rf.loss.force.amplitude, otf.A_F);
   std::printf("  verdict: %s\n", a.verdict.summary.c_str());
   EXPECT_EQ(static_cast<long long>(rf.loss.force.periods), otf.periods);
-  EXPECT_NEAR(rf.loss.eta, otf.eta, 1e-6);
-  EXPECT_NEAR(rf.mass_ratio, otf.mass_ratio, 1e-6);
-  EXPECT_NEAR(rf.loss.force.amplitude / otf.A_F, 1.0, 1e-6);
-  EXPECT_NEAR(rf.loss.acceleration.amplitude / otf.A_G, 1.0, 1e-6);
-  EXPECT_NEAR(std::remainder(rf.loss.force.phase - otf.phi_F, 2 * std::numbers::pi), 0.0, 1e-6);
-  EXPECT_NEAR(std::remainder(rf.loss.acceleration.phase - otf.phi_G, 2 * std::numbers::pi), 0.0, 1e-6);
+  // The bound of the endpoint weighting, from the data: with x_s, x_e the samples at the window's
+  // ends, |dA|/A <= |x_s - x_e| / (N A) and |dphi| <= the same; eta and m/m_p follow.
+  double t_first = -1, t_last = -1;
+  for (const auto& st : run.strobe)
+    if (st.measured) { if (t_first < 0) t_first = st.t; t_last = st.t; }
+  const auto i_s = static_cast<std::size_t>(std::llround(t_first / run.provenance.dt_s));
+  const auto i_e = static_cast<std::size_t>(std::llround(t_last / run.provenance.dt_s));
+  const auto& Fs = run.signals[static_cast<int>(gds::Signal::F)];
+  const auto& Gs = run.signals[static_cast<int>(gds::Signal::Gamma)];
+  ASSERT_LT(i_e, Gs.size());
+  const double N = static_cast<double>(i_e - i_s);
+  const double dF = std::abs(Fs[i_s] - Fs[i_e]) / (N * otf.A_F), dG = std::abs(Gs[i_s] - Gs[i_e]) / (N * otf.A_G);
+  const double tol = 1.5 * (dF + dG) + 1e-9;
+  std::printf("  endpoint bound: dF %.3g dG %.3g\n", dF, dG);
+  EXPECT_NEAR(rf.loss.force.amplitude / otf.A_F, 1.0, 1.5 * dF + 1e-9);
+  EXPECT_NEAR(rf.loss.acceleration.amplitude / otf.A_G, 1.0, 1.5 * dG + 1e-9);
+  EXPECT_NEAR(std::remainder(rf.loss.force.phase - otf.phi_F, 2 * std::numbers::pi), 0.0, 1.5 * dF + 1e-9);
+  EXPECT_NEAR(std::remainder(rf.loss.acceleration.phase - otf.phi_G, 2 * std::numbers::pi), 0.0, 1.5 * dG + 1e-9);
+  EXPECT_NEAR(rf.loss.eta, otf.eta, (1 + otf.eta * otf.eta) * tol);
+  const double m_p = 20 * 9.0817e-4;
+  EXPECT_NEAR(rf.mass_ratio, otf.mass_ratio, (otf.A_F / otf.A_G) / m_p * tol);
   // 5 strobe points (4 periods): too few for any verdict.
   EXPECT_EQ(a.verdict.regime, ga::Regime::undetermined);
   EXPECT_EQ(a.verdict.reason, ga::VerdictReason::too_few_periods);

@@ -1,0 +1,118 @@
+// Speed of one step, in the driven regime of the paper (U = 0.75 r, f = 15 Hz, 250 grains, after
+// a transient), for the three presets: the kernels one by one and the whole step. Counter
+// `ns_per_particle_step` is wall time per step divided by the grain count.
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <memory>
+
+#include "engine/placement.hpp"
+#include "engine/run.hpp"
+#include "engine/scene_io.hpp"
+#include "engine/system.hpp"
+
+namespace {
+
+using namespace gds;
+
+const char* kPresets[] = {"flat", "cone", "obstacles"};
+
+Scene bench_scene(const std::string& preset, double dt) {
+  Scene s = preset_scene(preset);
+  s.time.dt_s = dt;
+  s.record.signals.clear();
+  return s;
+}
+
+// One driven system per (preset, dt), settled once and driven through 0.2 s of transient so
+// that the grains are in flight as in a measurement.
+System& driven(const std::string& preset, double dt) {
+  static std::map<std::pair<std::string, double>, std::unique_ptr<System>> cache;
+  auto& slot = cache[{preset, dt}];
+  if (!slot) {
+    const Scene s = bench_scene(preset, dt);
+    const SettledState st = settle(s, false);
+    slot = std::make_unique<System>(s);
+    System& sys = *slot;
+    sys.set_motion(CavityMotion::spring_mass);
+    sys.cavity() = sys.initial_cavity();
+    load_settled(sys, st);
+    sys.refresh();
+    const long long n = std::llround(0.2 / sys.dt());
+    for (long long k = 0; k < n; ++k) sys.step(false);
+  }
+  return *slot;
+}
+
+void per_particle(benchmark::State& state, const System& sys) {
+  state.counters["ns_per_particle_step"] = benchmark::Counter(static_cast<double>(state.iterations()) * sys.grains().size() * 1e-9,
+                                                              benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+// Whole step (forces, integration, list upkeep), with and without the energy account.
+void BM_Step(benchmark::State& state, const char* preset, double dt, bool energy) {
+  System& sys = driven(preset, dt);
+  for (auto _ : state) sys.step(energy);
+  per_particle(state, sys);
+  state.counters["contacts"] = static_cast<double>(sys.near_lists().pair_count());
+}
+
+void BM_PairForces(benchmark::State& state, const char* preset) {
+  System& sys = driven(preset, 8.75e-8);
+  for (auto _ : state) sys.evaluate_pair_forces();
+  per_particle(state, sys);
+}
+
+void BM_BoundaryForces(benchmark::State& state, const char* preset) {
+  System& sys = driven(preset, 8.75e-8);
+  for (auto _ : state) sys.evaluate_boundary_forces();
+  per_particle(state, sys);
+}
+
+void BM_NeighborRebuild(benchmark::State& state, const char* preset) {
+  System& sys = driven(preset, 8.75e-8);
+  for (auto _ : state) sys.rebuild_neighbors();
+  per_particle(state, sys);
+}
+
+void BM_NearListRefine(benchmark::State& state, const char* preset) {
+  System& sys = driven(preset, 8.75e-8);
+  for (auto _ : state) sys.refine_near_lists();
+  per_particle(state, sys);
+}
+
+// Whole run: settle reused, 0.2 s driven at the paper's dt, through run_scene (recorder,
+// checks, fundamentals) as a user runs it.
+void BM_WholeRun(benchmark::State& state, const char* preset) {
+  Scene s = bench_scene(preset, 8.75e-8);
+  s.time.duration_s = 0.2;
+  s.time.transient_s = 0.1;
+  RunOptions o;
+  o.settled = settle(s, false);
+  double ns = 0;
+  for (auto _ : state) {
+    const RunResult r = run_scene(s, o);
+    ns = r.provenance.ns_per_particle_step;
+    benchmark::DoNotOptimize(r.fundamentals.eta);
+  }
+  state.counters["ns_per_particle_step"] = ns;
+}
+
+int register_all() {
+  for (const char* p : kPresets) {
+    benchmark::RegisterBenchmark((std::string("step/paper_dt/") + p).c_str(), BM_Step, p, 8.75e-8, false)->MinTime(1.0);
+    benchmark::RegisterBenchmark((std::string("step/paper_dt+energy/") + p).c_str(), BM_Step, p, 8.75e-8, true)->MinTime(1.0);
+    benchmark::RegisterBenchmark((std::string("kernel/pair_forces/") + p).c_str(), BM_PairForces, p)->MinTime(0.5);
+    benchmark::RegisterBenchmark((std::string("kernel/boundary_forces/") + p).c_str(), BM_BoundaryForces, p)->MinTime(0.5);
+    benchmark::RegisterBenchmark((std::string("kernel/neighbor_rebuild/") + p).c_str(), BM_NeighborRebuild, p)->MinTime(0.5);
+    benchmark::RegisterBenchmark((std::string("kernel/near_list_refine/") + p).c_str(), BM_NearListRefine, p)->MinTime(0.5);
+  }
+  for (const char* p : kPresets)
+    benchmark::RegisterBenchmark((std::string("whole_run/0.2s/") + p).c_str(), BM_WholeRun, p)->Iterations(1)->Unit(benchmark::kSecond);
+  return 0;
+}
+const int registered = register_all();
+
+}  // namespace
+
+BENCHMARK_MAIN();
