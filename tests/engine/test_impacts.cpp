@@ -195,3 +195,39 @@ TEST(Impact, ObliqueImpactFrictionBoundSpinAndEnergy) {
 
 }  // namespace
 }  // namespace gds
+
+namespace gds {
+namespace {
+
+// A grain falling head-on onto a fixed obstacle (radius 0.25r, R* = r R_o / (r + R_o)) bounces
+// back with the Hertz contact time of that pair (damping and friction off).
+TEST(Impact, GrainObstacleHertzContact) {
+  Scene s = test::free_space(1, 2e-9);
+  s.contact = {0.0, 0.0, 0.0};
+  s.obstacles.layout = ObstacleLayout::list;
+  s.obstacles.radius_m = 0.25 * 0.003;
+  s.obstacles.list = {Obstacle{{0.0, 0.0, 0.05}, 0.25 * 0.003}};
+  System sys = test::held_system(s);
+  const double r = s.particles.radius_m, R = s.obstacles.radius_m, v = 1.0;
+  sys.grains().x.row(0) << 0.0, 0.0, 0.05 + r + R + 1e-8;
+  sys.grains().v.row(0) << 0.0, 0.0, -v;
+  sys.refresh();
+  ASSERT_EQ(sys.near_lists().obstacle.size(), 1u) << "the grain next to the obstacle is listed";
+  double t_in = -1, t_out = -1, amax = 0;
+  for (long long k = 0; k < 10000000 && t_out < 0; ++k) {
+    sys.step(false);
+    const double a = r + R - (sys.grains().x(0, 2) - 0.05);
+    if (a > 0 && t_in < 0) t_in = sys.time();
+    if (a > 0) amax = std::max(amax, a);
+    if (a <= 0 && t_in >= 0) t_out = sys.time();
+  }
+  const Material& m = sys.material();
+  ASSERT_EQ(m.k_obstacle.size(), 1u);
+  EXPECT_NEAR(m.k_obstacle[0] / hertz_stiffness(effective_modulus(2.03e11, 0.28, 2.03e11, 0.28), r * R / (r + R)), 1.0, 1e-12);
+  EXPECT_NEAR((t_out - t_in) / hertz_time(m.mass_kg, m.k_obstacle[0], v), 1.0, 2e-3);
+  EXPECT_NEAR(amax / hertz_overlap(m.mass_kg, m.k_obstacle[0], v), 1.0, 1e-4);
+  EXPECT_NEAR(sys.grains().v(0, 2), v, 1e-6) << "elastic bounce";
+}
+
+}  // namespace
+}  // namespace gds
