@@ -155,3 +155,33 @@ TEST(EnergyBalance, ResidualFirstOrderWithHalfStepVelocities) {
 
 }  // namespace
 }  // namespace gds
+
+namespace gds {
+namespace {
+
+// Early stop (StopConfig): once eta and m/m_p move less than the tolerance over the window, the
+// measurement ends and the result says so; the fundamentals then equal those of a full run to
+// within the tolerance. Empty cavity with C = 100 N s/m: steady after ~0.2 s.
+TEST(EarlyStop, EndsOnceConvergedAndSaysSo) {
+  Scene s = preset_scene("flat");
+  s.particles.count = 0;
+  s.primary.damping_N_s_per_m = 100.0;
+  s.time.dt_s = 1e-5;
+  s.time.duration_s = 4.0;
+  s.time.transient_s = 0.5;
+  s.record.signals.clear();
+  const RunResult full = run_scene(s);
+  ASSERT_EQ(full.status, RunStatus::completed);
+  s.stop.early_stop = true;
+  s.stop.tolerance = 1e-3;
+  s.stop.min_periods = 5;
+  s.stop.window_periods = 3;
+  const RunResult early = run_scene(s);
+  EXPECT_EQ(early.status, RunStatus::converged_early);
+  EXPECT_LT(early.provenance.steps, full.provenance.steps / 2);
+  EXPECT_GE(early.fundamentals.periods, 5);
+  EXPECT_NEAR(early.fundamentals.A_G / full.fundamentals.A_G, 1.0, 1e-3);
+}
+
+}  // namespace
+}  // namespace gds
