@@ -192,9 +192,15 @@ PoincareResult analyse_section(const Section& s, const PoincareOptions& opt) {
       return r;
     }
 
-  // 4. noisy period-k: clustered, and the residuals about the k centres are noise (unpredictable)
+  // 4. noisy period-k: clustered, and the residuals about the k centres are noise (unpredictable).
+  // A period k > 1 must also cluster clearly tighter than every divisor d of k (D_k < ratio D_d):
+  // a single noisy cluster has D_k ~ D_1 for every k, and some k's residuals look random by chance.
   for (std::size_t k = 1; k <= K; ++k) {
     if (r.dispersion[k] >= opt.cluster_tol) continue;
+    bool tighter_than_divisors = true;
+    for (std::size_t d = 1; d < k; ++d)
+      if (k % d == 0 && !(r.dispersion[k] < opt.divisor_ratio * r.dispersion[d])) tighter_than_divisors = false;
+    if (!tighter_than_divisors) continue;
     // for delay pairs only the new coordinate of the successor is unknown
     r.residual_error[k] = prediction_error(resid[k], k, k, k, s.v.empty() ? Predict::second : Predict::both);
     if (r.residual_error[k] >= opt.noise_error) {

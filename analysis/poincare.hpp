@@ -54,6 +54,9 @@ struct PoincareOptions {
   double order_score = 0.9;
   /// Minimum points per residue class for the quasi-periodic test.
   std::size_t min_class_points = 16;
+  /// A noisy period k > 1 needs D_k < divisor_ratio * D_d for every divisor d of k: a true
+  /// period-k orbit clusters far tighter at k than at its divisors, one noisy cluster does not.
+  double divisor_ratio = 0.5;
 };
 
 struct PoincareResult {

@@ -131,3 +131,19 @@ TEST(Poincare, StroboscopicInterpolation) {
   EXPECT_GT(worst, 0.1 * bound);  // the interpolation is really exercised (not on the samples)
   EXPECT_NEAR(s.scale_x, std::sqrt(0.5), 0.01);
 }
+
+// One cluster whose small scatter is deterministic (a logistic-map wobble of 2 % about a fixed
+// point) has D_k ~ D_1 for every k: it must never be called period k > 1 (seen on short cone
+// runs before the divisor rule: "period 3" and "period 5" with D_3 = D_1).
+TEST(Poincare, SingleClusterWithStructuredScatterIsNotPeriodK) {
+  const auto x = gt::logistic(4.0, 400);
+  ga::Section s;
+  for (std::size_t i = 0; i + 1 < x.size(); ++i) {
+    s.x.push_back(1.0 + 0.02 * x[i]);
+    s.v.push_back(-1.0 + 0.02 * x[i + 1]);
+  }
+  s.scale_x = s.scale_v = 1.0;
+  const ga::PoincareResult r = ga::analyse_section(s);
+  EXPECT_FALSE(r.kind == ga::SectionKind::periodic && r.period > 1) << "period " << r.period;
+  // (without the divisor rule, divisor_ratio = 1e300, this section was called period 6)
+}
