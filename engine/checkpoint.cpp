@@ -17,12 +17,6 @@ std::uint64_t scene_hash(const Scene& scene) { return fnv1a(scene_to_toml(scene)
 
 namespace {
 
-std::vector<double> rows_of(const SoA3& a) {
-  std::vector<double> out(static_cast<std::size_t>(a.rows()) * 3);
-  for (Eigen::Index i = 0; i < a.rows(); ++i)
-    for (int c = 0; c < 3; ++c) out[static_cast<std::size_t>(i) * 3 + c] = a(i, c);
-  return out;
-}
 void read_rows(const h5::Group& g, const std::string& name, SoA3& a) {
   std::size_t rows = 0, cols = 0;
   const auto v = g.read_matrix(name, rows, cols);
@@ -32,7 +26,7 @@ void read_rows(const h5::Group& g, const std::string& name, SoA3& a) {
     for (int c = 0; c < 3; ++c) a(static_cast<Eigen::Index>(i), c) = v[i * 3 + c];
 }
 void write_rows(const h5::Group& g, const std::string& name, const SoA3& a) {
-  g.write_matrix(name, rows_of(a).data(), static_cast<std::size_t>(a.rows()), 3);
+  g.write_matrix(name, soa_to_rows(a).data(), static_cast<std::size_t>(a.rows()), 3);
 }
 std::vector<std::int64_t> ints(const std::vector<int>& v) { return {v.begin(), v.end()}; }
 std::vector<int> ints_back(const std::vector<std::int64_t>& v) { return {v.begin(), v.end()}; }

@@ -139,21 +139,6 @@ void load_settled(System& sys, const SettledState& st) {
   g.v.col(2) += sys.cavity().zdot;
 }
 
-namespace {
-std::vector<double> rows_of(const SoA3& a) {
-  std::vector<double> out(static_cast<std::size_t>(a.rows()) * 3);
-  for (Eigen::Index i = 0; i < a.rows(); ++i)
-    for (int c = 0; c < 3; ++c) out[static_cast<std::size_t>(i) * 3 + c] = a(i, c);
-  return out;
-}
-SoA3 from_rows(const std::vector<double>& v, std::size_t rows) {
-  SoA3 a(static_cast<Eigen::Index>(rows), 3);
-  for (std::size_t i = 0; i < rows; ++i)
-    for (int c = 0; c < 3; ++c) a(static_cast<Eigen::Index>(i), c) = v[i * 3 + c];
-  return a;
-}
-}  // namespace
-
 void save_settled(const SettledState& st, const std::string& path) {
   const std::string tmp = path + ".tmp";
   {
@@ -164,9 +149,9 @@ void save_settled(const SettledState& st, const std::string& path) {
     g.attr("settle_steps", static_cast<std::int64_t>(st.settle_steps));
     g.attr("final_ke_per_grain_J", st.final_ke_per_grain_J);
     const auto rows = static_cast<std::size_t>(st.x_rel.rows());
-    g.write_matrix("x_rel", rows_of(st.x_rel).data(), rows, 3, "m");
-    g.write_matrix("v", rows_of(st.v).data(), rows, 3, "m s-1");
-    g.write_matrix("w", rows_of(st.w).data(), rows, 3, "rad s-1");
+    g.write_matrix("x_rel", soa_to_rows(st.x_rel).data(), rows, 3, "m");
+    g.write_matrix("v", soa_to_rows(st.v).data(), rows, 3, "m s-1");
+    g.write_matrix("w", soa_to_rows(st.w).data(), rows, 3, "rad s-1");
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot rename " + tmp + " to " + path);
 }
@@ -184,7 +169,7 @@ SettledState read_settled(const std::string& path) {
       std::size_t rows = 0, cols = 0;
       const auto data = g.read_matrix(name, rows, cols);  // sets rows: read before from_rows
       if (rows > 0 && cols != 3) throw h5::Error(std::string(name) + ": expected 3 columns");
-      return from_rows(data, rows);
+      return soa_from_rows(data, rows);
     };
     st.x_rel = read("x_rel");
     st.v = read("v");

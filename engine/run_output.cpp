@@ -20,17 +20,6 @@ std::string utc_now_iso() {
   return buf;
 }
 
-namespace {
-
-std::vector<double> rows_of(const SoA3& a) {
-  std::vector<double> out(static_cast<std::size_t>(a.rows()) * 3);
-  for (Eigen::Index i = 0; i < a.rows(); ++i)
-    for (int c = 0; c < 3; ++c) out[static_cast<std::size_t>(i) * 3 + c] = a(i, c);
-  return out;
-}
-
-}  // namespace
-
 void write_run(const RunResult& run, const h5::Group& root) {
   root.attr("format", std::string("gdsweep-run"));
   root.attr("format_version", static_cast<std::int64_t>(kRunFormatVersion));
@@ -122,9 +111,9 @@ void write_run(const RunResult& run, const h5::Group& root) {
   settled.attr("settle_steps", static_cast<std::int64_t>(run.settled.settle_steps));
   settled.attr("final_ke_per_grain_J", run.settled.final_ke_per_grain_J);
   const auto rows = static_cast<std::size_t>(run.settled.x_rel.rows());
-  settled.write_matrix("x_rel", rows_of(run.settled.x_rel).data(), rows, 3, "m");
-  settled.write_matrix("v", rows_of(run.settled.v).data(), rows, 3, "m s-1");
-  settled.write_matrix("w", rows_of(run.settled.w).data(), rows, 3, "rad s-1");
+  settled.write_matrix("x_rel", soa_to_rows(run.settled.x_rel).data(), rows, 3, "m");
+  settled.write_matrix("v", soa_to_rows(run.settled.v).data(), rows, 3, "m s-1");
+  settled.write_matrix("w", soa_to_rows(run.settled.w).data(), rows, 3, "rad s-1");
 }
 
 void write_run_file(const RunResult& run, const std::string& path) {

@@ -39,7 +39,9 @@ TEST(ContactLaw, ClampCoulombBoundAndNonNegativeDissipation) {
       EXPECT_GE(Fn, 0.0);
       EXPECT_LE(c.tangential.norm(), 0.3 * Fn * (1 + 1e-12));
       EXPECT_GE(c.dissipation_W, -1e-12 * (1 + std::abs(Fn * vn)));
-      if (vt > 0) EXPECT_LT(c.tangential.x(), 0.0 + 1e-300) << "friction opposes sliding";
+      if (vt > 0) {
+        EXPECT_LT(c.tangential.x(), 0.0) << "friction opposes sliding";
+      }
     }
 }
 
