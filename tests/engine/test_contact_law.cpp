@@ -39,8 +39,11 @@ TEST(ContactLaw, ClampCoulombBoundAndNonNegativeDissipation) {
       EXPECT_GE(Fn, 0.0);
       EXPECT_LE(c.tangential.norm(), 0.3 * Fn * (1 + 1e-12));
       EXPECT_GE(c.dissipation_W, -1e-12 * (1 + std::abs(Fn * vn)));
-      if (vt > 0) {
-        EXPECT_LT(c.tangential.x(), 0.0) << "friction opposes sliding";
+      if (vt > 0) {  // friction opposes sliding (and vanishes only with the normal force)
+        EXPECT_LE(c.tangential.x(), 0.0);
+        if (Fn > 0) {
+          EXPECT_LT(c.tangential.x(), 0.0) << "vn = " << vn << " vt = " << vt;
+        }
       }
     }
 }
