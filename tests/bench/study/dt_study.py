@@ -1,0 +1,469 @@
+#!/usr/bin/python3
+"""Run time against error: the time step, the velocity estimate, the neighbour skin and the run
+lengths of `gdsweep run` (issue 3, part 3).
+
+For every (preset, U, dt, velocity estimate) the script runs >= 4 replicate seeds, each from the
+same settled packing per (preset, seed), and compares the seed means of eta and m/m_p with those at
+the paper's step (8.75e-8 s, half_step velocity estimate: the paper's scheme). A difference counts
+as an error only when it is larger than the seed scatter (2 standard errors of the difference of
+the two means) and larger than 1 % of the reference value. The energy-balance relative residual
+(MODEL.md section 6) is reported as well: it needs no reference.
+
+Then, at the recommended step, a neighbour-skin variation and a run-length variation (transient and
+measured periods, against a long run at the same step) are measured.
+
+Outputs in --out (default: this folder): runs.csv (one row per run), summary.csv, table.md,
+pareto.png, recommendation.md. Runs are cached in --work (HDF5 files): a re-run of the script
+only runs what is missing, so it can be interrupted and resumed.
+
+    /usr/bin/python3 tests/bench/study/dt_study.py --gdsweep build/gdsweep            # full study
+    /usr/bin/python3 tests/bench/study/dt_study.py --gdsweep build/gdsweep --quick    # smoke run (~1 min)
+"""
+import argparse
+import csv
+import math
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import h5py
+import numpy as np
+
+PAPER_DT = 8.75e-8
+REF_VEL = "half_step"
+VELS = ["half_step", "predicted"]
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+# ----------------------------------------------------------------------------------------------
+# The plan
+# ----------------------------------------------------------------------------------------------
+def make_plan(quick):
+    """List of run descriptions (dicts). 'group' is grid (dt study), skin or length."""
+    runs = []
+    if quick:
+        seeds = [1, 2]
+        base = dict(duration=0.27, transient=0.06)
+        cells = [("flat", 0.75, [5e-7, 2e-6])]
+    else:
+        seeds = [1, 2, 3, 4]
+        # 15 measured periods after a 3-period transient (see README: the budget).
+        base = dict(duration=1.2, transient=0.2)
+        coarse = [1e-6, 2e-6, 3e-6]
+        cells = [("flat", 0.75, [5e-7] + coarse), ("flat", 0.5, coarse), ("flat", 1.0, coarse),
+                 ("cone", 0.75, coarse), ("obstacles", 0.75, coarse)]
+        # Intermediate steps, predicted only: is a difference at 1e-6 a step error (it shrinks
+        # with dt) or scatter?
+        extra = [("flat", 0.75, 2e-7), ("cone", 0.75, 2e-7), ("cone", 0.75, 5e-7), ("obstacles", 0.75, 5e-7)]
+    for preset, U, dts in cells:
+        for seed in seeds:
+            runs.append(dict(group="grid", preset=preset, U_r=U, dt=PAPER_DT, vel=REF_VEL, seed=seed, skin_r="", **base))
+            for dt in dts:
+                for vel in VELS:
+                    runs.append(dict(group="grid", preset=preset, U_r=U, dt=dt, vel=vel, seed=seed, skin_r="", **base))
+    if not quick:
+        for preset, U, dt in extra:
+            for seed in seeds:
+                runs.append(dict(group="grid", preset=preset, U_r=U, dt=dt, vel="predicted", seed=seed, skin_r="", **base))
+    return runs, seeds, base
+
+
+def variation_plan(quick, seeds, base, dt, vel):
+    """Skin and run-length variation at the chosen step (flat, U = 0.75r)."""
+    runs = []
+    skins = [0.1, 0.6] if quick else [0.1, 0.6, 1.0]
+    lengths = ([(0.27, 0.06), (0.6, 0.2)] if quick else
+               [(1.2, 0.2), (1.5, 0.5), (2.2, 0.2), (3.0, 1.0), (6.0, 2.0)])
+    for seed in seeds:
+        for s in skins:
+            runs.append(dict(group="skin", preset="flat", U_r=0.75, dt=dt, vel=vel, seed=seed, skin_r=s, **base))
+        for d, tr in lengths:
+            runs.append(dict(group="length", preset="flat", U_r=0.75, dt=dt, vel=vel, seed=seed, skin_r="", duration=d, transient=tr))
+    return runs
+
+
+def run_id(r):
+    skin = f"_skin{r['skin_r']}" if r["skin_r"] != "" else ""
+    return (f"{r['preset']}_U{r['U_r']}_dt{r['dt']:.3g}_{r['vel']}_s{r['seed']}{skin}"
+            f"_d{r['duration']}_t{r['transient']}")
+
+
+# ----------------------------------------------------------------------------------------------
+# Running
+# ----------------------------------------------------------------------------------------------
+def settled_path(work, preset, seed):
+    return os.path.join(work, f"settled_{preset}_seed{seed}.h5")
+
+
+def make_settled(gdsweep, work, preset, seed):
+    """One cheap run per (preset, seed) that saves the settled packing (settle.dt automatic, which
+    does not depend on U here: t_c(1 m/s)/20 is below half the stability bound for U <= 1r)."""
+    path = settled_path(work, preset, seed)
+    if os.path.exists(path):
+        return
+    out = os.path.join(work, f"settle_{preset}_seed{seed}.h5")
+    cmd = [gdsweep, "run", preset, "-o", out, "--force", "-q", "--save-settled", path,
+           "--set", f"seed={seed}", "--set", "time.dt=2e-6", "--set", "time.duration=0.14",
+           "--set", "time.transient=0.06", "--set", "record.signals=\"none\""]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+
+
+def command(gdsweep, work, r):
+    out = os.path.join(work, run_id(r) + ".h5")
+    cmd = [gdsweep, "run", r["preset"], "-o", out, "--force", "-q",
+           "--settled", settled_path(work, r["preset"], r["seed"]),
+           "--set", f"seed={r['seed']}",
+           "--set", f"drive.amplitude_r={r['U_r']}", "--set", "drive.frequency=15",
+           "--set", f"time.dt={r['dt']!r}", "--set", f"time.velocity_estimate=\"{r['vel']}\"",
+           "--set", f"time.duration={r['duration']}", "--set", f"time.transient={r['transient']}",
+           "--set", "record.signals=\"none\"", "--set", "record.energy_balance=true"]
+    if r["skin_r"] != "":
+        cmd += ["--set", f"neighbor.skin_r={r['skin_r']}",
+                "--set", f"neighbor.inner_skin_r={min(0.03, float(r['skin_r']))}"]
+    return cmd, out
+
+
+def read_result(out, rc):
+    row = dict(exit_code=rc, status="", eta="", mass_ratio="", A_G_over_g="", relative_residual="",
+               wall_time_s="", ns_per_particle_step="", dt_s="", steps="", failure_reason="")
+    if rc == 2:
+        row["status"] = "refused"
+        return row
+    if not os.path.exists(out):
+        row["status"] = "missing"
+        return row
+    with h5py.File(out, "r") as f:
+        st = f.attrs["status"]
+        row["status"] = st.decode() if isinstance(st, bytes) else str(st)
+        prov = f["provenance"].attrs
+        for k in ("wall_time_s", "ns_per_particle_step", "dt_s", "steps"):
+            row[k] = float(prov[k])
+        if row["status"] == "unstable":
+            fr = f["results"].attrs.get("failure_reason", "")
+            row["failure_reason"] = fr.decode() if isinstance(fr, bytes) else str(fr)
+            return row
+        for k in ("eta", "mass_ratio", "A_G_over_g"):
+            row[k] = float(f["results"][k][()])
+        row["relative_residual"] = float(f["energy/relative_residual"][()])
+    return row
+
+
+def execute(gdsweep, work, runs, jobs, csv_path):
+    """Runs what is not in csv_path yet (longest first), appending rows as they finish."""
+    done = {}
+    if os.path.exists(csv_path):
+        with open(csv_path) as fh:
+            for row in csv.DictReader(fh):
+                done[row["id"]] = row
+    todo = [r for r in runs if run_id(r) not in done]
+    todo.sort(key=lambda r: -r["duration"] / r["dt"])
+    fields = ["id", "group", "preset", "U_r", "dt", "vel", "seed", "skin_r", "duration", "transient",
+              "exit_code", "status", "eta", "mass_ratio", "A_G_over_g", "relative_residual",
+              "wall_time_s", "ns_per_particle_step", "dt_s", "steps", "failure_reason"]
+    new_file = not os.path.exists(csv_path)
+    fh = open(csv_path, "a", newline="")
+    w = csv.DictWriter(fh, fieldnames=fields)
+    if new_file:
+        w.writeheader()
+    t0 = time.time()
+
+    def one(r):
+        cmd, out = command(gdsweep, work, r)
+        p = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        res = read_result(out, p.returncode)
+        if p.returncode not in (0, 2, 3):
+            print(f"  !! {run_id(r)}: exit {p.returncode}: {p.stderr.strip()[:300]}", file=sys.stderr)
+        return r, res
+
+    n = 0
+    with ThreadPoolExecutor(max_workers=jobs) as ex:
+        for r, res in ex.map(one, todo):
+            n += 1
+            row = dict(id=run_id(r), **{k: r[k] for k in ("group", "preset", "U_r", "dt", "vel", "seed", "skin_r", "duration", "transient")}, **res)
+            w.writerow(row)
+            fh.flush()
+            done[row["id"]] = {k: str(v) for k, v in row.items()}
+            print(f"[{n}/{len(todo)} {time.time() - t0:6.0f}s] {row['id']}: {row['status']} eta={row['eta']} "
+                  f"m/mp={row['mass_ratio']} res={row['relative_residual']} wall={row['wall_time_s']}", flush=True)
+    fh.close()
+    return [dict(done[run_id(r)], group=r["group"]) for r in runs]
+
+
+# ----------------------------------------------------------------------------------------------
+# Analysis
+# ----------------------------------------------------------------------------------------------
+def fnum(x):
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def mean_se(values):
+    v = np.array([x for x in values if np.isfinite(x)])
+    if len(v) == 0:
+        return math.nan, math.nan, 0
+    se = v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else math.nan
+    return float(v.mean()), float(se), len(v)
+
+
+def pooled_sd(groups, q):
+    """Within-group standard deviation of quantity q pooled over the groups (each group: one
+    setting, its replicate seeds). With 4 seeds a group's own SD is uncertain by about 40 %; the
+    pooled value, over every setting of one (preset, U) cell, is the better estimate of the
+    scatter of a chaotic response, on the assumption that the setting changes the mean more than
+    the spread."""
+    ss, dof = 0.0, 0
+    for rs in groups:
+        v = np.array([fnum(r[q]) for r in rs if r["status"] in ("completed", "converged_early")])
+        v = v[np.isfinite(v)]
+        if len(v) > 1:
+            ss += float(((v - v.mean()) ** 2).sum())
+            dof += len(v) - 1
+    return math.sqrt(ss / dof) if dof > 0 else math.nan
+
+
+def summarise(rows, key_fields, ref_of, cell_of=None):
+    """Groups rows by key_fields; for each group the seed means and, against the group ref_of(key)
+    returns, the differences with their standard errors. With cell_of, the standard errors use the
+    seed scatter pooled over the groups with the same cell_of(key); without, each group's own."""
+    groups = {}
+    for r in rows:
+        groups.setdefault(tuple(r[k] for k in key_fields), []).append(r)
+    pool = cell_of is not None
+    cell_of = cell_of or (lambda k: ())
+    cells = {}
+    for key, rs in groups.items():
+        cells.setdefault(cell_of(key), []).append(rs)
+    pooled = {c: {"eta": pooled_sd(gs, "eta"), "mr": pooled_sd(gs, "mass_ratio")} for c, gs in cells.items()}
+    stats = {}
+    for key, rs in groups.items():
+        ok = [r for r in rs if r["status"] in ("completed", "converged_early")]
+        s = dict(zip(key_fields, key))
+        s["runs"] = len(rs)
+        s["completed"] = len(ok)
+        s["unstable"] = sum(r["status"] == "unstable" for r in rs)
+        s["refused"] = sum(r["status"] == "refused" for r in rs)
+        s["eta"], s["eta_se"], n = mean_se([fnum(r["eta"]) for r in ok])
+        s["mr"], s["mr_se"], _ = mean_se([fnum(r["mass_ratio"]) for r in ok])
+        s["n"] = n
+        s["eta_sd_pooled"] = pooled[cell_of(key)]["eta"]
+        s["mr_sd_pooled"] = pooled[cell_of(key)]["mr"]
+        s["AG"], _, _ = mean_se([fnum(r["A_G_over_g"]) for r in ok])
+        s["abs_res"], _, _ = mean_se([abs(fnum(r["relative_residual"])) for r in ok])
+        s["wall"], _, _ = mean_se([fnum(r["wall_time_s"]) for r in rs])
+        s["ns_pps"], _, _ = mean_se([fnum(r["ns_per_particle_step"]) for r in rs])
+        stats[key] = s
+    for key, s in stats.items():
+        ref = stats.get(ref_of(key))
+        for q in ("eta", "mr"):
+            if ref is None or s["completed"] < 2:
+                s[f"d_{q}"] = s[f"d_{q}_se"] = s[f"d_{q}_rel"] = math.nan
+                s[f"{q}_ok"] = False
+                continue
+            d = s[q] - ref[q]
+            if pool:
+                se = s[f"{q}_sd_pooled"] * math.sqrt(1.0 / s["n"] + 1.0 / ref["n"])
+            else:
+                se = math.hypot(s[f"{q}_se"], ref[f"{q}_se"])
+            s[f"d_{q}"], s[f"d_{q}_se"] = d, se
+            s[f"d_{q}_rel"] = d / abs(ref[q]) if ref[q] != 0 else math.nan
+            tol = max(0.01 * abs(ref[q]), 2.0 * se)
+            s[f"{q}_tol"] = tol
+            s[f"{q}_ok"] = bool(abs(d) <= tol) and s["completed"] == s["runs"]
+    return stats
+
+
+def recommend(grid):
+    """Per velocity estimate, the largest dt that is measured in every (preset, U) cell and passes
+    in each (all runs completed, eta and m/m_p within tolerance); then the larger of the two.
+    Smaller steps are not required to pass as well: with ~40 comparisons at 2 standard errors a
+    few fail by chance, and a difference that does not shrink with dt is scatter, not step error
+    (see README)."""
+    best = {}
+    cells = {(k[0], k[1]) for k in grid}
+    for vel in VELS:
+        chosen = PAPER_DT
+        for dt in sorted({float(k[2]) for k in grid if k[3] == vel and float(k[2]) != PAPER_DT}):
+            keys = [k for k in grid if k[3] == vel and float(k[2]) == dt]
+            if {(k[0], k[1]) for k in keys} == cells and all(grid[k]["eta_ok"] and grid[k]["mr_ok"] for k in keys):
+                chosen = dt
+        best[vel] = chosen
+    vel = max(VELS, key=lambda v: (best[v], v == "predicted"))
+    return best[vel], vel, best
+
+
+def fmt(x, p=4):
+    return "" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.{p}g}"
+
+
+def write_outputs(out, grid, var_skin, var_len, rows, rec, lengths_ref, converged):
+    dt_rec, vel_rec, best = rec
+    keys = sorted(grid, key=lambda k: (k[0], float(k[1]), k[3] != REF_VEL, float(k[2])))
+    fields = ["preset", "U_r", "dt", "vel", "runs", "completed", "unstable", "refused", "wall", "ns_pps",
+              "abs_res", "AG", "eta", "eta_se", "d_eta", "d_eta_se", "d_eta_rel", "eta_ok", "mr", "mr_se",
+              "d_mr", "d_mr_se", "d_mr_rel", "mr_ok"]
+    with open(os.path.join(out, "summary.csv"), "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["group"] + fields)
+        for k in keys:
+            w.writerow(["grid"] + [grid[k].get(f, "") for f in fields])
+        for name, st in (("skin", var_skin), ("length", var_len)):
+            for k in sorted(st):
+                w.writerow([name] + [st[k].get(f, "") for f in fields] + [k])
+
+    L = []
+    L.append("| preset | U/r | dt (s) | velocity estimate | ok/runs | wall (s) | ns/p-step | mean abs rel. residual | A_G/g | eta (mean ± se) | Δeta (± se) | m/m_p (mean ± se) | Δm/m_p (± se) | within tol. |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for k in keys:
+        s = grid[k]
+        ref = float(k[2]) == PAPER_DT and k[3] == REF_VEL
+        okflag = "reference" if ref else ("yes" if s["eta_ok"] and s["mr_ok"] else
+                                          ("unstable/refused" if s["completed"] < s["runs"] else
+                                           "no (" + ", ".join(n for n, q in (("eta", "eta_ok"), ("m/m_p", "mr_ok")) if not s[q]) + ")"))
+        L.append(f"| {k[0]} | {k[1]} | {float(k[2]):.3g} | {k[3]} | {s['completed']}/{s['runs']} | {fmt(s['wall'], 3)} | {fmt(s['ns_pps'], 3)} | "
+                 f"{fmt(s['abs_res'], 2)} | {fmt(s['AG'], 3)} | {fmt(s['eta'])} ± {fmt(s['eta_se'], 2)} | "
+                 + ("" if ref else f"{fmt(s['d_eta'], 2)} ± {fmt(s['d_eta_se'], 2)}") + f" | {fmt(s['mr'])} ± {fmt(s['mr_se'], 2)} | "
+                 + ("" if ref else f"{fmt(s['d_mr'], 2)} ± {fmt(s['d_mr_se'], 2)}") + f" | {okflag} |")
+    table = "\n".join(L)
+
+    V = []
+    V.append("| variation | value | ok/runs | wall (s) | ns/p-step | mean abs rel. residual | eta (mean ± se) | Δeta (± se) | m/m_p (mean ± se) | Δm/m_p (± se) | within tol. |")
+    V.append("|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, st, label in (("skin", var_skin, "skin_r = {}"), ("length", var_len, "duration {} s, transient {} s")):
+        for k in sorted(st, key=lambda k: tuple(fnum(x) if x != "default" else -1.0 for x in k)):
+            s = st[k]
+            V.append(f"| {name} | {label.format(*k)} | {s['completed']}/{s['runs']} | {fmt(s['wall'], 3)} | {fmt(s['ns_pps'], 3)} | {fmt(s['abs_res'], 2)} | "
+                     f"{fmt(s['eta'])} ± {fmt(s['eta_se'], 2)} | {fmt(s['d_eta'], 2)} ± {fmt(s['d_eta_se'], 2)} | "
+                     f"{fmt(s['mr'])} ± {fmt(s['mr_se'], 2)} | {fmt(s['d_mr'], 2)} ± {fmt(s['d_mr_se'], 2)} | "
+                     f"{'yes' if s['eta_ok'] and s['mr_ok'] else 'no'} |")
+    vtable = "\n".join(V)
+    with open(os.path.join(out, "table.md"), "w") as fh:
+        fh.write("## Time step and velocity estimate (against dt = 8.75e-8 s, half_step)\n\n" + table + "\n\n")
+        fh.write(f"## Skin and run lengths (flat, U = 0.75r, dt = {dt_rec:.3g} s, {vel_rec}; "
+                 f"skin against the default skin, lengths against duration {lengths_ref[0]} s / transient {lengths_ref[1]} s)\n\n" + vtable + "\n")
+
+    with open(os.path.join(out, "recommendation.md"), "w") as fh:
+        fh.write(f"largest passing dt per velocity estimate: " + ", ".join(f"{v}: {best[v]:.3g} s" for v in VELS) + "\n\n")
+        fh.write(f"recommended: dt = {dt_rec:.3g} s, velocity_estimate = {vel_rec}\n\n")
+        if converged:
+            fh.write(converged + "\n")
+
+    plot(out, grid, keys)
+    return table, vtable
+
+
+def plot(out, grid, keys):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 3, figsize=(16, 5))
+    markers = {"flat": "o", "cone": "^", "obstacles": "s"}
+    colours = {0.5: "tab:blue", 0.75: "tab:orange", 1.0: "tab:green"}
+    for (preset, U, vel) in sorted({(k[0], float(k[1]), k[3]) for k in keys}):
+        ks = sorted([k for k in keys if k[0] == preset and float(k[1]) == U and (k[3] == vel or float(k[2]) == PAPER_DT)],
+                    key=lambda k: float(k[2]))
+        ks = [k for k in ks if grid[k]["completed"] == grid[k]["runs"] and grid[k]["completed"] > 0]
+        if not ks:
+            continue
+        wall = [grid[k]["wall"] for k in ks]
+        ls = "-" if vel == "predicted" else "--"
+        kw = dict(marker=markers.get(preset, "x"), color=colours.get(U, "k"), ls=ls, mfc="none" if vel == "half_step" else None,
+                  label=f"{preset} U={U}r {vel}")
+        axes[0].plot(wall, [grid[k]["abs_res"] for k in ks], **kw)
+        for ax, q in ((axes[1], "eta"), (axes[2], "mr")):
+            kk = [k for k in ks if float(k[2]) != PAPER_DT]
+            if not kk:
+                continue
+            ax.errorbar([grid[k]["wall"] for k in kk], [abs(grid[k][f"d_{q}"]) for k in kk],
+                        yerr=[2 * grid[k][f"d_{q}_se"] for k in kk], capsize=2, **kw)
+    axes[0].set_ylabel("mean |energy-balance relative residual|")
+    axes[1].set_ylabel("|Δeta| vs paper dt (bars: 2 se of the difference)")
+    axes[2].set_ylabel("|Δ m/m_p| vs paper dt (bars: 2 se)")
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time per run (s)")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_title("energy residual (no reference needed)")
+    axes[1].set_title("loss factor")
+    axes[2].set_title("apparent mass")
+    axes[0].legend(fontsize=6, ncol=2)
+    fig.suptitle("gdsweep: wall time against error (points: dt; solid: predicted, dashed/open: half_step)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "pareto.png"), dpi=110)
+
+
+# ----------------------------------------------------------------------------------------------
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--gdsweep", default=os.path.join(HERE, "../../../build/gdsweep"))
+    ap.add_argument("--quick", action="store_true", help="smoke run: flat only, 2 seeds, short runs")
+    ap.add_argument("--jobs", type=int, default=2, help="processes at once (default 2)")
+    ap.add_argument("--work", default=None, help="folder for the run files (default: /tmp/gdsweep-dt-study[-quick])")
+    ap.add_argument("--out", default=None, help="folder for the outputs (default: this folder; --quick: the work folder)")
+    a = ap.parse_args()
+    gdsweep = os.path.abspath(a.gdsweep)
+    work = a.work or ("/tmp/gdsweep-dt-study" + ("-quick" if a.quick else ""))
+    out = a.out or (work if a.quick else HERE)
+    os.makedirs(work, exist_ok=True)
+    os.makedirs(out, exist_ok=True)
+    csv_path = os.path.join(out, "runs.csv")
+    t0 = time.time()
+
+    runs, seeds, base = make_plan(a.quick)
+    pairs = sorted({(r["preset"], r["seed"]) for r in runs})
+    with ThreadPoolExecutor(max_workers=a.jobs) as ex:
+        list(ex.map(lambda p: make_settled(gdsweep, work, *p), pairs))
+    rows = execute(gdsweep, work, runs, a.jobs, csv_path)
+
+    # Normalise dt strings so that the reference key matches.
+    for r in rows:
+        r["dt"] = str(float(r["dt"]))
+    grid = summarise(rows, ("preset", "U_r", "dt", "vel"), lambda k: (k[0], k[1], str(PAPER_DT), REF_VEL), lambda k: (k[0], k[1]))
+    rec = recommend(grid)
+    dt_rec, vel_rec, _ = rec
+    print(f"recommended: dt = {dt_rec:.3g} s, {vel_rec}", flush=True)
+
+    if dt_rec == PAPER_DT:
+        sys.exit("no step above the paper's passes; the variations would cost paper-dt runs: stopping")
+    vruns = variation_plan(a.quick, seeds, base, dt_rec, vel_rec)
+    vrows = execute(gdsweep, work, vruns, a.jobs, csv_path)
+    for r in vrows:
+        r["dt"] = str(float(r["dt"]))
+    # The default-skin runs of the grid at the recommended step are the skin reference.
+    skin_rows = [r for r in vrows if r["group"] == "skin"]
+    base_rows = [dict(r, skin_r="default") for r in rows if r["preset"] == "flat" and float(r["U_r"]) == 0.75
+                 and float(r["dt"]) == dt_rec and r["vel"] == vel_rec]
+    var_skin = summarise(skin_rows + base_rows, ("skin_r",), lambda k: ("default",))
+    len_rows = [r for r in vrows if r["group"] == "length"]
+    lengths = sorted({(float(r["duration"]), float(r["transient"])) for r in len_rows})
+    lref = max(lengths)
+    var_len = summarise(len_rows, ("duration", "transient"), lambda k: (str(lref[0]), str(lref[1])))
+    # Keys are strings as read back; map the reference key format.
+    if (str(lref[0]), str(lref[1])) not in var_len:
+        var_len = summarise([dict(r, duration=str(float(r["duration"])), transient=str(float(r["transient"]))) for r in len_rows],
+                            ("duration", "transient"), lambda k: (str(lref[0]), str(lref[1])))
+
+    # One converged response point at the default: flat, U = 0.75r, 15 Hz, the recommended lengths.
+    conv = [r for r in rows if r["preset"] == "flat" and float(r["U_r"]) == 0.75 and float(r["dt"]) == dt_rec and r["vel"] == vel_rec]
+    conv_ref = [r for r in rows if r["preset"] == "flat" and float(r["U_r"]) == 0.75 and float(r["dt"]) == PAPER_DT]
+    converged = ""
+    if conv:
+        w = [fnum(r["wall_time_s"]) for r in conv]
+        wr = [fnum(r["wall_time_s"]) for r in conv_ref]
+        converged = (f"one response point (flat, U = 0.75r, 15 Hz, duration {base['duration']} s, transient {base['transient']} s): "
+                     f"{np.mean(w):.2f} s wall at the default (settled state reused; mean of {len(w)} seeds), "
+                     f"{np.mean(wr):.1f} s at the paper's dt" if wr else "")
+    table, vtable = write_outputs(out, grid, var_skin, var_len, rows, rec, lref, converged)
+    print(table)
+    print()
+    print(vtable)
+    print(converged)
+    print(f"total wall time of the study: {time.time() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
