@@ -18,7 +18,7 @@ reason, a refused run that left an output file), or an unrecorded failure (exit 
 only on stderr and no output file). The script prints one line per run, a
 tally and exits 1 on any failure.
 
-    /usr/bin/python3 tests/bench/stress/stress.py --gdsweep build/gdsweep [--jobs 2] [--default-dt 2e-6]
+    /usr/bin/python3 tests/bench/stress/stress.py --gdsweep build/gdsweep [--jobs 2] [--default-dt 1e-6]
 """
 import argparse
 import math
@@ -131,7 +131,7 @@ def classify(rc, out, max_residual):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--gdsweep", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../../build/gdsweep"))
-    ap.add_argument("--default-dt", type=float, default=2e-6, help="the default step the sweep multiplies (default 2e-6 s)")
+    ap.add_argument("--default-dt", type=float, default=1e-6, help="the default step the sweep multiplies (default 1e-6 s, the study's recommendation)")
     ap.add_argument("--max-residual", type=float, default=0.2, help="bound on |relative energy residual| of a completed run")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--work", default=None)
