@@ -20,7 +20,9 @@ std::uint64_t fnv1a(const std::string& text, std::uint64_t h) {
 
 double settle_dt(const Scene& s) {
   if (s.settle.dt_s > 0) return s.settle.dt_s;
-  return std::min(hertz_contact_time(s, 1.0) / 20.0, 0.5 * stability_dt_bound(s));
+  // never coarser than the run's own step: soft grains in a deep pile overlap far more than an
+  // impact at 1 m/s suggests
+  return std::min({hertz_contact_time(s, 1.0) / 20.0, 0.5 * stability_dt_bound(s), std::max(s.time.dt_s, 1e-9)});
 }
 
 // The scene settling actually integrates: the cavity held, the settle step, no drive.
@@ -37,6 +39,7 @@ Scene settle_scene(const Scene& s) {
   k.stop = StopConfig{};
   k.checks = ChecksConfig{};
   k.neighbor = NeighborConfig{};  // list parameters do not change the physics
+  if (s.settle.gamma_n > 0) k.contact.gamma_n = s.settle.gamma_n;
   k.name.clear();
   return k;
 }
@@ -52,7 +55,9 @@ std::uint64_t settle_key(const Scene& s) {
 
 void place_grains(const Scene& s, const CavityGeometry& geo, SoA3& x) {
   const int n = s.particles.count;
-  const double r = s.particles.radius_m, gap = 0.02 * r, pitch = 2.0 * r + 2.0 * gap;
+  // a gap of 0.05r on each side, and a jitter of up to the gap per coordinate: grains never
+  // overlap, and the packing is not left on a symmetric lattice
+  const double r = s.particles.radius_m, gap = 0.05 * r, pitch = 2.0 * r + 2.0 * gap;
   const double lo = -geo.half_side_m + r + gap, hi = geo.half_side_m - r - gap;
   struct Site { double x, y, z; };
   std::vector<Site> sites;
@@ -78,9 +83,9 @@ void place_grains(const Scene& s, const CavityGeometry& geo, SoA3& x) {
   for (std::size_t i = pool; i > 1; --i) std::swap(sites[i - 1], sites[rng.below(i)]);
   x.setZero(n, 3);
   for (int i = 0; i < n; ++i) {
-    x(i, 0) = sites[i].x + rng.uniform(-gap, gap) * 0.5;
-    x(i, 1) = sites[i].y + rng.uniform(-gap, gap) * 0.5;
-    x(i, 2) = sites[i].z + rng.uniform(-gap, gap) * 0.5;
+    x(i, 0) = sites[i].x + rng.uniform(-gap, gap);
+    x(i, 1) = sites[i].y + rng.uniform(-gap, gap);
+    x(i, 2) = sites[i].z + rng.uniform(-gap, gap);
   }
 }
 
@@ -108,7 +113,12 @@ SettledState settle(const Scene& scene, bool progress) {
       sys.step(false);
       if ((k + 1) % check != 0) continue;
       ke = sys.kinetic_energy_grains() / n;
-      if (!std::isfinite(ke)) throw std::runtime_error("settling went unstable (non-finite kinetic energy); reduce time.dt");
+      if (!std::isfinite(ke)) {
+        st.failure = "settling went unstable (non-finite kinetic energy) at settle step " + std::to_string(k + 1) +
+                     " with settle.dt = " + std::to_string(sys.dt()) + " s";
+        st.hint = "set a smaller settle.dt (e.g. " + std::to_string(0.25 * sys.dt()) + " s)";
+        return st;
+      }
       if (progress) std::fprintf(stderr, "\rsettling: t = %.3f s, KE/grain = %.2e J   ", (k + 1) * sys.dt(), ke);
       if ((k + 1) * sys.dt() >= min_time && ke < scene.settle.kinetic_energy_per_grain_J) { ++k; break; }
     }
@@ -117,7 +127,12 @@ SettledState settle(const Scene& scene, bool progress) {
       std::ostringstream os;
       os << "the grains did not come to rest within settle.max_time = " << scene.settle.max_time_s
          << " s (KE/grain = " << ke << " J > settle.kinetic_energy_per_grain = " << scene.settle.kinetic_energy_per_grain_J << " J)";
-      throw std::runtime_error(os.str());
+      st.failure = os.str();
+      st.hint = sc.contact.gamma_n == 0 && sc.contact.gamma_t == 0
+                    ? "without contact damping the grains cannot come to rest: set settle.gamma_n (e.g. 3660) to settle with damping"
+                    : "raise settle.max_time or settle.kinetic_energy_per_grain";
+      st.settle_steps = max_steps;
+      return st;
     }
     st.settle_steps = k;
     st.settle_time_s = k * sys.dt();

@@ -17,6 +17,8 @@ struct SettledState {
   double settle_time_s = 0;
   long long settle_steps = 0;
   double final_ke_per_grain_J = 0;
+  std::string failure;  // empty: settled; otherwise why the grains did not come to rest
+  std::string hint;     // what would help
 };
 
 // The step used for settling (SettleConfig::dt_s, or its automatic value).
@@ -28,8 +30,8 @@ std::uint64_t settle_key(const Scene& scene);
 // cannot be placed).
 void place_grains(const Scene& scene, const CavityGeometry& geo, SoA3& x_rel);
 
-// Places and settles; throws std::runtime_error if the grains do not come to rest in
-// settle.max_time.
+// Places and settles. If the grains do not come to rest in settle.max_time, or settling goes
+// unstable, the returned state says so in `failure` (the run is then stored as unstable).
 SettledState settle(const Scene& scene, bool progress);
 
 // Puts a settled state into a system whose cavity is at its starting height.

@@ -152,6 +152,15 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
       res.settled = settle(scene, opt.progress && isatty(STDERR_FILENO) == 1);
     }
     loop.settle_wall_time_s = seconds_since(t_settle);
+    if (!res.settled.failure.empty()) {  // (a settled state given in the options has none)  // stored as a failed run: why, and what would help
+      res.status = RunStatus::unstable;
+      res.failure = {"settling: " + res.settled.failure, 0, 0.0, res.settled.hint};
+      res.provenance.settle_wall_time_s = loop.settle_wall_time_s;
+      res.provenance.settle_steps = res.settled.settle_steps;
+      res.provenance.dt_s = sys->dt();
+      res.recorded = scene.record.signals;
+      return res;
+    }
     sys->set_motion(scene.drive.mode == DriveMode::spring_mass ? CavityMotion::spring_mass : CavityMotion::prescribed);
     sys->cavity() = sys->initial_cavity();
     sys->set_clock(0.0, 0);

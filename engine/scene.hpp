@@ -95,14 +95,20 @@ enum class StartState {
   rest                 // the mass at static equilibrium, at rest, when the drive starts
 };
 
+// Time protocol defaults. "fast" (the default) is the one chosen from the run-time/error study
+// (tests/bench/study/README.md): dt = 1e-6 s with the second-order velocity estimate keeps eta
+// and m/m_p within 1 % or the seed scatter of the paper's dt, at 1/12 of its cost; 1.2 s driven
+// after a 0.2 s transient (15 periods measured). "paper" is the published protocol: dt = 8.75e-8 s,
+// half-step velocities, 8.75 s (1e8 steps), 1 s transient.
 struct TimeConfig {
-  double dt_s = 8.75e-8;
-  double duration_s = 8.75;   // driven time after settling (transient included)
-  double transient_s = 1.0;   // discarded before the fundamentals are measured
+  std::string protocol = "fast";
+  double dt_s = 1.0e-6;
+  double duration_s = 1.2;    // driven time after settling (transient included)
+  double transient_s = 0.2;   // discarded before the fundamentals are measured
   // Snap dt so that a drive period is a whole number of steps: the stroboscopic samples fall
   // exactly on drive phase 0 and eq. (3)-(4) integrate over exactly whole periods.
   bool align_dt_to_period = true;
-  VelocityEstimate velocity_estimate = VelocityEstimate::half_step;
+  VelocityEstimate velocity_estimate = VelocityEstimate::predicted;
   // Spring-mass mode: starting on the rigid device's steady state removes most of the start
   // transient (the free oscillation at f0 decays only as exp(-C t / 2M), 0.6 s for the paper).
   StartState start = StartState::rigid_steady_state;
@@ -113,6 +119,9 @@ struct SettleConfig {
   // own step, by default (0) the Hertz contact time at 1 m/s over 20, capped by the run's
   // stability bound; the static packing does not depend on the step.
   double dt_s = 0;
+  // Normal damping used while settling (0: contact.gamma_n). Settling needs some dissipation to
+  // come to rest; a scene without damping (the stress test's elastic grains) settles with this.
+  double gamma_n = 0;
   double max_time_s = 3.0;                   // settling gives up (and fails the run) after this
   double kinetic_energy_per_grain_J = 1e-8;  // "at rest": mean KE per grain below this (rms speed ~5 mm/s)
 };
@@ -172,6 +181,10 @@ struct Scene {
   ChecksConfig checks;
   std::uint64_t seed = 1;
 };
+
+// Sets dt, duration, transient and velocity estimate of a protocol ("fast" or "paper"); throws
+// InputError for another name.
+void apply_time_protocol(TimeConfig& t, const std::string& protocol);
 
 const char* signal_name(Signal s);
 const char* signal_unit(Signal s);

@@ -23,6 +23,23 @@ Scene paper_base() {
 
 }  // namespace
 
+void apply_time_protocol(TimeConfig& t, const std::string& protocol) {
+  if (protocol == "fast") {
+    t.dt_s = 1.0e-6;
+    t.duration_s = 1.2;
+    t.transient_s = 0.2;
+    t.velocity_estimate = VelocityEstimate::predicted;
+  } else if (protocol == "paper") {
+    t.dt_s = 8.75e-8;
+    t.duration_s = 8.75;
+    t.transient_s = 1.0;
+    t.velocity_estimate = VelocityEstimate::half_step;
+  } else {
+    throw InputError("time.protocol", "\"" + protocol + "\"", "must be one of: fast, paper");
+  }
+  t.protocol = protocol;
+}
+
 std::vector<std::string> preset_names() { return {"flat", "cone", "obstacles"}; }
 
 Scene preset_scene(const std::string& name) {

@@ -115,6 +115,8 @@ const std::vector<Key>& schema() {
     k.push_back(num("contact", "gamma_n", "kg s-1 m-1/2", Rule::nonnegative, [](Scene& s) -> double& { return s.contact.gamma_n; }));
     k.push_back(num("contact", "gamma_t", "kg s-1 m-1/2", Rule::nonnegative, [](Scene& s) -> double& { return s.contact.gamma_t; }));
     k.push_back(num("contact", "mu", "1", Rule::nonnegative, [](Scene& s) -> double& { return s.contact.mu; }));
+    k.push_back(text("time", "protocol", [](const Scene& s) { return s.time.protocol; },
+                     [](Scene& s, const std::string& v, const std::string&) { apply_time_protocol(s.time, v); }));
     k.push_back(num("time", "dt", "s", Rule::positive, [](Scene& s) -> double& { return s.time.dt_s; }));
     k.push_back(num("time", "duration", "s", Rule::positive, [](Scene& s) -> double& { return s.time.duration_s; }));
     k.push_back(num("time", "transient", "s", Rule::nonnegative, [](Scene& s) -> double& { return s.time.transient_s; }));
@@ -124,6 +126,7 @@ const std::vector<Key>& schema() {
     k.push_back(text("time", "start", [](const Scene& s) { return enum_to(kStart, s.time.start); },
                      [](Scene& s, const std::string& v, const std::string& key) { s.time.start = enum_from(kStart, v, key); }));
     k.push_back(num("settle", "dt", "s", Rule::nonnegative, [](Scene& s) -> double& { return s.settle.dt_s; }));
+    k.push_back(num("settle", "gamma_n", "kg s-1 m-1/2", Rule::nonnegative, [](Scene& s) -> double& { return s.settle.gamma_n; }));
     k.push_back(num("settle", "max_time", "s", Rule::positive, [](Scene& s) -> double& { return s.settle.max_time_s; }));
     k.push_back(num("settle", "kinetic_energy_per_grain", "J", Rule::positive, [](Scene& s) -> double& { return s.settle.kinetic_energy_per_grain_J; }));
     k.push_back(len("neighbor", "skin", Rule::positive, [](Scene& s) -> double& { return s.neighbor.skin_m; }));
@@ -318,9 +321,12 @@ std::string format_double(double v) {
 
 void apply_scene_table(Scene& s, const toml::table& tbl, const std::string& origin) {
   (void)origin;
-  // particles.radius first: lengths given in units of r depend on it.
+  // particles.radius first: lengths given in units of r depend on it; time.protocol first: the
+  // time keys given with it override its defaults.
   if (auto p = tbl["particles"].as_table())
     if (auto r = p->get("radius")) set_value(s, "particles", "radius", *r);
+  if (auto t = tbl["time"].as_table())
+    if (auto pr = t->get("protocol")) set_value(s, "time", "protocol", *pr);
   for (const auto& [k, node] : tbl) {
     const std::string key(k.str());
     if (key == "preset") continue;
@@ -331,7 +337,7 @@ void apply_scene_table(Scene& s, const toml::table& tbl, const std::string& orig
       // drive.amplitude_r etc. must see the final radius; apply non-radius keys in file order
       for (const auto& [k2, n2] : *sub) {
         const std::string name(k2.str());
-        if (key == "particles" && name == "radius") continue;
+        if ((key == "particles" && name == "radius") || (key == "time" && name == "protocol")) continue;
         set_value(s, key, name, n2);
       }
     } else {

@@ -170,7 +170,9 @@ std::shared_ptr<const SettledState> SettledCache::get(const Scene& scene, bool& 
   std::call_once(e->once, [&] {
     fresh = true;
     try {
-      e->state = std::make_shared<const SettledState>(settle(scene, false));
+      auto st = std::make_shared<const SettledState>(settle(scene, false));
+      if (st->failure.empty()) e->state = st;
+      else e->error = st->failure + " (hint: " + st->hint + ")";
     } catch (const std::exception& ex) {
       e->error = ex.what();
     }

@@ -14,3 +14,7 @@ gdsweep_add_test(test_cli test_cli.cpp)
 target_link_libraries(test_cli PRIVATE gdsweep_engine)
 target_compile_definitions(test_cli PRIVATE GDSWEEP_BINARY="$<TARGET_FILE:gdsweep>")
 add_dependencies(test_cli gdsweep)
+
+# Numerical-stability stress test, CI size (tests/bench/stress/stress.py is the long one).
+add_test(NAME stress_short COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/stress_short.sh $<TARGET_FILE:gdsweep>)
+set_tests_properties(stress_short PROPERTIES TIMEOUT 300)

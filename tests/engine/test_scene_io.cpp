@@ -66,6 +66,18 @@ TEST(SceneIo, BadInputNamesKeyValueAndRule) {
   expect_error("[drive\nfrequency = 15\n", "scene:1:", "malformed TOML");
 }
 
+// The paper's protocol stays one key away; keys given with it override it in any order.
+TEST(SceneIo, TimeProtocols) {
+  const Scene fast = parse_scene_toml("");
+  EXPECT_DOUBLE_EQ(fast.time.dt_s, 1e-6);
+  EXPECT_EQ(fast.time.velocity_estimate, VelocityEstimate::predicted);
+  const Scene paper = parse_scene_toml("[time]\nduration = 2.0\nprotocol = \"paper\"\n");
+  EXPECT_DOUBLE_EQ(paper.time.dt_s, 8.75e-8);
+  EXPECT_EQ(paper.time.velocity_estimate, VelocityEstimate::half_step);
+  EXPECT_DOUBLE_EQ(paper.time.duration_s, 2.0);
+  expect_error("[time]\nprotocol = \"slow\"\n", "time.protocol", "fast, paper");
+}
+
 TEST(SceneIo, OverrideByDottedKey) {
   Scene s = preset_scene("flat");
   auto t = toml::parse("v = 0.5");
