@@ -20,9 +20,8 @@ std::uint64_t fnv1a(const std::string& text, std::uint64_t h) {
 
 double settle_dt(const Scene& s) {
   if (s.settle.dt_s > 0) return s.settle.dt_s;
-  // never coarser than the run's own step: soft grains in a deep pile overlap far more than an
-  // impact at 1 m/s suggests
-  return std::min({hertz_contact_time(s, 1.0) / 20.0, 0.5 * stability_dt_bound(s), std::max(s.time.dt_s, 1e-9)});
+  // independent of the run's dt, so that one settled packing serves every dt of a study
+  return std::min(hertz_contact_time(s, 1.0) / 20.0, 0.5 * stability_dt_bound(s));
 }
 
 // The scene settling actually integrates: the cavity held, the settle step, no drive.
