@@ -201,6 +201,14 @@ PoincareResult analyse_section(const Section& s, const PoincareOptions& opt) {
     for (std::size_t d = 1; d < k; ++d)
       if (k % d == 0 && !(r.dispersion[k] < opt.divisor_ratio * r.dispersion[d])) tighter_than_divisors = false;
     if (!tighter_than_divisors) continue;
+    // Tight clusters are periodic whatever the structure of their small scatter: a damper's
+    // hundreds of grains add an irregular force with memory from period to period, so its
+    // residuals are correlated, not white; scatter below noisy_tol of the attractor size is that.
+    if (r.dispersion[k] < opt.noisy_tol) {
+      r.kind = SectionKind::periodic;
+      r.period = k;
+      return r;
+    }
     // for delay pairs only the new coordinate of the successor is unknown
     r.residual_error[k] = prediction_error(resid[k], k, k, k, s.v.empty() ? Predict::second : Predict::both);
     if (r.residual_error[k] >= opt.noise_error) {

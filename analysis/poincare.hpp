@@ -57,6 +57,10 @@ struct PoincareOptions {
   /// A noisy period k > 1 needs D_k < divisor_ratio * D_d for every divisor d of k: a true
   /// period-k orbit clusters far tighter at k than at its divisors, one noisy cluster does not.
   double divisor_ratio = 0.5;
+  /// D_k below this is periodic even when the residuals about the centres are not white noise
+  /// (the grains' irregular force is correlated from period to period); between this and
+  /// cluster_tol the residuals must look like noise.
+  double noisy_tol = 0.05;
 };
 
 struct PoincareResult {

@@ -147,3 +147,23 @@ TEST(Poincare, SingleClusterWithStructuredScatterIsNotPeriodK) {
   EXPECT_FALSE(r.kind == ga::SectionKind::periodic && r.period > 1) << "period " << r.period;
   // (without the divisor rule, divisor_ratio = 1e300, this section was called period 6)
 }
+
+// A period-1 response with the small correlated scatter the grains give (AR(1) noise, rho = 0.9,
+// 1.5 % of the attractor size per coordinate) is periodic: its residuals are predictable from
+// one period to the next, so the white-noise residual test alone would not accept it.
+TEST(Poincare, TightClusterWithCorrelatedNoiseIsPeriodOne) {
+  const auto e1 = gt::gaussian_noise(300, 11), e2 = gt::gaussian_noise(300, 12);
+  ga::Section s;
+  double a = 0, b = 0;
+  for (std::size_t i = 0; i < e1.size(); ++i) {
+    a = 0.9 * a + std::sqrt(1 - 0.81) * e1[i];
+    b = 0.9 * b + std::sqrt(1 - 0.81) * e2[i];
+    s.x.push_back(1.0 + 0.015 * a);
+    s.v.push_back(-1.0 + 0.015 * b);
+  }
+  s.scale_x = s.scale_v = 1.0;
+  const ga::PoincareResult r = ga::analyse_section(s);
+  EXPECT_EQ(r.kind, ga::SectionKind::periodic);
+  EXPECT_EQ(r.period, 1u);
+  // (with noisy_tol = 0, the white-noise residual test alone, this section was called scattered)
+}
