@@ -12,6 +12,9 @@ namespace toml { inline namespace v3 { class table; class node; } }
 
 namespace gds {
 
+// Parses TOML text; a syntax error becomes an InputError whose key is "origin:line:column".
+toml::table parse_toml(const std::string& text, const std::string& origin);
+
 Scene parse_scene_toml(const std::string& text, const std::string& origin = "scene");
 Scene load_scene_file(const std::string& path);
 // A preset name or a path to a scene file.

@@ -352,15 +352,18 @@ void apply_scene_override(Scene& s, const std::string& dotted_key, const toml::n
   else set_value(s, dotted_key.substr(0, dot), dotted_key.substr(dot + 1), value);
 }
 
-Scene parse_scene_toml(const std::string& text, const std::string& origin) {
-  toml::table tbl;
+toml::table parse_toml(const std::string& text, const std::string& origin) {
   try {
-    tbl = toml::parse(text, origin);
+    return toml::parse(text, origin);
   } catch (const toml::parse_error& e) {
     std::ostringstream where;
     where << origin << ":" << e.source().begin.line << ":" << e.source().begin.column;
     throw InputError(where.str(), "(file)", "malformed TOML: " + std::string(e.description()));
   }
+}
+
+Scene parse_scene_toml(const std::string& text, const std::string& origin) {
+  const toml::table tbl = parse_toml(text, origin);
   std::string preset = "flat";
   if (auto p = tbl["preset"]) {
     if (!p.is_string()) throw InputError("preset", show(*p.node()), "must be a string naming a preset");

@@ -295,6 +295,28 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   acc_overlap_ = amax;
 }
 
+// One grain against a surface fixed to the cavity (wall, cone, obstacle): the contact point of
+// the surface moves at (0, 0, zdot) and does not rotate; the reaction goes into F_part.
+template <bool kEnergy>
+void System::cavity_contact(int i, const Eigen::Vector3d& nrm, double a, double k, const SoA3& v, const SoA3& w, double zdot,
+                            CavityAccum& acc) {
+  const double r = mat_.radius_m;
+  Eigen::Vector3d vrel = row3(v, i) - r * row3(w, i).cross(nrm);
+  vrel.z() -= zdot;
+  const ContactForce c = evaluate_contact(mat_.law, k, a, nrm, vrel);
+  add_row3(g_.f, i, c.force);
+  add_row3(g_.tau, i, (-r * nrm).cross(c.tangential));
+  acc.Fz -= c.force.z();
+  acc.amax = std::max(acc.amax, a);
+  if constexpr (kEnergy) acc.D += c.dissipation_W;
+}
+
+void System::flush(const CavityAccum& acc) {
+  acc_Fpart_ += acc.Fz;
+  acc_D_ += acc.D;
+  acc_overlap_ = acc.amax;
+}
+
 // A plane wall of the box: normal along +-axis kAxis, at `pos` in the cavity frame, moving with
 // the cavity at (0, 0, zdot).
 template <bool kEnergy, int kAxis, int kSign>
@@ -302,30 +324,21 @@ void System::plane_forces(const std::vector<int>& list, double pos, const SoA3& 
   const double r = mat_.radius_m, k = mat_.k_wall, z_cav = cav_.z;
   Eigen::Vector3d nrm = Eigen::Vector3d::Zero();
   nrm[kAxis] = kSign;
-  double D = 0, Fz = 0, amax = acc_overlap_;
+  CavityAccum acc{0, 0, acc_overlap_};
   for (const int i : list) {
     const double coord = kAxis == 2 ? g_.x(i, 2) - z_cav : g_.x(i, kAxis);
     const double a = r - kSign * (coord - pos);
     if (a <= 0) continue;
-    Eigen::Vector3d vrel = row3(v, i) - r * row3(w, i).cross(nrm);
-    vrel.z() -= zdot;
-    const ContactForce c = evaluate_contact(mat_.law, k, a, nrm, vrel);
-    add_row3(g_.f, i, c.force);
-    add_row3(g_.tau, i, (-r * nrm).cross(c.tangential));
-    Fz -= c.force.z();
-    amax = std::max(amax, a);
-    if constexpr (kEnergy) D += c.dissipation_W;
+    cavity_contact<kEnergy>(i, nrm, a, k, v, w, zdot, acc);
   }
-  acc_Fpart_ += Fz;
-  acc_D_ += D;
-  acc_overlap_ = amax;
+  flush(acc);
 }
 
 // The cone surface, locally plane (R_j = inf) at the closest point of its profile.
 template <bool kEnergy>
 void System::cone_forces(const SoA3& v, const SoA3& w, double zdot) {
   const double r = mat_.radius_m, k = mat_.k_wall, z_cav = cav_.z;
-  double D = 0, Fz = 0, amax = acc_overlap_;
+  CavityAccum acc{0, 0, acc_overlap_};
   for (const int i : near_.cone) {
     const double x = g_.x(i, 0), y = g_.x(i, 1), zr = g_.x(i, 2) - z_cav;
     const double rho = std::hypot(x, y);
@@ -335,25 +348,16 @@ void System::cone_forces(const SoA3& v, const SoA3& w, double zdot) {
     if (a <= 0) continue;
     const double ex = rho > 0 ? x / rho : 1.0, ey = rho > 0 ? y / rho : 0.0;  // axis: any e_rho
     const Eigen::Vector3d nrm(dir.x() * ex, dir.x() * ey, dir.y());
-    Eigen::Vector3d vrel = row3(v, i) - r * row3(w, i).cross(nrm);
-    vrel.z() -= zdot;
-    const ContactForce c = evaluate_contact(mat_.law, k, a, nrm, vrel);
-    add_row3(g_.f, i, c.force);
-    add_row3(g_.tau, i, (-r * nrm).cross(c.tangential));
-    Fz -= c.force.z();
-    amax = std::max(amax, a);
-    if constexpr (kEnergy) D += c.dissipation_W;
+    cavity_contact<kEnergy>(i, nrm, a, k, v, w, zdot, acc);
   }
-  acc_Fpart_ += Fz;
-  acc_D_ += D;
-  acc_overlap_ = amax;
+  flush(acc);
 }
 
 // Fixed spherical obstacles (their own radius in R*), moving with the cavity, not rotating.
 template <bool kEnergy>
 void System::obstacle_forces(const SoA3& v, const SoA3& w, double zdot) {
   const double r = mat_.radius_m, z_cav = cav_.z;
-  double D = 0, Fz = 0, amax = acc_overlap_;
+  CavityAccum acc{0, 0, acc_overlap_};
   for (const auto& [i, o] : near_.obstacle) {
     const Obstacle& ob = geo_.obstacles[o];
     const Eigen::Vector3d d(g_.x(i, 0) - ob.centre_m[0], g_.x(i, 1) - ob.centre_m[1], g_.x(i, 2) - z_cav - ob.centre_m[2]);
@@ -362,18 +366,9 @@ void System::obstacle_forces(const SoA3& v, const SoA3& w, double zdot) {
     const double dist = std::sqrt(d2);
     const Eigen::Vector3d nrm = d / dist;
     const double a = reach - dist;
-    Eigen::Vector3d vrel = row3(v, i) - r * row3(w, i).cross(nrm);
-    vrel.z() -= zdot;
-    const ContactForce c = evaluate_contact(mat_.law, mat_.k_obstacle[o], a, nrm, vrel);
-    add_row3(g_.f, i, c.force);
-    add_row3(g_.tau, i, (-r * nrm).cross(c.tangential));
-    Fz -= c.force.z();
-    amax = std::max(amax, a);
-    if constexpr (kEnergy) D += c.dissipation_W;
+    cavity_contact<kEnergy>(i, nrm, a, mat_.k_obstacle[o], v, w, zdot, acc);
   }
-  acc_Fpart_ += Fz;
-  acc_D_ += D;
-  acc_overlap_ = amax;
+  flush(acc);
 }
 
 double System::kinetic_energy_grains() const {

@@ -129,6 +129,10 @@ class System {
   template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);
   template <bool kEnergy> void boundary_forces(const SoA3& v, const SoA3& w, double zdot);
   template <bool kEnergy, int kAxis, int kSign> void plane_forces(const std::vector<int>& list, double pos, const SoA3& v, const SoA3& w, double zdot);
+  struct CavityAccum { double Fz, D, amax; };  // per-loop sums of the cavity contacts
+  template <bool kEnergy>
+  void cavity_contact(int i, const Eigen::Vector3d& nrm, double a, double k, const SoA3& v, const SoA3& w, double zdot, CavityAccum& acc);
+  void flush(const CavityAccum& acc);
   template <bool kEnergy> void cone_forces(const SoA3& v, const SoA3& w, double zdot);
   template <bool kEnergy> void obstacle_forces(const SoA3& v, const SoA3& w, double zdot);
   void prescribe_cavity(double t);

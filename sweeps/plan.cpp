@@ -250,14 +250,7 @@ std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
 }
 
 Plan parse_plan(const std::string& text, const std::string& origin, const std::string& base_dir) {
-  toml::table tbl;
-  try {
-    tbl = toml::parse(text, origin);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream where;
-    where << origin << ":" << e.source().begin.line << ":" << e.source().begin.column;
-    throw InputError(where.str(), "(file)", "malformed TOML: " + std::string(e.description()));
-  }
+  const toml::table tbl = parse_toml(text, origin);
   static const std::set<std::string> top = {"name", "base", "set", "axes", "points", "checkpoint"};
   for (const auto& [k, v] : tbl)
     if (!top.count(std::string(k.str())))

@@ -124,31 +124,6 @@ void remove_checkpoints(const Paths& p, const std::string& id) {
     if (e.path().filename().string().rfind(id, 0) == 0) fs::remove(e.path());
 }
 
-// The settled-state file as engine/placement.cpp writes it (read here: see the report about
-// read_settled's argument-order bug).
-SettledState read_settled_file(const std::string& path) {
-  h5::File f(path, h5::File::Mode::read);
-  const auto g = f.root().open_group("settled");
-  SettledState st;
-  st.key = static_cast<std::uint64_t>(g.attr_int("key"));
-  st.settle_time_s = g.attr_double("settle_time_s");
-  st.settle_steps = g.attr_int("settle_steps");
-  st.final_ke_per_grain_J = g.attr_double("final_ke_per_grain_J");
-  auto matrix = [&](const char* name) {
-    std::size_t rows = 0, cols = 0;
-    const std::vector<double> v = g.read_matrix(name, rows, cols);
-    if (cols != 3 || v.size() != rows * 3) throw h5::Error(std::string("settled/") + name + " is not an N x 3 matrix");
-    SoA3 a(static_cast<Eigen::Index>(rows), 3);
-    for (std::size_t i = 0; i < rows; ++i)
-      for (int c = 0; c < 3; ++c) a(static_cast<Eigen::Index>(i), c) = v[i * 3 + static_cast<std::size_t>(c)];
-    return a;
-  };
-  st.x_rel = matrix("x_rel");
-  st.v = matrix("v");
-  st.w = matrix("w");
-  return st;
-}
-
 void save_settled_atomic(const Paths& p, const SettledState& st) {
   const std::string path = p.settled_file(st.key);
   if (fs::exists(path)) return;
@@ -206,7 +181,7 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
     const std::string f = paths.settled_file(key);
     if (!fs::exists(f)) continue;
     try {
-      const SettledState st = read_settled_file(f);
+      const SettledState st = read_settled(f);
       if (st.key == key && st.x_rel.rows() == plan_grains(plan, key)) cache.preload(st);
     } catch (const std::exception&) {
       // unreadable: settle again
