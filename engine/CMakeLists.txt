@@ -1,5 +1,6 @@
 # engine/: one run (scene, geometry, contacts, integrator, recorder, output).
 add_library(gdsweep_engine STATIC
+  atomic_file.cpp
   checkpoint.cpp
   geometry.cpp
   h5.cpp

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "engine/atomic_file.hpp"
 #include "engine/h5.hpp"
 #include "engine/scene_io.hpp"
 #include "gdsweep/version.hpp"
@@ -73,7 +74,7 @@ NeighborLists read_lists(const h5::Group& l, int n, int n_obstacles) {
 }
 
 void write_file(const std::string& path, const System& sys, const Recorder& rec, const SettledState& settled, const RunLoopState& loop) {
-  h5::File f(path, h5::File::Mode::truncate);
+  const h5::File f(path, h5::File::Mode::in_memory);
   const auto root = f.root();
   root.attr("format", std::string("gdsweep-checkpoint"));
   root.attr("format_version", static_cast<std::int64_t>(kCheckpointFormatVersion));
@@ -134,6 +135,7 @@ void write_file(const std::string& path, const System& sys, const Recorder& rec,
   lp.attr("max_overlap_m", loop.max_overlap_m);
   lp.attr("settled_reused", static_cast<std::int64_t>(loop.settled_reused ? 1 : 0));
   root.attr("complete", static_cast<std::int64_t>(1));  // written last: a file without it is partial
+  f.save();
 }
 
 long long peek_step(const std::string& path, std::uint64_t hash) {
@@ -208,18 +210,8 @@ void read_file(const std::string& path, System& sys, Recorder& rec, SettledState
 }  // namespace
 
 void Checkpointer::write(const System& sys, const Recorder& rec, const SettledState& settled, const RunLoopState& loop) {
-  const std::string target = path(next_);
-  const std::string tmp = target + ".tmp." + std::to_string(::getpid());
-  try {
-    write_file(tmp, sys, rec, settled, loop);
-  } catch (...) {
-    std::remove(tmp.c_str());
-    throw;
-  }
-  if (std::rename(tmp.c_str(), target.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw h5::Error("cannot rename " + tmp + " to " + target);
-  }
+  // (a failed write leaves both files as they were: the other one stays the newest good copy)
+  replace_file(path(next_), [&](const std::string& tmp) { write_file(tmp, sys, rec, settled, loop); });
   next_ = 1 - next_;
 }
 

@@ -1,5 +1,7 @@
 #include "engine/h5.hpp"
 
+#include "engine/atomic_file.hpp"
+
 namespace gds::h5 {
 
 namespace {
@@ -53,15 +55,19 @@ std::size_t dataset_size(const Handle& ds, std::size_t* rows = nullptr, std::siz
 
 void quiet_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 
-File::File(const std::string& path, Mode mode) {
+File::File(const std::string& path, Mode mode) : path_(path) {
   quiet_errors();
   hid_t id = -1;
   if (mode == Mode::truncate) {
     id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  } else if (mode == Mode::in_memory) {
+    Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+    H5Pset_fapl_core(fapl.id(), 1 << 20, 0);  // grows by 1 MiB, no backing store
+    id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id());
   } else {
     id = H5Fopen(path.c_str(), mode == Mode::read ? H5F_ACC_RDONLY : H5F_ACC_RDWR, H5P_DEFAULT);
   }
-  if (id < 0) throw Error("cannot " + std::string(mode == Mode::truncate ? "create" : "open") + " HDF5 file " + path);
+  if (id < 0) throw Error("cannot " + std::string(mode == Mode::read || mode == Mode::read_write ? "open" : "create") + " HDF5 file " + path);
   h_ = Handle(id, H5Fclose);
 }
 
@@ -70,6 +76,17 @@ Group File::root() const {
 }
 
 void File::flush() const { check_status(H5Fflush(h_.id(), H5F_SCOPE_GLOBAL), "flush"); }
+
+void File::save() const { save_image(h_.id(), path_); }
+
+void save_image(hid_t file, const std::string& path) {
+  check_status(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + path);
+  const ssize_t n = H5Fget_file_image(file, nullptr, 0);
+  if (n < 0) throw Error("HDF5: image of " + path);
+  std::vector<char> image(static_cast<std::size_t>(n));
+  if (H5Fget_file_image(file, image.data(), image.size()) != n) throw Error("HDF5: image of " + path);
+  write_synced(path, image.data(), image.size());
+}
 
 Group Group::create_group(const std::string& name) const {
   return Group(Handle(check(H5Gcreate2(id(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name), H5Gclose));

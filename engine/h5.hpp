@@ -74,14 +74,23 @@ class Group {
 
 class File {
  public:
-  enum class Mode { read, read_write, truncate };
+  // in_memory: the file is built in memory (HDF5's core driver) and reaches `path` only through
+  // save(). HDF5 1.10 does not report every failed write to disk (a full disk can leave
+  // zero-filled holes behind a successful H5Fclose); writing the image ourselves checks each byte.
+  enum class Mode { read, read_write, truncate, in_memory };
   File(const std::string& path, Mode mode);
   Group root() const;
   void flush() const;
+  // in_memory: writes the file to its path and fsyncs it; throws IoError (engine/atomic_file.hpp).
+  void save() const;
 
  private:
   Handle h_;
+  std::string path_;
 };
+
+// Writes the image of an open file to `path` and fsyncs it (File::save; the sweep's store).
+void save_image(hid_t file, const std::string& path);
 
 // Silence the library's own error printing (we report errors ourselves).
 void quiet_errors();

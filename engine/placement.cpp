@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "engine/atomic_file.hpp"
 #include "engine/h5.hpp"
 #include "engine/input_error.hpp"
 #include "engine/rng.hpp"
@@ -154,9 +155,8 @@ void load_settled(System& sys, const SettledState& st) {
 }
 
 void save_settled(const SettledState& st, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  {
-    h5::File f(tmp, h5::File::Mode::truncate);
+  replace_file(path, [&](const std::string& tmp) {
+    const h5::File f(tmp, h5::File::Mode::in_memory);
     auto g = f.root().create_group("settled");
     g.attr("key", static_cast<std::int64_t>(st.key));
     g.attr("settle_time_s", st.settle_time_s);
@@ -166,8 +166,8 @@ void save_settled(const SettledState& st, const std::string& path) {
     g.write_matrix("x_rel", soa_to_rows(st.x_rel).data(), rows, 3, "m");
     g.write_matrix("v", soa_to_rows(st.v).data(), rows, 3, "m s-1");
     g.write_matrix("w", soa_to_rows(st.w).data(), rows, 3, "rad s-1");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot rename " + tmp + " to " + path);
+    f.save();
+  });
 }
 
 SettledState read_settled(const std::string& path) {

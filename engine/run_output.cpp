@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <ctime>
 
+#include "engine/atomic_file.hpp"
 #include "engine/scene_io.hpp"
 #include "gdsweep/version.hpp"
 
@@ -117,17 +118,11 @@ void write_run(const RunResult& run, const h5::Group& root) {
 }
 
 void write_run_file(const RunResult& run, const std::string& path) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  try {
-    {
-      h5::File f(tmp, h5::File::Mode::truncate);
-      write_run(run, f.root());
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) throw h5::Error("cannot rename " + tmp + " to " + path);
-  } catch (...) {
-    std::remove(tmp.c_str());
-    throw;
-  }
+  replace_file(path, [&](const std::string& tmp) {
+    const h5::File f(tmp, h5::File::Mode::in_memory);
+    write_run(run, f.root());
+    f.save();
+  });
 }
 
 }  // namespace gds

@@ -47,15 +47,20 @@ hid_t dataset_props() {
   return p;
 }
 
-File::File(const std::string& path) {
+File::File(const std::string& path) : path_(path) {
   h5::quiet_errors();
   const hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
   H5Pset_obj_track_times(fcpl, 0);  // the root group
-  file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
+  const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_fapl_core(fapl, 1 << 20, 0);  // in memory until save()
+  file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, fapl);
+  H5Pclose(fapl);
   H5Pclose(fcpl);
   check(file_, "create " + path);
   root_ = H5Gopen2(file_, "/", H5P_DEFAULT);
 }
+
+void File::save() const { h5::save_image(file_, path_); }
 
 File::~File() {
   if (root_ >= 0) H5Gclose(root_);

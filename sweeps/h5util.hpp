@@ -19,7 +19,8 @@ struct Obj {
   ~Obj() { if (id >= 0) H5Oclose(id); }
 };
 
-// A new file (truncated), closed on destruction.
+// A new file, built in memory and written to `path` by save() (h5::File::Mode::in_memory: every
+// write checked); closed on destruction.
 class File {
  public:
   explicit File(const std::string& path);
@@ -27,9 +28,11 @@ class File {
   File(const File&) = delete;
   File& operator=(const File&) = delete;
   hid_t root() const { return root_; }
+  void save() const;  // throws IoError naming the file and the OS error
 
  private:
   hid_t file_ = -1, root_ = -1;
+  std::string path_;
 };
 
 Obj group(hid_t parent, const std::string& name);

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "analysis/run_analysis.hpp"
+#include "engine/atomic_file.hpp"
 #include "engine/h5.hpp"
 #include "engine/input_error.hpp"
 #include "engine/run_output.hpp"
@@ -72,20 +73,6 @@ bool resolved_number(const Scene& s, const std::vector<SceneEntry>& entries, con
   return false;
 }
 
-void write_text_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    if (!out) throw h5::Error("cannot write " + tmp);
-    out << text;
-    if (!out.flush()) throw h5::Error("cannot write " + tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw h5::Error("cannot rename " + tmp + " to " + path);
-  }
-}
-
 std::string quote(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
@@ -107,17 +94,6 @@ std::vector<std::string> read_list(const toml::node* n) {
   if (const auto* a = n ? n->as_array() : nullptr)
     for (const auto& e : *a) out.push_back(e.value_or(std::string()));
   return out;
-}
-
-void atomic_h5(const std::string& path, const std::function<void(const std::string& tmp)>& write) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  try {
-    write(tmp);
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) throw h5::Error("cannot rename " + tmp + " to " + path);
-  } catch (...) {
-    std::remove(tmp.c_str());
-    throw;
-  }
 }
 
 }  // namespace
@@ -190,7 +166,7 @@ void write_manifest(const Paths& p, const Manifest& m) {
     if (!r.valid) os << "reason = " << quote(r.invalid_reason) << "\n";
     os << "numbers = " << list(nums) << "\ntexts = " << list(r.texts) << "\n";
   }
-  write_text_atomic(p.manifest(), os.str());
+  replace_file(p.manifest(), os.str());
 }
 
 std::optional<Manifest> read_manifest(const Paths& p) {
@@ -243,8 +219,8 @@ void write_sweep_attrs(const h5::Group& root, const PlannedRun& run) {
 }  // namespace
 
 void write_run_record(const Paths& p, const PlannedRun& run, const RunResult& result) {
-  atomic_h5(p.run_file(run.id), [&](const std::string& tmp) {
-    h5::File f(tmp, h5::File::Mode::truncate);
+  replace_file(p.run_file(run.id), [&](const std::string& tmp) {
+    const h5::File f(tmp, h5::File::Mode::in_memory);
     write_run(result, f.root());
     write_sweep_attrs(f.root(), run);
     // the chaos indicators of the primary-mass response (analysis/run_analysis.md), when the run
@@ -256,12 +232,13 @@ void write_run_record(const Paths& p, const PlannedRun& run, const RunResult& re
         f.root().open_group("sweep").attr("analysis_skipped", std::string(e.what()));
       }
     }
+    f.save();
   });
 }
 
 void write_failed_record(const Paths& p, const PlannedRun& run, const std::string& status, const std::string& reason) {
-  atomic_h5(p.run_file(run.id), [&](const std::string& tmp) {
-    h5::File f(tmp, h5::File::Mode::truncate);
+  replace_file(p.run_file(run.id), [&](const std::string& tmp) {
+    const h5::File f(tmp, h5::File::Mode::in_memory);
     const auto root = f.root();
     root.attr("format", std::string("gdsweep-run"));
     root.attr("format_version", static_cast<std::int64_t>(kRunFormatVersion));
@@ -273,6 +250,7 @@ void write_failed_record(const Paths& p, const PlannedRun& run, const std::strin
     res.attr("status", status);
     res.attr("failure_reason", reason);
     write_sweep_attrs(root, run);
+    f.save();
   });
 }
 
@@ -326,8 +304,8 @@ std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m) {
 }
 
 void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string, RunRow>& rows, const std::string& plan_text) {
-  atomic_h5(p.store(), [&](const std::string& tmp) {
-    h5u::File f(tmp);
+  replace_file(p.store(), [&](const std::string& tmp) {
+    const h5u::File f(tmp);
     const hid_t root = f.root();
     const std::size_t n = m.runs.size();
     std::size_t done = 0, failed = 0;
@@ -394,11 +372,13 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
       if (rows.count(run.id)) h5u::external_link(runs.id, run.id, "runs/" + run.id + ".h5", "/");
 
     write_maps(root, build_maps(m, rows));
+    f.save();
   });
 }
 
 void remove_stale_temporaries(const Paths& p) {
-  for (const auto& d : {p.dir, p.runs_dir(), p.settled_dir()}) {
+  // checkpoints/ too: a kill during a checkpoint write leaves `<id>.a.tmp.<pid>` there
+  for (const auto& d : {p.dir, p.runs_dir(), p.settled_dir(), p.checkpoints_dir()}) {
     if (!fs::is_directory(d)) continue;
     for (const auto& e : fs::directory_iterator(d))
       if (e.is_regular_file() && e.path().filename().string().find(".tmp") != std::string::npos) fs::remove(e.path());

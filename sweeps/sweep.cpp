@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 
+#include "engine/atomic_file.hpp"
 #include "engine/h5.hpp"
 #include "engine/input_error.hpp"
 #include "engine/scene_io.hpp"
@@ -61,16 +62,6 @@ void reset_stop_signal() { g_signal = 0; }
 
 namespace {
 
-void write_text(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << text;
-    if (!out.flush()) throw InputError("-o", "\"" + path + "\"", "cannot be written");
-  }
-  fs::rename(tmp, path);
-}
-
 std::string read_text(const std::string& path) {
   std::ifstream in(path);
   std::stringstream ss;
@@ -109,8 +100,8 @@ void prepare_dir(const Plan& plan, const Paths& p, bool force) {
   fs::create_directories(p.checkpoints_dir());
   fs::create_directories(p.settled_dir());
   if (::access(p.dir.c_str(), W_OK) != 0) throw InputError("-o", shown, "is not writable");
-  write_text(p.plan_copy(), plan.text);
-  write_text(p.base_scene(), plan.base_toml);
+  replace_file(p.plan_copy(), plan.text);
+  replace_file(p.base_scene(), plan.base_toml);
   write_manifest(p, make_manifest(plan));
 }
 
@@ -124,12 +115,9 @@ void remove_checkpoints(const Paths& p, const std::string& id) {
     if (e.path().filename().string().rfind(id, 0) == 0) fs::remove(e.path());
 }
 
-void save_settled_atomic(const Paths& p, const SettledState& st) {
+void save_settled_once(const Paths& p, const SettledState& st) {
   const std::string path = p.settled_file(st.key);
-  if (fs::exists(path)) return;
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  save_settled(st, tmp);
-  fs::rename(tmp, path);
+  if (!fs::exists(path)) save_settled(st, path);  // (temporary file + rename)
 }
 
 long long plan_grains(const Plan& plan, std::uint64_t key) {
@@ -160,6 +148,7 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
   for (std::size_t i = 0; i < plan.runs.size(); ++i) {
     auto it = rows.find(plan.runs[i].id);
     if (it != rows.end() && status_is_done(it->second.status)) {
+      if (root) remove_checkpoints(paths, plan.runs[i].id);  // left by a kill just after the run was stored
       ++rep.reused;
       rep.failed += it->second.failed() ? 1 : 0;
       continue;
@@ -239,6 +228,11 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
     try {
       o.result = run_scene(r.scene, ro);
       o.kind = o.result.status == RunStatus::interrupted ? Outcome::Kind::interrupted : Outcome::Kind::result;
+    } catch (const IoError&) {
+      // a checkpoint could not be written (full disk...): not a property of the run, which must
+      // not be stored as failed; the sweep stops with the error and a rerun resumes
+      stop = true;
+      throw;
     } catch (const InputError& e) {
       o.kind = Outcome::Kind::failed;
       o.status = "invalid";
@@ -251,7 +245,7 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
     return o;
   };
 
-  auto sink = [&](Outcome&& o) {
+  auto store_outcome = [&](Outcome&& o) {
     const PlannedRun& r = plan.runs[o.index];
     if (o.kind == Outcome::Kind::interrupted) {
       ++rep.interrupted;
@@ -259,7 +253,7 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
     }
     if (o.kind == Outcome::Kind::result) write_run_record(paths, r, o.result);
     else write_failed_record(paths, r, o.status, o.reason);
-    if (o.new_settled) save_settled_atomic(paths, *o.new_settled);
+    if (o.new_settled) save_settled_once(paths, *o.new_settled);
     remove_checkpoints(paths, r.id);
     const auto row = read_run_row(paths.run_file(r.id));
     if (!row) throw h5::Error("the run file " + paths.run_file(r.id) + " cannot be read back");
@@ -277,6 +271,14 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
     if (root && std::chrono::duration<double>(std::chrono::steady_clock::now() - last_rebuild).count() >= opt.rebuild_every_s) {
       rebuild_store(paths, manifest, rows, plan.text);
       last_rebuild = std::chrono::steady_clock::now();
+    }
+  };
+  auto sink = [&](Outcome&& o) {
+    try {
+      store_outcome(std::move(o));
+    } catch (...) {
+      stop = true;  // cannot store (full disk...): the running runs checkpoint and return
+      throw;
     }
   };
 

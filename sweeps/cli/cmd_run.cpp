@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <iostream>
 
+#include "engine/atomic_file.hpp"
+#include "engine/checkpoint.hpp"
 #include "engine/input_error.hpp"
 #include "engine/placement.hpp"
 #include "engine/run.hpp"
@@ -57,7 +59,8 @@ void check_output(const std::string& out, bool force) {
 }
 
 struct RunArgs {
-  std::string scene, out, settled_in, settled_out;
+  std::string scene, out, settled_in, settled_out, checkpoint;
+  double checkpoint_every_s = 30;
   Overrides overrides;
   bool force = false, quiet = false;
 };
@@ -73,11 +76,17 @@ int run_command(const RunArgs& a) {
     return report_input_error(e);
   }
   opt.progress = !a.quiet;
+  opt.checkpoint_path = a.checkpoint;  // resumed from when rerun; removed once OUT is written
+  opt.checkpoint_every_wall_s = a.checkpoint_every_s;
+  const std::string resume = a.checkpoint.empty() ? "" : "\n  (the last good checkpoint is kept: rerun the same command to resume from it)";
   RunResult run;
   try {
     run = run_scene(scene, opt);
   } catch (const InputError& e) {
     return report_input_error(e);
+  } catch (const IoError& e) {  // a checkpoint could not be written
+    std::cerr << "gdsweep: run stopped: " << e.what() << resume << "\n";
+    return kExitIoError;
   } catch (const std::exception& e) {
     std::cerr << "gdsweep: run failed: " << e.what() << "\n";
     return kExitRunFailed;
@@ -86,9 +95,10 @@ int run_command(const RunArgs& a) {
     write_run_file(run, a.out);
     if (!a.settled_out.empty()) save_settled(run.settled, a.settled_out);
   } catch (const std::exception& e) {
-    std::cerr << "gdsweep: cannot write results: " << e.what() << "\n";
+    std::cerr << "gdsweep: cannot write results: " << e.what() << resume << "\n";
     return kExitIoError;
   }
+  if (!a.checkpoint.empty()) Checkpointer(a.checkpoint).remove();
   const auto& f = run.fundamentals;
   const auto& p = run.provenance;
   if (run.status == RunStatus::unstable) {
@@ -120,6 +130,9 @@ Action add_run_command(CLI::App& app) {
   add_override_option(*cmd, a->overrides);
   cmd->add_option("--settled", a->settled_in, "Start from this settled state (a run's .h5 or a --save-settled file) instead of settling");
   cmd->add_option("--save-settled", a->settled_out, "Also save the settled state to this file, for reuse");
+  cmd->add_option("--checkpoint", a->checkpoint,
+                  "Checkpoint the run to PATH.a / PATH.b; rerun the same command to resume from it (removed once OUT is written)");
+  cmd->add_option("--checkpoint-every", a->checkpoint_every_s, "Seconds of wall time between checkpoints (default 30)")->check(CLI::PositiveNumber);
   cmd->add_flag("--force", a->force, "Overwrite the output file if it exists");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress display");
   return [a] { return run_command(*a); };

@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "engine/atomic_file.hpp"
 #include "engine/input_error.hpp"
 #include "sweeps/cli/commands.hpp"
 #include "sweeps/maps.hpp"
@@ -55,6 +56,11 @@ int sweep_command(const SweepArgs& a) {
     rep = sweep::run_sweep(plan, opt);
   } catch (const InputError& e) {
     return mpi.rank() == 0 ? report_input_error(e) : kExitBadInput;
+  } catch (const IoError& e) {  // full disk...: what is stored stays valid
+    std::cerr << "gdsweep: sweep stopped: " << e.what()
+              << "\n  stored runs, checkpoints and store.h5 are kept; once the cause is fixed, rerun the same command to resume:\n  gdsweep sweep "
+              << a.plan << " -o " << a.dir << "\n";
+    return kExitIoError;
   } catch (const std::exception& e) {
     std::cerr << "gdsweep: sweep failed: " << e.what() << "\n";
     return kExitIoError;

@@ -11,3 +11,13 @@ if(GDSWEEP_MPI)
   add_test(NAME sweep_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mpi.sh $<TARGET_FILE:gdsweep>)
   set_tests_properties(sweep_mpi PROPERTIES TIMEOUT 300)
 endif()
+
+# Crash safety: SIGKILL at random moments (seed printed), resume, every file readable, same digest.
+# Longer by hand: /usr/bin/python3 tests/sweeps/test_kill_resume.py build/gdsweep --kills 100
+add_test(NAME sweep_kill_resume COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_kill_resume.py $<TARGET_FILE:gdsweep> --kills 12)
+set_tests_properties(sweep_kill_resume PROPERTIES TIMEOUT 300)
+
+# Disk full: a small tmpfs (unshare -m, or mount), else RLIMIT_FSIZE; exit 4, last good state kept,
+# resume once there is space. By hand: bash tests/sweeps/test_disk_full.sh build/gdsweep --mechanism all
+add_test(NAME sweep_disk_full COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_disk_full.sh $<TARGET_FILE:gdsweep>)
+set_tests_properties(sweep_disk_full PROPERTIES TIMEOUT 300)
