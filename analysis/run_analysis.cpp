@@ -85,7 +85,14 @@ RunAnalysis analyse_run(const h5::Group& root, const RunAnalysisOptions& opt) {
   const h5::Group params = scene.open_group("parameters");
   const double f = param(params, "drive.frequency");
   const double T = 1.0 / f, omega = 2.0 * std::numbers::pi * f;
-  const double transient = param(params, "time.transient"), duration = param(params, "time.duration");
+  // Driven time and transient as the engine's recorder takes them: in periods when the scene
+  // counts periods (time.periods > 0; files before that key have neither), else in seconds.
+  auto periods_or = [&](const char* key, const char* seconds_key) {
+    const double n = params.exists(key) ? params.read_scalar(key) : 0.0;
+    return n > 0 ? n * T : param(params, seconds_key);
+  };
+  const double transient = periods_or("time.transient_periods", "time.transient");
+  const double duration = periods_or("time.periods", "time.duration");
   const auto first_period = static_cast<long long>(std::ceil(transient / T - 1e-9));
   const auto last_period = static_cast<long long>(std::floor(duration / T + 1e-9));
   long long periods = std::max(0LL, last_period - first_period);

@@ -105,6 +105,10 @@ struct TimeConfig {
   double dt_s = 1.0e-6;
   double duration_s = 1.2;    // driven time after settling (transient included)
   double transient_s = 0.2;   // discarded before the fundamentals are measured
+  // Counted in drive periods instead (0: use the seconds above): one plan can then sweep the
+  // frequency at a fixed number of measured periods, as a chaos verdict needs (~200).
+  int periods = 0;            // driven periods, transient included
+  int transient_periods = 0;  // discarded periods
   // Snap dt so that a drive period is a whole number of steps: the stroboscopic samples fall
   // exactly on drive phase 0 and eq. (3)-(4) integrate over exactly whole periods.
   bool align_dt_to_period = true;
@@ -181,6 +185,15 @@ struct Scene {
   ChecksConfig checks;
   std::uint64_t seed = 1;
 };
+
+// The driven time and the transient in seconds, from time.periods / time.transient_periods when
+// those are set (> 0), else from time.duration / time.transient.
+inline double driven_time_s(const Scene& s) {
+  return s.time.periods > 0 ? s.time.periods / s.drive.frequency_Hz : s.time.duration_s;
+}
+inline double transient_time_s(const Scene& s) {
+  return s.time.transient_periods > 0 ? s.time.transient_periods / s.drive.frequency_Hz : s.time.transient_s;
+}
 
 // Sets dt, duration, transient and velocity estimate of a protocol ("fast" or "paper"); throws
 // InputError for another name.

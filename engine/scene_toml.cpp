@@ -120,6 +120,10 @@ const std::vector<Key>& schema() {
     k.push_back(num("time", "dt", "s", Rule::positive, [](Scene& s) -> double& { return s.time.dt_s; }));
     k.push_back(num("time", "duration", "s", Rule::positive, [](Scene& s) -> double& { return s.time.duration_s; }));
     k.push_back(num("time", "transient", "s", Rule::nonnegative, [](Scene& s) -> double& { return s.time.transient_s; }));
+    k.push_back(integer("time", "periods", Rule::nonnegative, [](const Scene& s) { return s.time.periods; },
+                        [](Scene& s, long long v) { s.time.periods = static_cast<int>(v); }));
+    k.push_back(integer("time", "transient_periods", Rule::nonnegative, [](const Scene& s) { return s.time.transient_periods; },
+                        [](Scene& s, long long v) { s.time.transient_periods = static_cast<int>(v); }));
     k.push_back(flag("time", "align_dt_to_period", [](Scene& s) -> bool& { return s.time.align_dt_to_period; }));
     k.push_back(text("time", "velocity_estimate", [](const Scene& s) { return enum_to(kVelEst, s.time.velocity_estimate); },
                      [](Scene& s, const std::string& v, const std::string& key) { s.time.velocity_estimate = enum_from(kVelEst, v, key); }));

@@ -105,10 +105,16 @@ void validate_scene(const Scene& s) {
                      "the grains take " + fmt(100 * grain_volume / geo.free_volume_m3()) + " % of the free volume; at most 50 % fit");
 
   const double T = 1.0 / s.drive.frequency_Hz;
-  if (s.time.transient_s >= s.time.duration_s)
-    throw InputError("time.transient", fmt(s.time.transient_s), "must be shorter than time.duration = " + fmt(s.time.duration_s) + " s");
-  if (std::floor(s.time.duration_s / T + 1e-9) - std::ceil(s.time.transient_s / T - 1e-9) < 1)
-    throw InputError("time.duration", fmt(s.time.duration_s), "leaves no whole drive period (T = " + fmt(T) + " s) after the transient");
+  const double duration = driven_time_s(s), transient = transient_time_s(s);
+  const char* duration_key = s.time.periods > 0 ? "time.periods" : "time.duration";
+  const std::string duration_shown = s.time.periods > 0 ? std::to_string(s.time.periods) : fmt(duration);
+  if (transient >= duration)
+    throw InputError(s.time.transient_periods > 0 ? "time.transient_periods" : "time.transient",
+                     s.time.transient_periods > 0 ? std::to_string(s.time.transient_periods) : fmt(transient),
+                     s.time.periods > 0 ? "must be shorter than the driven time (time.periods = " + duration_shown + ", " + fmt(duration) + " s)"
+                                        : "must be shorter than time.duration = " + duration_shown + " s");
+  if (std::floor(duration / T + 1e-9) - std::ceil(transient / T - 1e-9) < 1)
+    throw InputError(duration_key, duration_shown, "leaves no whole drive period (T = " + fmt(T) + " s) after the transient");
   if (s.time.dt_s > 0.05 * T)
     throw InputError("time.dt", fmt(s.time.dt_s), "must be below T/20 = " + fmt(0.05 * T) + " s (drive period resolution)");
   if (s.particles.count > 0) {

@@ -3,6 +3,7 @@ option(GDSWEEP_MPI "Distribute sweeps over MPI ranks (mpirun -np K gdsweep sweep
 
 add_library(gdsweep_sweeps STATIC
   h5util.cpp
+  lock.cpp
   maps.cpp
   mpi.cpp
   plan.cpp

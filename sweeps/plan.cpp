@@ -28,7 +28,7 @@ std::string hex64(std::uint64_t v) {
 std::string run_id(const Scene& scene) { return hex64(fnv1a(scene_to_toml(scene))); }
 
 double expected_cost(const Scene& s) {
-  const double steps = s.time.duration_s / s.time.dt_s;
+  const double steps = driven_time_s(s) / s.time.dt_s;
   double factor = 1.0;
   if (s.cone.enabled) factor += 0.5;
   if (s.obstacles.layout != ObstacleLayout::none) factor += 0.25;

@@ -71,6 +71,28 @@ std::string read_text(const std::string& path) {
 
 }  // namespace
 
+namespace {
+
+bool folder_is_empty_but_lock(const std::string& dir) {
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename() != fs::path(FolderLock::path_in(dir)).filename()) return false;
+  return true;
+}
+
+}  // namespace
+
+std::unique_ptr<FolderLock> lock_sweep_folder(const std::string& dir, const std::string& command, bool& created) {
+  created = false;
+  if (fs::exists(dir) && !fs::is_directory(dir)) throw InputError("-o", "\"" + dir + "\"", "exists and is not a folder");
+  if (!fs::exists(dir)) {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw InputError("-o", "\"" + dir + "\"", "cannot be created: " + ec.message());
+    created = true;
+  }
+  return std::make_unique<FolderLock>(dir, command);
+}
+
 void prepare_dir(const Plan& plan, const Paths& p, bool force) {
   const std::string shown = "\"" + p.dir + "\"";
   if (fs::exists(p.dir) && !fs::is_directory(p.dir)) throw InputError("-o", shown, "exists and is not a folder");
@@ -92,13 +114,15 @@ void prepare_dir(const Plan& plan, const Paths& p, bool force) {
                              "); choose another output folder, or pass --force to run this plan into it (the runs of the old plan stay in runs/ "
                              "but leave the summary)");
       }
-    } else if (!fs::is_empty(p.dir) && !force) {
+    } else if (!folder_is_empty_but_lock(p.dir) && !force) {
       throw InputError("-o", shown, "exists and is not a gdsweep sweep folder (no sweep.toml); choose another folder or pass --force");
     }
   }
-  fs::create_directories(p.runs_dir());
-  fs::create_directories(p.checkpoints_dir());
-  fs::create_directories(p.settled_dir());
+  for (const auto& d : {p.runs_dir(), p.checkpoints_dir(), p.settled_dir()}) {
+    std::error_code ec;  // a path under a file, a folder we may not write: refused, not an I/O error
+    fs::create_directories(d, ec);
+    if (ec) throw InputError("-o", shown, "cannot be created: " + ec.message());
+  }
   if (::access(p.dir.c_str(), W_OK) != 0) throw InputError("-o", shown, "is not writable");
   replace_file(p.plan_copy(), plan.text);
   replace_file(p.base_scene(), plan.base_toml);
@@ -132,8 +156,22 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const Paths paths{opt.dir};
   const bool root = opt.rank == 0;
+  // The lock comes first: nothing in the folder is read or written without it, so a second
+  // sweep cannot delete this one's temporaries or interleave store updates.
+  std::unique_ptr<FolderLock> lock;
   if (root) {
-    prepare_dir(plan, paths, opt.force);
+    bool created = false;
+    lock = lock_sweep_folder(opt.dir, opt.command, created);
+    try {
+      prepare_dir(plan, paths, opt.force);
+    } catch (...) {
+      if (created) {  // refused: leave no half-made folder behind
+        lock.reset();
+        std::error_code ec;
+        fs::remove_all(opt.dir, ec);
+      }
+      throw;
+    }
     remove_stale_temporaries(paths);
   }
   if (opt.barrier) opt.barrier();
@@ -395,9 +433,35 @@ int print_status(const Paths& p, bool digest, std::ostream& out) {
   out << (ok + failed == m->runs.size() ? "complete" : "incomplete: rerun the same gdsweep sweep command to continue") << "\n";
   if (fs::exists(p.store())) {
     out << "store: " << p.store() << "\n";
-    if (digest) out << "result digest: " << store_digest(p.store()) << "\n";
+    if (digest) {
+      const std::string d = store_digest(p.store());  // (may refuse the store: no half line)
+      out << "result digest: " << d << "\n";
+    }
   }
   return 0;
+}
+
+// `gdsweep status DIR --runs`: one line per planned run, in plan order.
+void print_run_table(const Paths& p, std::ostream& out) {
+  const auto m = read_manifest(p);
+  if (!m) throw InputError("DIR", "\"" + p.dir + "\"", "is not a gdsweep sweep folder (no sweep.toml)");
+  const auto rows = load_rows(p, *m);
+  const int cu = m->column("U_r"), cf = m->column("f");
+  char line[256];
+  std::snprintf(line, sizeof line, "%-16s  %-10s %6s %6s  %-15s %8s %8s %7s  %s\n", "id", "geometry", "U/r", "f_Hz", "status", "eta", "m/m_p",
+                "A_G/g", "chaos verdict");
+  out << line;
+  for (const auto& r : m->runs) {
+    const auto it = rows.find(r.id);
+    const RunRow* row = it == rows.end() ? nullptr : &it->second;
+    std::string verdict = row ? row->chaos_verdict : "";
+    if (row && verdict == "periodic" && row->chaos_period > 0) verdict += " " + std::to_string(static_cast<int>(row->chaos_period));
+    std::snprintf(line, sizeof line, "%-16s  %-10s %6.3g %6.3g  %-15s %8.4f %8.3f %7.2f  %s\n", r.id.c_str(), r.geometry.c_str(),
+                  cu >= 0 ? r.numbers[static_cast<std::size_t>(cu)] : NAN, cf >= 0 ? r.numbers[static_cast<std::size_t>(cf)] : NAN,
+                  row ? row->status.c_str() : "pending", row ? row->eta : NAN, row ? row->mass_ratio : NAN, row ? row->A_G_over_g : NAN,
+                  verdict.c_str());
+    out << line;
+  }
 }
 
 }  // namespace gds::sweep

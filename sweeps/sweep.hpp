@@ -6,6 +6,9 @@
 #include <iosfwd>
 #include <string>
 
+#include <memory>
+
+#include "sweeps/lock.hpp"
 #include "sweeps/plan.hpp"
 #include "sweeps/store.hpp"
 
@@ -19,6 +22,7 @@ struct SweepOptions {
   bool force = false;            // run into a folder that holds another base scene
   double max_walltime_s = 0;     // 0: no limit
   std::string progress = "auto"; // auto, bar, lines, none
+  std::string command;           // recorded in the folder's lock file (who holds it)
   double progress_every_s = 30;  // plain lines
   double rebuild_every_s = 2;    // store.h5 refresh while running
   long long stop_after = -1;     // testing: request a stop once this many runs are stored
@@ -39,12 +43,18 @@ struct SweepReport {
 // sweep folder; creates it and writes the plan, the base scene and the manifest.
 void prepare_dir(const Plan& plan, const Paths& p, bool force);
 
+// Creates the folder if needed (created = true) and takes its lock; throws FolderBusy when
+// another process holds it.
+std::unique_ptr<FolderLock> lock_sweep_folder(const std::string& dir, const std::string& command, bool& created);
+
 SweepReport run_sweep(const Plan& plan, const SweepOptions& opt);
 
 // `--dry-run`: the runs, their state in the folder, their count and the estimated cost.
 void print_dry_run(const Plan& plan, const Paths& p, int threads, std::ostream& out);
 // `gdsweep status DIR`. Returns the exit code.
 int print_status(const Paths& p, bool digest, std::ostream& out);
+// `gdsweep status DIR --runs`: every planned run with its state, eta, m/m_p, A_G/g and verdict.
+void print_run_table(const Paths& p, std::ostream& out);
 
 // Nanoseconds per grain-step used for estimates: measured from the runs stored in the folder,
 // else a default measured on the development machine.

@@ -103,8 +103,12 @@ class Run:
     def measure_window(self):
         """(t_start, t_end) of the measured whole periods, as the engine's recorder sets them."""
         T = self.T
-        first = math.ceil(self.param("time.transient") / T - 1e-9)
-        last = math.floor(self.param("time.duration") / T + 1e-9)
+
+        def periods_or(key, seconds_key):  # time.periods / time.transient_periods > 0 count periods
+            n = float(self.root["scene/parameters/" + key][()]) if "scene/parameters/" + key in self.root else 0.0
+            return n * T if n > 0 else self.param(seconds_key)
+        first = math.ceil(periods_or("time.transient_periods", "time.transient") / T - 1e-9)
+        last = math.floor(periods_or("time.periods", "time.duration") / T + 1e-9)
         if "results/periods" in self.root:
             p = int(round(float(self.root["results/periods"][()])))
             if p > 0:
@@ -190,11 +194,21 @@ class Run:
         return default
 
 
+GEOMETRY_ORDER = {"flat": 0, "cone": 1, "obstacles": 2}
+
+
 def open_runs(paths):
-    runs = [Run(p) for p in paths]
+    """Run files (sweep folders expanded), ordered by geometry, then f, then U."""
+    runs = [Run(p) for p in expand_inputs(paths)]
     if not runs:
         raise DataError("no run files given")
-    return runs
+
+    def key(r):
+        try:
+            return (GEOMETRY_ORDER.get(r.name, 9), r.name, r.f, r.U)
+        except DataError:
+            return (9, r.name, 0.0, 0.0)
+    return sorted(runs, key=key)
 
 
 # -- sweeps: run files of a sweep folder, CSV tables ---------------------------------------------
@@ -316,7 +330,11 @@ def store_maps(sweep_dir):
     if not os.path.isfile(path):
         return None
     out = []
-    with h5py.File(path, "r") as f:
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise DataError(f"{path}: not a readable HDF5 store ({e}); `gdsweep maps {sweep_dir}` rebuilds it") from None
+    with f:
         if "maps" not in f:
             return None
         for name, g in f["maps"].items():

@@ -488,6 +488,9 @@ def build_parser():
         sp.add_argument("-o", "--output", help="output path without extension (OUT.png and OUT.pdf are written); "
                                                "default: <first input>_<kind> in the current folder")
         sp.add_argument("--title", help="figure title (default: from the run)")
+        sp.add_argument("--select", action="append", default=[], metavar="KEY=VALUE",
+                        help="only the runs with geometry=NAME, U_r=X (units of r) or f=X (Hz); "
+                             "repeatable; with a sweep folder as INPUT, e.g. --select U_r=0.75")
 
     sp = sub.add_parser("trajectory", help="floor, ceiling and the grains' vertical extent vs t (paper Fig. 2)")
     common(sp, "one run file")
@@ -527,10 +530,40 @@ def build_parser():
     return p
 
 
+def select_runs(inputs, selections):
+    """The run files among inputs (files or sweep folders) whose geometry, U_r and f match."""
+    wanted = []
+    for sel in selections:
+        key, sep, value = sel.partition("=")
+        if not sep or key not in ("geometry", "U_r", "f"):
+            raise DataError(f"--select {sel!r}: want geometry=NAME, U_r=X or f=X")
+        if key != "geometry":
+            try:
+                value = float(value)
+            except ValueError:
+                raise DataError(f"--select {sel!r}: {value!r} is not a number")
+        wanted.append((key, value))
+    chosen = []
+    for p in expand_inputs(inputs):
+        r = Run(p)
+        try:
+            ok = all(r.name == v if k == "geometry" else math.isclose(getattr(r, k), v, rel_tol=1e-6)
+                     for k, v in wanted)
+        finally:
+            r.close()
+        if ok:
+            chosen.append(p)
+    if not chosen:
+        raise DataError("no run matches --select " + " ".join(selections))
+    return chosen
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
     style()
     try:
+        if args.select:
+            args.inputs = select_runs(args.inputs, args.select)
         args.func(args)
     except DataError as e:
         print(f"gdsweep plot: error: {e}", file=sys.stderr)

@@ -49,11 +49,15 @@ int sweep_command(const SweepArgs& a) {
   opt.force = a.force;
   opt.max_walltime_s = a.max_walltime;
   opt.progress = a.progress;
+  opt.command = "gdsweep sweep " + a.plan + " -o " + a.dir;
   mpi.configure(opt);
   sweep::SignalGuard guard;
   sweep::SweepReport rep;
   try {
     rep = sweep::run_sweep(plan, opt);
+  } catch (const sweep::FolderBusy& e) {
+    std::cerr << "gdsweep: error: " << e.what() << "\n";
+    return sweep::kExitBusy;
   } catch (const InputError& e) {
     return mpi.rank() == 0 ? report_input_error(e) : kExitBadInput;
   } catch (const IoError& e) {  // full disk...: what is stored stays valid
@@ -92,6 +96,7 @@ int maps_command(const std::string& dir, bool plot) {
   try {
     const auto m = sweep::read_manifest(p);
     if (!m) throw InputError("DIR", "\"" + dir + "\"", "is not a gdsweep sweep folder (no sweep.toml)");
+    const sweep::FolderLock lock(dir, "gdsweep maps " + dir);  // store.h5 is rewritten below
     const auto rows = sweep::load_rows(p, *m);
     sweep::rebuild_store(p, *m, rows, read_text(p.plan_copy()));
     const auto maps = sweep::build_maps(*m, rows);
@@ -99,6 +104,9 @@ int maps_command(const std::string& dir, bool plot) {
     std::printf("%zu map(s) written to %s (/maps, U and f as dimension scales)\n", maps.size(), p.store().c_str());
     for (const auto& f : files) std::printf("  %s\n", f.c_str());
     if (rows.size() < m->runs.size()) std::printf("note: %zu of %zu runs are not stored yet; their cells are NaN\n", m->runs.size() - rows.size(), m->runs.size());
+  } catch (const sweep::FolderBusy& e) {
+    std::cerr << "gdsweep: error: " << e.what() << "\n";
+    return sweep::kExitBusy;
   } catch (const InputError& e) {
     return report_input_error(e);
   } catch (const std::exception& e) {
@@ -151,8 +159,14 @@ Action add_status_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("status", "Show what a sweep folder holds: done, failed (with reasons), interrupted, pending");
   cmd->add_option("dir", *dir, "Sweep folder")->required();
   cmd->add_flag("--digest", *digest, "Also print the digest of the result content (equal digests: bit-identical results)");
-  return [dir, digest] {
+  auto runs = std::make_shared<bool>(false);
+  cmd->add_flag("--runs", *runs, "Also list every run: geometry, U/r, f, status, eta, m/m_p, A_G/g and chaos verdict");
+  return [dir, digest, runs] {
     try {
+      if (*runs) {
+        sweep::print_run_table(sweep::Paths{*dir}, std::cout);
+        std::cout << "\n";
+      }
       return sweep::print_status(sweep::Paths{*dir}, *digest, std::cout);
     } catch (const InputError& e) {
       return report_input_error(e);

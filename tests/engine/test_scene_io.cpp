@@ -3,6 +3,7 @@
 #include <toml++/toml.h>
 
 #include "engine/input_error.hpp"
+#include "engine/run.hpp"
 #include "engine/scene_io.hpp"
 
 namespace gds {
@@ -64,6 +65,34 @@ TEST(SceneIo, BadInputNamesKeyValueAndRule) {
   expect_error("preset = \"round\"\n", "preset", "valid presets: flat, cone, obstacles");
   expect_error("[record]\nsignals = [\"z\", \"speed\"]\n", "record.signals", "unknown signal");
   expect_error("[drive\nfrequency = 15\n", "scene:1:", "malformed TOML");
+}
+
+// time.periods / time.transient_periods count drive periods whatever f (a frequency axis keeps
+// the number of measured periods); they are checked like the seconds they replace.
+TEST(SceneIo, DurationInDrivePeriods) {
+  Scene s = parse_scene_toml("[time]\nperiods = 30\ntransient_periods = 3\n[drive]\nfrequency = 12\n");
+  EXPECT_DOUBLE_EQ(driven_time_s(s), 2.5);
+  EXPECT_DOUBLE_EQ(transient_time_s(s), 0.25);
+  apply_scene_override(s, "drive.frequency", toml::value<double>(15.0));
+  EXPECT_DOUBLE_EQ(driven_time_s(s), 2.0);
+  expect_error("[time]\nperiods = 30\ntransient_periods = 30\n", "time.transient_periods", "shorter than the driven time");
+  expect_error("[time]\nperiods = -4\n", "time.periods", ">= 0");
+  expect_error("[time]\nperiods = 2.5\n", "time.periods", "must be an integer");
+}
+
+// The recorder measures exactly periods - transient_periods whole periods, and a run counted in
+// periods is bit-identical to the same run given in seconds (empty cavity: fast).
+TEST(SceneIo, RunCountedInPeriodsEqualsRunInSeconds) {
+  Scene a = parse_scene_toml("[particles]\ncount = 0\n[time]\nperiods = 8\ntransient_periods = 3\n");
+  Scene b = a;
+  b.time.periods = b.time.transient_periods = 0;
+  b.time.duration_s = 8.0 / b.drive.frequency_Hz;
+  b.time.transient_s = 3.0 / b.drive.frequency_Hz;
+  const RunResult ra = run_scene(a), rb = run_scene(b);
+  EXPECT_EQ(ra.fundamentals.periods, 5);
+  EXPECT_EQ(ra.fundamentals.A_F, rb.fundamentals.A_F);
+  EXPECT_EQ(ra.fundamentals.phi_G, rb.fundamentals.phi_G);
+  EXPECT_EQ(ra.t.size(), rb.t.size());
 }
 
 // The paper's protocol stays one key away; keys given with it override it in any order.

@@ -232,7 +232,17 @@ U_r = 1.0
   EXPECT_EQ(rows.at(m->runs[1].id).status, "invalid");
   EXPECT_NE(rows.at(m->runs[1].id).reason.find("time.transient"), std::string::npos);
   EXPECT_EQ(rows.at(m->runs[2].id).status, "unstable");
-  EXPECT_FALSE(rows.at(m->runs[2].id).reason.empty());
+  EXPECT_NE(rows.at(m->runs[2].id).reason.find("overlap"), std::string::npos) << rows.at(m->runs[2].id).reason;
+  EXPECT_NE(rows.at(m->runs[2].id).reason.find("hint: try time.dt <="), std::string::npos) << rows.at(m->runs[2].id).reason;
+  {
+    // where it happened (step, time) and the safe-dt hint are in the run file; no fundamentals
+    h5::File rf(p.run_file(m->runs[2].id), h5::File::Mode::read);
+    const auto res = rf.root().open_group("results");
+    EXPECT_GT(res.attr_int("failure_step"), 0);
+    EXPECT_GT(res.attr_double("failure_time_s"), 0.0);
+    EXPECT_FALSE(res.attr_string("hint").empty());
+    EXPECT_FALSE(res.exists("eta"));
+  }
   h5::File f(p.store(), h5::File::Mode::read);
   EXPECT_EQ(f.root().attr_int("runs_failed"), 2);
   // failed runs are done: a rerun does not retry them

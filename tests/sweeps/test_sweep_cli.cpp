@@ -12,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "sweeps/lock.hpp"
 #include "sweeps/store.hpp"
 #include "tiny.hpp"
 
@@ -139,6 +140,16 @@ TEST_F(SweepCli, StatusAndMaps) {
   EXPECT_TRUE(fs::exists(dir + "/maps/obstacles.csv"));
   EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);  // maps rebuilt from the same runs
   EXPECT_EQ(run({"status", tiny::fresh_dir("nothing")}).code, 2);
+  // --runs: a header and one line per planned run, each with its stored status
+  const auto t = run({"status", reference, "--runs"});
+  EXPECT_EQ(t.code, 0);
+  std::istringstream lines(t.out);
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_NE(line.find("chaos verdict"), std::string::npos) << t.out;
+  int completed = 0;
+  while (std::getline(lines, line) && !line.empty()) completed += line.find(" completed ") != std::string::npos;
+  EXPECT_EQ(completed, 8) << t.out;
 }
 
 TEST_F(SweepCli, SigintStopsCleanlyAndResumesToTheSameStore) {
@@ -188,4 +199,68 @@ TEST_F(SweepCli, ConflictingBaseIsRefusedWithAClearMessage) {
   const auto s = run({"sweep", write_plan("other2", other), "-o", dir, "--max-walltime", "0.001"});
   EXPECT_EQ(s.code, 2);
   EXPECT_NE(s.err.find("particles.count 20 -> 21"), std::string::npos) << s.err;
+}
+
+// Concurrent use: one writer per folder. A folder whose lock is held (here by this test process)
+// refuses `sweep` and `maps` with exit 6 and the holder's PID, and nothing in it changes.
+TEST_F(SweepCli, BusyFolderIsRefusedNamingTheHolderAndLeftUntouched) {
+  const std::string dir = tiny::fresh_dir("cli_busy");
+  fs::copy(reference, dir, fs::copy_options::recursive);
+  const std::string store_before = slurp(Paths{dir}.store());
+  {
+    const FolderLock held(dir, "the test");
+    const std::string pid = "pid " + std::to_string(getpid());
+    const auto s = run({"sweep", plan_path, "-o", dir, "--progress", "none"});
+    EXPECT_EQ(s.code, kExitBusy) << s.err;
+    EXPECT_NE(s.err.find(pid), std::string::npos) << s.err;
+    EXPECT_NE(s.err.find("the test"), std::string::npos) << s.err;
+    const auto m = run({"maps", dir});
+    EXPECT_EQ(m.code, kExitBusy) << m.err;
+    EXPECT_NE(m.err.find(pid), std::string::npos) << m.err;
+    EXPECT_EQ(slurp(Paths{dir}.store()), store_before);
+  }
+  const auto r = run({"sweep", plan_path, "-o", dir, "--progress", "none"});  // released: resumes
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);
+}
+
+// Two sweeps started together on one new folder: exactly one runs, the other is refused (6),
+// and the store equals the uninterrupted reference.
+TEST_F(SweepCli, TwoSweepsAtOnceOneRunsOneIsRefused) {
+  const std::string dir = tiny::fresh_dir("cli_race");
+  const Proc a = spawn({"sweep", plan_path, "-o", dir, "--threads", "1", "--progress", "none"}, "race_a");
+  const Proc b = spawn({"sweep", plan_path, "-o", dir, "--threads", "1", "--progress", "none"}, "race_b");
+  const int ca = wait_for(a), cb = wait_for(b);
+  EXPECT_EQ(std::min(ca, cb), 0) << slurp(a.err_path) << slurp(b.err_path);
+  EXPECT_EQ(std::max(ca, cb), kExitBusy) << slurp(a.err_path) << slurp(b.err_path);
+  EXPECT_NE((ca ? slurp(a.err_path) : slurp(b.err_path)).find("is in use by another gdsweep process"), std::string::npos);
+  EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);
+}
+
+// A holder killed with SIGKILL does not keep the lock: the kernel drops a dead process's flock.
+TEST(SweepLock, AKilledHolderDoesNotKeepTheLock) {
+  const std::string dir = tiny::fresh_dir("lock_killed");
+  fs::create_directories(dir);
+  int ready[2];
+  ASSERT_EQ(pipe(ready), 0);
+  const pid_t child = fork();
+  if (child == 0) {
+    const FolderLock l(dir, "child");
+    const char c = 'x';
+    (void)!write(ready[1], &c, 1);
+    pause();
+    _exit(0);
+  }
+  char c;
+  ASSERT_EQ(read(ready[0], &c, 1), 1);
+  try {
+    const FolderLock l(dir, "parent");
+    ADD_FAILURE() << "the lock held by the child was taken";
+  } catch (const FolderBusy& e) {
+    EXPECT_NE(std::string(e.what()).find("pid " + std::to_string(child)), std::string::npos) << e.what();
+  }
+  kill(child, SIGKILL);
+  waitpid(child, nullptr, 0);
+  EXPECT_NO_THROW(FolderLock(dir, "parent"));
+  EXPECT_NE(FolderLock::describe_holder(dir).find("parent"), std::string::npos);
 }
