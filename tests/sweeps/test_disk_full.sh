@@ -19,9 +19,15 @@ HERE=$(cd "$(dirname "$0")" && pwd)
 PY=/usr/bin/python3
 FILES="$PY $HERE/sweep_files.py"
 
-# a private mount namespace: the tmpfs disappears with the test, whatever happens
-if [ "$WANT" != ulimit ] && [ -z "${GDSWEEP_DISK_FULL_NS:-}" ] && unshare -m --propagation private true 2> /dev/null; then
-  exec env GDSWEEP_DISK_FULL_NS=1 unshare -m --propagation private bash "$0" "$@"
+# a private mount namespace: the tmpfs disappears with the test, whatever happens (as root, or
+# as a user in a user namespace of its own, where it may mount a tmpfs)
+if [ "$WANT" != ulimit ] && [ -z "${GDSWEEP_DISK_FULL_NS:-}" ]; then
+  for ns in "-m" "-r -m"; do
+    # shellcheck disable=SC2086
+    if unshare $ns --propagation private true 2> /dev/null; then
+      exec env GDSWEEP_DISK_FULL_NS="unshare $ns" unshare $ns --propagation private bash "$0" "$@"
+    fi
+  done
 fi
 
 WORK=$(mktemp -d /tmp/gdsweep_disk_full.XXXXXX)
@@ -73,7 +79,7 @@ if [ "$WANT" != ulimit ]; then
   mkdir -p "$MNT"
   if mount -t tmpfs -o size=1m tmpfs "$MNT" 2> /dev/null; then
     MOUNTED=1
-    if [ -n "${GDSWEEP_DISK_FULL_NS:-}" ]; then TMPFS_HOW="a small tmpfs in a private mount namespace (unshare -m)"; else TMPFS_HOW="a small tmpfs (mount -t tmpfs)"; fi
+    if [ -n "${GDSWEEP_DISK_FULL_NS:-}" ]; then TMPFS_HOW="a small tmpfs in a private mount namespace ($GDSWEEP_DISK_FULL_NS)"; else TMPFS_HOW="a small tmpfs (mount -t tmpfs)"; fi
     MECHS+=(tmpfs)
   elif [ "$WANT" = tmpfs ]; then
     fail "cannot mount a tmpfs here (needs root, or unshare -m)"
@@ -89,9 +95,9 @@ MECH=
 set_free() {  # tmpfs only
   local used
   used=$(df --output=used -k "$MNT" | tail -1 | tr -d ' ')
-  mount -o remount,size=$((used + $1))k "$MNT"
+  mount -o remount,size=$((used + $1))k tmpfs "$MNT"
 }
-space_back() { [ "$MECH" = tmpfs ] && mount -o remount,size=64m "$MNT" || true; }
+space_back() { if [ "$MECH" = tmpfs ]; then mount -o remount,size=64m tmpfs "$MNT"; fi; }
 
 # attempt LIMIT_KB TAG CMD...: runs CMD with that little space; sets CODE, ERR (stderr file)
 attempt() {
@@ -133,7 +139,7 @@ REF_DIGEST=$(digest "$WORK/reference")
 # ---- the sweep ----------------------------------------------------------------------------------
 
 sweep_case() {
-  local dir=$1 limits=$2 n=0 failed=0 kinds="" code
+  local dir=$1 limits=$2 n=0 failed=0 kinds=""
   echo "  sweep into $([ "$MECH" = tmpfs ] && echo "the small file system" || echo "a folder with a file size limit"):"
   for limit in $limits; do
     n=$((n + 1))
@@ -182,11 +188,12 @@ run_case() {
     # a good checkpoint first: with space, killed once both files exist
     "${run[@]}" > /dev/null 2>&1 &
     local pid=$!
-    for _ in $(seq 600); do
+    for _ in $(seq 6000); do
       [ -f "$ck.a" ] && [ -f "$ck.b" ] && break
       sleep 0.01
     done
     kill -9 "$pid" 2> /dev/null || fail "the run ended before it was killed"
+    [ -f "$ck.a" ] && [ -f "$ck.b" ] || fail "no checkpoints after 60 s"
     wait "$pid" 2> /dev/null || true
     rm -f "$ck".*.tmp.*  # (the kill's leftover, if any; a sweep deletes them itself)
   fi
@@ -221,7 +228,7 @@ for MECH in "${MECHS[@]}"; do
   if [ "$MECH" = tmpfs ]; then
     echo "mechanism: $TMPFS_HOW"
     # the sweep: 4 KiB pages; run files ~57 KB, checkpoints ~33 KB, the store ~38 KB, text files < 2 KB
-    mount -o remount,size=64m "$MNT"
+    mount -o remount,size=64m tmpfs "$MNT"
     sweep_case "$MNT/sweep" "192 0 64 128 128 128 128 192 192 256"
     # one run (checkpoints 31 KB = 32 KiB in pages, output 38 KB = 40 KiB): 80 KiB hold two
     # checkpoints, not a third temporary one; with both kept, 36 KiB more hold a checkpoint's

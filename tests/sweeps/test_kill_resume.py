@@ -228,7 +228,7 @@ def main():
                 kind = "none" if final else rng.choices(KINDS, weights=(4, 2, 2, 2, 1))[0]
                 # after a temporary file appears: within the write (checkpoints take ~2 ms, run files and the store ~20 ms) or just after
                 delay = rng.uniform(0.05, 0.2 + ref_wall * left / 8) if kind == "time" else rng.uniform(0.0, 0.001 if kind == "checkpoint" else 0.01)
-                nth = rng.randint(1, {"checkpoint": 8 * left, "run": left, "store": 2, "settled": 2}.get(kind, 1))
+                nth = rng.randint(1, max(1, {"checkpoint": 8 * left, "run": left, "store": 2, "settled": 2}.get(kind, 1)))
                 watch = Watch(top)
                 proc = subprocess.Popen([a.gdsweep, "sweep", plan, "-o", top, "--threads", str(threads), "--progress", "none"],
                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
