@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "analysis/poincare.hpp"
+#include "engine/atomic_file.hpp"
 #include "engine/run_output.hpp"
 #include "gdsweep/version.hpp"
 
@@ -353,11 +354,28 @@ void write_analysis(const h5::Group& root, const RunAnalysis& a) {
 }
 
 RunAnalysis analyse_run_file(const std::string& path, const RunAnalysisOptions& opt) {
-  h5::File file(path, h5::File::Mode::read_write);
+  {
+    // another program's file (or a sweep's store) is refused before it is opened for writing;
+    // a file without the attribute but with a /scene (hand-made) goes on to the checks below
+    const h5::File probe(path, h5::File::Mode::read);
+    const h5::Group root = probe.root();
+    const bool tagged = root.has_attr("format");
+    std::string format;
+    try {
+      if (tagged) format = root.attr_string("format");
+    } catch (const h5::Error&) {
+      // not our kind of attribute (h5py writes variable-length strings): not our file
+    }
+    if (tagged ? format != "gdsweep-run" : !root.exists("scene"))
+      throw h5::Error("not a gdsweep run file (no format = \"gdsweep-run\"; a sweep's run files are DIR/runs/<id>.h5)");
+  }
+  // Edited in memory and written back whole through a temporary file: a full disk or a kill
+  // leaves the run file as it was, never half-updated.
+  const h5::File file(path, h5::File::Mode::edit_in_memory);
   const h5::Group root = file.root();
   RunAnalysis a = analyse_run(root, opt);
   write_analysis(root, a);
-  file.flush();
+  replace_file(path, [&](const std::string& tmp) { file.save_as(tmp); });
   return a;
 }
 

@@ -64,10 +64,14 @@ File::File(const std::string& path, Mode mode) : path_(path) {
     Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
     H5Pset_fapl_core(fapl.id(), 1 << 20, 0);  // grows by 1 MiB, no backing store
     id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id());
+  } else if (mode == Mode::edit_in_memory) {
+    Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+    H5Pset_fapl_core(fapl.id(), 1 << 20, 0);  // the file's image in memory, changes not written back
+    id = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.id());
   } else {
     id = H5Fopen(path.c_str(), mode == Mode::read ? H5F_ACC_RDONLY : H5F_ACC_RDWR, H5P_DEFAULT);
   }
-  if (id < 0) throw Error("cannot " + std::string(mode == Mode::read || mode == Mode::read_write ? "open" : "create") + " HDF5 file " + path);
+  if (id < 0) throw Error("cannot " + std::string(mode == Mode::read || mode == Mode::read_write || mode == Mode::edit_in_memory ? "open" : "create") + " HDF5 file " + path);
   h_ = Handle(id, H5Fclose);
 }
 
@@ -78,6 +82,7 @@ Group File::root() const {
 void File::flush() const { check_status(H5Fflush(h_.id(), H5F_SCOPE_GLOBAL), "flush"); }
 
 void File::save() const { save_image(h_.id(), path_); }
+void File::save_as(const std::string& path) const { save_image(h_.id(), path); }
 
 void save_image(hid_t file, const std::string& path) {
   check_status(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + path);
@@ -104,7 +109,7 @@ void Group::write(const std::string& name, const std::vector<std::int64_t>& v, c
   write_dataset(id(), name, H5T_NATIVE_INT64, v.empty() ? nullptr : v.data(), dataspace(v.size()), unit);
 }
 void Group::write_matrix(const std::string& name, const double* data, std::size_t rows, std::size_t cols, const std::string& unit) const {
-  write_dataset(id(), name, H5T_NATIVE_DOUBLE, rows * cols ? data : nullptr, dataspace(rows, cols), unit);
+  write_dataset(id(), name, H5T_NATIVE_DOUBLE, rows * cols != 0 ? data : nullptr, dataspace(rows, cols), unit);
 }
 void Group::write_scalar(const std::string& name, double value, const std::string& unit) const {
   Handle sp(H5Screate(H5S_SCALAR), H5Sclose);

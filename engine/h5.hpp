@@ -77,12 +77,16 @@ class File {
   // in_memory: the file is built in memory (HDF5's core driver) and reaches `path` only through
   // save(). HDF5 1.10 does not report every failed write to disk (a full disk can leave
   // zero-filled holes behind a successful H5Fclose); writing the image ourselves checks each byte.
-  enum class Mode { read, read_write, truncate, in_memory };
+  // edit_in_memory: an existing file loaded into memory, changed there; the file on disk is
+  // untouched until its image is saved (save_as a temporary, then renamed: replace_file).
+  enum class Mode { read, read_write, truncate, in_memory, edit_in_memory };
   File(const std::string& path, Mode mode);
   Group root() const;
+  hid_t id() const { return h_.id(); }
   void flush() const;
   // in_memory: writes the file to its path and fsyncs it; throws IoError (engine/atomic_file.hpp).
   void save() const;
+  void save_as(const std::string& path) const;
 
  private:
   Handle h_;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "analysis/run_analysis.hpp"
+#include "engine/atomic_file.hpp"
 #include "engine/input_error.hpp"
 #include "sweeps/cli/commands.hpp"
 
@@ -86,6 +87,9 @@ int analyse_command(const AnalyseArgs& args) {
         std::cout << path << ": " << a.verdict.summary << "\n";
       else
         print(path, a);
+    } catch (const IoError& e) {  // the analysis could not be written back: the file is as it was
+      std::cerr << "gdsweep: error: " << e.what() << " (the run file is unchanged)\n";
+      rc = kExitIoError;
     } catch (const std::exception& e) {
       std::cerr << "gdsweep: error: " << path << ": " << e.what() << "\n";
       rc = kExitBadInput;
