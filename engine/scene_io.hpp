@@ -15,10 +15,17 @@ namespace gds {
 // Parses TOML text; a syntax error becomes an InputError whose key is "origin:line:column".
 toml::table parse_toml(const std::string& text, const std::string& origin);
 
+// The whole text of an input file; a file that cannot be opened or read (a folder, say) is an
+// InputError named `what` ("scene file", "plan").
+std::string read_input_file(const std::string& path, const std::string& what);
+
 Scene parse_scene_toml(const std::string& text, const std::string& origin = "scene");
 Scene load_scene_file(const std::string& path);
 // A preset name or a path to a scene file.
 Scene load_scene(const std::string& preset_or_path);
+// The name in `names` nearest to `word` (edit distance at most max_distance), or "": for
+// "did you mean" suggestions.
+std::string nearest_name(const std::string& word, const std::vector<std::string>& names, std::size_t max_distance);
 
 // Applies the keys of `table` (same layout as a scene file, without `preset`) onto `scene`.
 void apply_scene_table(Scene& scene, const toml::table& table, const std::string& origin);

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <sstream>
 
 #include "engine/input_error.hpp"
@@ -183,7 +185,11 @@ std::vector<std::string> all_key_names() {
 [[noreturn]] void unknown_key(const std::string& full, const std::string& value) {
   std::string best;
   std::size_t best_d = 1000;
-  for (const auto& n : all_key_names()) {
+  std::vector<std::string> names = all_key_names();
+  if (full.find('.') == std::string::npos)  // a misspelt section ([partcles]) is nearest to a section name
+    for (const auto& k : schema())
+      if (*k.section) names.push_back(k.section);
+  for (const auto& n : names) {
     // compare the whole dotted name, and the last part alone (a key put in the wrong section)
     const std::size_t d = std::min(edit_distance(full, n), edit_distance(full.substr(full.rfind('.') + 1), n.substr(n.rfind('.') + 1)) + 1);
     if (d < best_d) { best_d = d; best = n; }
@@ -278,6 +284,9 @@ void set_value(Scene& s, const std::string& section, const std::string& name, co
   }
   bool in_r = false;
   const Key* k = find_key(section, name, in_r);
+  if (!k && section.empty())
+    for (const auto& sk : schema())
+      if (name == sk.section) throw InputError(key, show(node), "is a section: must be a table ([" + name + "] with its keys)");
   if (!k) unknown_key(key, show(node));
   const std::string shown = show(node);
   switch (k->kind) {
@@ -379,22 +388,56 @@ Scene parse_scene_toml(const std::string& text, const std::string& origin) {
   return s;
 }
 
-Scene load_scene_file(const std::string& path) {
+std::string read_input_file(const std::string& path, const std::string& what) {
+  const std::string shown = "\"" + path + "\"";
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("scene file", "\"" + path + "\"", "cannot be opened (missing or unreadable)");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_scene_toml(ss.str(), path);
+  if (!in) throw InputError(what, shown, "cannot be opened (missing or unreadable)");
+  // A folder or an unreadable special file opens fine and fails on the first read; that must
+  // not pass as an empty file (a valid scene or plan: the defaults).
+  std::string text;
+  try {
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  } catch (const std::ios_base::failure& e) {
+    throw InputError(what, shown, "cannot be read: " + e.code().message());
+  }
+  if (in.bad()) throw InputError(what, shown, "cannot be read");
+  return text;
+}
+
+Scene load_scene_file(const std::string& path) {
+  return parse_scene_toml(read_input_file(path, "scene file"), path);
 }
 
 Scene load_scene(const std::string& preset_or_path) {
-  for (const auto& p : preset_names())
+  std::string presets;
+  for (const auto& p : preset_names()) {
     if (p == preset_or_path) {
       Scene s = preset_scene(p);
       validate_scene(s);
       return s;
     }
+    presets += (presets.empty() ? "" : ", ") + p;
+  }
+  // a bare word that is no file was meant as a preset: say so rather than "cannot be opened"
+  std::error_code ec;
+  if (preset_or_path.find('/') == std::string::npos && std::filesystem::path(preset_or_path).extension() != ".toml" &&
+      !std::filesystem::exists(preset_or_path, ec)) {
+    const std::string near = nearest_name(preset_or_path, preset_names(), 3);
+    throw InputError("scene", "\"" + preset_or_path + "\"",
+                     "is neither a preset (" + presets + ") nor a scene file" + (near.empty() ? "" : "; did you mean " + near + "?"));
+  }
   return load_scene_file(preset_or_path);
+}
+
+std::string nearest_name(const std::string& word, const std::vector<std::string>& names, std::size_t max_distance) {
+  std::string best;
+  std::size_t best_d = max_distance + 1;
+  for (const auto& n : names)
+    if (const std::size_t d = edit_distance(word, n); d < best_d) {
+      best_d = d;
+      best = n;
+    }
+  return best;
 }
 
 std::string scene_to_toml(const Scene& s) {

@@ -253,8 +253,12 @@ Plan parse_plan(const std::string& text, const std::string& origin, const std::s
   const toml::table tbl = parse_toml(text, origin);
   static const std::set<std::string> top = {"name", "base", "set", "axes", "points", "checkpoint"};
   for (const auto& [k, v] : tbl)
-    if (!top.count(std::string(k.str())))
-      throw InputError(std::string(k.str()), value_text(v), "unknown plan key; a plan has: name, base, [set], [axes], [[points]], [checkpoint]");
+    if (!top.count(std::string(k.str()))) {
+      const std::string near = nearest_name(std::string(k.str()), {top.begin(), top.end()}, 3);
+      throw InputError(std::string(k.str()), v.is_table() ? "{...}" : value_text(v),
+                       "unknown plan key" + (near.empty() ? std::string() : " (did you mean " + near + "?)") +
+                           "; a plan has: name, base, [set], [axes], [[points]], [checkpoint]");
+    }
 
   Plan plan;
   plan.origin = origin;
@@ -397,12 +401,8 @@ Plan parse_plan(const std::string& text, const std::string& origin, const std::s
 }
 
 Plan load_plan(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("plan", "\"" + path + "\"", "cannot be opened (missing or unreadable)");
-  std::stringstream ss;
-  ss << in.rdbuf();
   const fs::path p(path);
-  return parse_plan(ss.str(), path, p.has_parent_path() ? p.parent_path().string() : ".");
+  return parse_plan(read_input_file(path, "plan"), path, p.has_parent_path() ? p.parent_path().string() : ".");
 }
 
 }  // namespace gds::sweep

@@ -485,6 +485,20 @@ void hash_object(Hasher& h, hid_t obj, const std::string& path) {
 
 std::string store_digest(const std::string& store_path) {
   h5::quiet_errors();
+  // a digest of a damaged or foreign file would pass for a result
+  const std::string shown = "\"" + store_path + "\"", rebuild = "; `gdsweep maps DIR` rebuilds it from the run files";
+  std::string format;
+  try {
+    const h5::File check(store_path, h5::File::Mode::read);
+    try {
+      if (check.root().has_attr("format")) format = check.root().attr_string("format");
+    } catch (const h5::Error&) {
+      // not our kind of attribute: not our file
+    }
+  } catch (const h5::Error&) {
+    throw InputError("store", shown, "cannot be opened as HDF5 (truncated, or not an HDF5 file)" + rebuild);
+  }
+  if (format != "gdsweep-sweep") throw InputError("store", shown, "is an HDF5 file but not a gdsweep store (no format = \"gdsweep-sweep\")" + rebuild);
   const hid_t f = H5Fopen(store_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f < 0) throw h5::Error("cannot open " + store_path);
   Hasher h;

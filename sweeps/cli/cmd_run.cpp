@@ -1,9 +1,14 @@
 // `gdsweep run SCENE -o OUT.h5`: one run, from a preset or scene file to an HDF5 result;
 // `gdsweep scene SCENE`: print the resolved scene.
+#include <fcntl.h>
 #include <toml++/toml.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 
@@ -27,6 +32,19 @@ int report_input_error(const std::exception& e) {
   return kExitBadInput;
 }
 
+// CLI11's NonNegativeNumber prints its bounds with std::to_string (DBL_MAX has 309 digits), and
+// an unsigned option takes "-3" as 2^64 - 3: the rule in words, checked on the text.
+CLI::Validator number_at_least(double lo, bool integer, const std::string& rule) {
+  return CLI::Validator(
+      [lo, integer, rule](std::string& s) -> std::string {
+        double v = 0;
+        const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+        const bool ok = r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v) && v >= lo && (!integer || v == std::floor(v));
+        return ok ? std::string() : s + ": " + rule;
+      },
+      "");
+}
+
 namespace {
 
 Scene resolve(const std::string& scene_arg, const Overrides& o) {
@@ -48,14 +66,24 @@ Scene resolve(const std::string& scene_arg, const Overrides& o) {
   return s;
 }
 
-// Refuse bad output paths before any work is done.
-void check_output(const std::string& out, bool force) {
+// Refuse bad output paths before any work is done: a long run must not end on an output it
+// cannot write.
+void check_output(const std::string& option, const std::string& out, bool force) {
   namespace fs = std::filesystem;
   const fs::path p(out);
   const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
-  if (!fs::is_directory(dir)) throw InputError("-o", "\"" + out + "\"", "the folder " + dir.string() + " does not exist");
-  if (::access(dir.c_str(), W_OK) != 0) throw InputError("-o", "\"" + out + "\"", "the folder " + dir.string() + " is not writable");
-  if (fs::exists(p) && !force) throw InputError("-o", "\"" + out + "\"", "exists; pass --force to overwrite it");
+  const std::string shown = "\"" + out + "\"";
+  std::error_code ec;  // (the throwing overloads fail on, e.g., a folder we may not search)
+  if (!fs::exists(dir, ec)) throw InputError(option, shown, "the folder " + dir.string() + " does not exist");
+  if (!fs::is_directory(dir, ec)) throw InputError(option, shown, dir.string() + " is not a folder");
+  if (fs::is_directory(p, ec)) throw InputError(option, shown, "is a folder");
+  if (fs::exists(p, ec) && !force) throw InputError(option, shown, "exists; pass --force to overwrite it");
+  // access(2) says yes to root everywhere, even on /proc: create (and remove) a file there instead
+  const std::string probe = out + ".tmp." + std::to_string(::getpid());
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
+  if (fd < 0) throw InputError(option, shown, "the folder " + dir.string() + " is not writable (" + std::strerror(errno) + ")");
+  ::close(fd);
+  ::unlink(probe.c_str());
 }
 
 struct RunArgs {
@@ -70,8 +98,14 @@ int run_command(const RunArgs& a) {
   RunOptions opt;
   try {
     scene = resolve(a.scene, a.overrides);
-    check_output(a.out, a.force);
-    if (!a.settled_in.empty()) opt.settled = read_settled(a.settled_in);
+    check_output("-o", a.out, a.force);
+    if (!a.settled_out.empty()) check_output("--save-settled", a.settled_out, a.force);
+    if (!a.settled_in.empty()) {
+      opt.settled = read_settled(a.settled_in);
+      if (opt.settled->key != settle_key(scene))  // (run_scene checks it too, without the file name)
+        throw InputError("--settled", "\"" + a.settled_in + "\"",
+                         "was made for another scene: geometry, grains, contact law, gravity, settle dt or seed differ");
+    }
   } catch (const InputError& e) {
     return report_input_error(e);
   }
@@ -133,7 +167,7 @@ Action add_run_command(CLI::App& app) {
   cmd->add_option("--checkpoint", a->checkpoint,
                   "Checkpoint the run to PATH.a / PATH.b; rerun the same command to resume from it (removed once OUT is written)");
   cmd->add_option("--checkpoint-every", a->checkpoint_every_s, "Seconds of wall time between checkpoints (default 30)")->check(CLI::PositiveNumber);
-  cmd->add_flag("--force", a->force, "Overwrite the output file if it exists");
+  cmd->add_flag("--force", a->force, "Overwrite the output file (and the --save-settled file) if it exists");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress display");
   return [a] { return run_command(*a); };
 }

@@ -144,9 +144,11 @@ Action add_sweep_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("sweep", "Run a sweep plan into a folder; rerun the same command to resume");
   cmd->add_option("plan", a->plan, "Plan file (.toml)")->required();
   cmd->add_option("-o,--output", a->dir, "Sweep folder (created; holds runs/, store.h5, ...)")->required();
-  cmd->add_option("--threads", a->threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", a->threads, "Worker threads (default: all cores)")
+      ->check(number_at_least(1, true, "must be a whole number >= 1 (leave --threads out to use every core)"));
   cmd->add_flag("--dry-run", a->dry_run, "List the runs, their state, their count and the estimated cost; run nothing");
-  cmd->add_option("--max-walltime", a->max_walltime, "Stop cleanly (checkpoints) after this many seconds")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--max-walltime", a->max_walltime, "Stop cleanly (checkpoints) after this many seconds")
+      ->check(number_at_least(0, false, "must be a number of seconds >= 0 (0: no limit)"));
   cmd->add_flag("--force", a->force, "Run into a folder that holds a sweep of another base scene");
   cmd->add_option("--progress", a->progress, "Progress display: auto (bar on a terminal, lines otherwise), bar, lines, none")
       ->check(CLI::IsMember({"auto", "bar", "lines", "none"}));

@@ -22,5 +22,7 @@ struct Overrides { std::vector<std::string> items; };
 void add_override_option(CLI::App& cmd, Overrides& o);
 // Prints an InputError as the user sees it (stderr) and returns exit code 2.
 int report_input_error(const std::exception& e);
+// An option check: a number >= lo (a whole number if `integer`), else "VALUE: rule".
+CLI::Validator number_at_least(double lo, bool integer, const std::string& rule);
 
 }  // namespace gds::cli
