@@ -19,9 +19,29 @@ target_compile_options(gdsweep_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsha
 if(GDSWEEP_NATIVE)
   add_compile_options(-march=native)
 endif()
+# libFuzzer targets of the scene and plan parsers (tests/fuzz): clang only. Every target gets
+# the fuzzer's coverage instrumentation; the sanitizers default to address,undefined.
+option(GDSWEEP_FUZZ "Build the libFuzzer targets in tests/fuzz (needs CMAKE_CXX_COMPILER=clang++)" OFF)
+if(GDSWEEP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GDSWEEP_FUZZ=ON needs clang: -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ (Debian: clang libclang-rt-dev libomp-dev)")
+  endif()
+  if(NOT GDSWEEP_SANITIZE)
+    set(GDSWEEP_SANITIZE address,undefined)
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 # The contact kernels must not be reassociated: results are bit-identical across runs only
 # with IEEE semantics, so no -ffast-math anywhere.
 if(GDSWEEP_SANITIZE)
   add_compile_options(-fsanitize=${GDSWEEP_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${GDSWEEP_SANITIZE})
 endif()
+# Sanitized code is much slower (address,undefined: about 12x the CPU time of Release on the DEM
+# kernels), so the tests' time limits are scaled by this factor (tests/CMakeLists.txt).
+if(GDSWEEP_SANITIZE)
+  set(_gds_timeout_scale 4)
+else()
+  set(_gds_timeout_scale 1)
+endif()
+set(GDSWEEP_TEST_TIMEOUT_SCALE ${_gds_timeout_scale} CACHE STRING "Factor on every test's time limit (default: 4 with sanitizers, else 1)")

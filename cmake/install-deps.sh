@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
 # Installs every build, test and plotting dependency of gdsweep from Debian packages.
+# clang, libclang-rt-dev (libFuzzer and clang's sanitizer runtimes) and libomp-dev (OpenMP for clang)
+# build the fuzz targets (tests/fuzz).
 set -euo pipefail
 SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
 $SUDO apt-get update -qq
@@ -7,4 +9,5 @@ DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recomme
   build-essential cmake pkg-config git \
   libeigen3-dev libhdf5-dev hdf5-tools libfftw3-dev \
   libgtest-dev libgmock-dev libbenchmark-dev libtomlplusplus-dev libcli11-dev \
-  python3 python3-numpy python3-matplotlib python3-h5py libopenmpi-dev openmpi-bin
+  python3 python3-numpy python3-matplotlib python3-h5py libopenmpi-dev openmpi-bin \
+  clang libclang-rt-dev libomp-dev

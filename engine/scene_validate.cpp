@@ -64,6 +64,13 @@ double stability_dt_bound(const Scene& s) {
 
 void validate_scene(const Scene& s) {
   const double r = s.particles.radius_m;
+  // Before the geometry is built: obstacles.layers = 2000000000 would allocate 4e9 obstacles (and
+  // check them pairwise); no cavity holds more than a few hundred.
+  constexpr std::size_t kMaxObstacles = 1000;
+  if (s.obstacles.layout == ObstacleLayout::layered && static_cast<std::size_t>(s.obstacles.layers) > kMaxObstacles / 2)
+    throw InputError("obstacles.layers", std::to_string(s.obstacles.layers), "at most " + std::to_string(kMaxObstacles / 2) + " layers (" + std::to_string(kMaxObstacles) + " obstacles)");
+  if (s.obstacles.layout == ObstacleLayout::list && s.obstacles.list.size() > kMaxObstacles)
+    throw InputError("obstacles.positions", std::to_string(s.obstacles.list.size()) + " obstacles", "at most " + std::to_string(kMaxObstacles) + " obstacles");
   const CavityGeometry geo = build_geometry(s);
   const double hs = geo.half_side_m, H = geo.ceiling_m;
   if (s.box.side_m < 2.0 * r) throw InputError("box.side", fmt(s.box.side_m), "must be at least one grain diameter (" + fmt(2 * r) + " m)");

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -146,7 +147,11 @@ struct AxisValues {
   toml::array values;
 };
 
-AxisValues parse_axis(const Leaf& leaf) {
+std::string too_many_runs(std::size_t max_runs) {
+  return "a plan may expand to at most " + std::to_string(max_runs) + " runs; split it into several plans";
+}
+
+AxisValues parse_axis(const Leaf& leaf, std::size_t max_runs) {
   AxisValues a;
   a.axis.key = leaf.key;
   a.axis.scene_key = leaf.key == "geometry" ? "geometry" : alias(leaf.key);
@@ -166,12 +171,16 @@ AxisValues parse_axis(const Leaf& leaf) {
     } else if (const auto* rep = t->get("replicates")) {
       const auto* ri = rep->as_integer();
       if (!ri || ri->get() < 1) throw InputError(where + ".replicates", value_text(*rep), "must be an integer >= 1");
+      if (static_cast<unsigned long long>(ri->get()) > max_runs) throw InputError(where + ".replicates", value_text(*rep), too_many_runs(max_runs));
       long long first = 1;
       if (const auto* f = t->get("first")) {
         const auto* fi = f->as_integer();
         if (!fi || fi->get() < 0) throw InputError(where + ".first", value_text(*f), "must be an integer >= 0");
         first = fi->get();
       }
+      // the last replicate, first + replicates - 1, must not overflow
+      if (first > std::numeric_limits<long long>::max() - (ri->get() - 1))
+        throw InputError(where + ".first", std::to_string(first), "first + replicates - 1 must not exceed " + std::to_string(std::numeric_limits<long long>::max()));
       for (long long i = 0; i < ri->get(); ++i) a.values.push_back(first + i);
     } else {
       const bool lin = t->contains("lin"), lg = t->contains("log");
@@ -183,6 +192,7 @@ AxisValues parse_axis(const Leaf& leaf) {
       if (!nn || !nn->as_integer()) throw InputError(where + ".n", nn ? value_text(*nn) : "(missing)", "a range needs n = number of points (an integer)");
       const long long n_pts = nn->as_integer()->get();
       if (n_pts < 1) throw InputError(where + ".n", std::to_string(n_pts), "must be >= 1 (an axis needs at least one value)");
+      if (static_cast<unsigned long long>(n_pts) > max_runs) throw InputError(where + ".n", std::to_string(n_pts), too_many_runs(max_runs));
       const double lo = num(&(*ends)[0], kind + "[0]"), hi = num(&(*ends)[1], kind + "[1]");
       if (lg && !(lo > 0 && hi > 0)) throw InputError(where + ".log", value_text(*ends), "a log range needs positive ends");
       const bool ints = (*ends)[0].is_integer() && (*ends)[1].is_integer() && lin;
@@ -200,6 +210,7 @@ AxisValues parse_axis(const Leaf& leaf) {
     a.values.push_back(n);  // a single value: an axis of one point
   }
   if (a.values.empty()) throw InputError(where, "[]", "an axis needs at least one value");
+  if (a.values.size() > max_runs) throw InputError(where, std::to_string(a.values.size()) + " values", too_many_runs(max_runs));
   for (const auto& v : a.values) {
     if (a.axis.scene_key == "geometry" && !v.is_string())
       throw InputError(where, value_text(v), "geometry values are preset names or scene files (strings)");
@@ -249,7 +260,7 @@ std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
   return out;
 }
 
-Plan parse_plan(const std::string& text, const std::string& origin, const std::string& base_dir) {
+Plan parse_plan(const std::string& text, const std::string& origin, const std::string& base_dir, std::size_t max_runs) {
   const toml::table tbl = parse_toml(text, origin);
   static const std::set<std::string> top = {"name", "base", "set", "axes", "points", "checkpoint"};
   for (const auto& [k, v] : tbl)
@@ -273,8 +284,12 @@ Plan parse_plan(const std::string& text, const std::string& origin, const std::s
     for (const auto& [k, v] : *ct) {
       const std::string key(k.str());
       double x;
-      if (!value_number(v, x) || x < 0) throw InputError("checkpoint." + key, value_text(v), "must be a number >= 0");
-      if (key == "every_periods") plan.checkpoint.every_periods = static_cast<long long>(x);
+      if (!value_number(v, x) || !(x >= 0)) throw InputError("checkpoint." + key, value_text(v), "must be a number >= 0");
+      if (key == "every_periods") {
+        // a period count (converted to an integer: 1e300 or inf would not fit)
+        if (x > 2e9) throw InputError("checkpoint." + key, value_text(v), "must be at most 2e9 periods");
+        plan.checkpoint.every_periods = static_cast<long long>(x);
+      }
       else if (key == "every_wall_s") plan.checkpoint.every_wall_s = x;
       else throw InputError("checkpoint." + key, value_text(v), "unknown key; valid: every_periods, every_wall_s");
     }
@@ -307,8 +322,18 @@ Plan parse_plan(const std::string& text, const std::string& origin, const std::s
     std::vector<Leaf> leaves;
     flatten(*a.as_table(), "", true, leaves);
     sort_leaves(leaves);
-    for (const auto& l : leaves) axes.push_back(parse_axis(l));
+    for (const auto& l : leaves) axes.push_back(parse_axis(l, max_runs));
   }
+  // the size of the grid (and of the points) is checked before anything is expanded
+  std::size_t grid = axes.empty() ? 0 : 1;
+  std::string grid_shape;
+  for (const auto& a : axes) {
+    grid *= a.values.size();  // each factor <= max_runs and grid <= max_runs: no overflow
+    grid_shape += (grid_shape.empty() ? "" : " x ") + std::to_string(a.values.size());
+    if (grid > max_runs) throw InputError("axes", grid_shape + " runs", too_many_runs(max_runs));
+  }
+  if (const auto* pts = tbl["points"].as_array(); pts && grid + pts->size() > max_runs)
+    throw InputError("points", std::to_string(pts->size()) + " points + " + std::to_string(grid) + " grid runs", too_many_runs(max_runs));
   // geometry axis first in application order (it replaces the scene); the rest in file order
   std::vector<Scene> geometries;
   int geo_axis = -1;

@@ -56,9 +56,14 @@ struct Plan {
   CheckpointSettings checkpoint;
 };
 
+// The most runs a plan may expand to (grid + points). A larger plan is refused before anything
+// is expanded: `n = 1000000000` or a product of long axes must not exhaust memory and time.
+inline constexpr std::size_t kMaxPlanRuns = 100000;
+
 // Parses a plan; every error is an InputError naming the key. `base_dir` resolves relative
-// scene-file paths (the plan file's folder).
-Plan parse_plan(const std::string& text, const std::string& origin = "plan", const std::string& base_dir = ".");
+// scene-file paths (the plan file's folder). `max_runs` caps the expansion (tests lower it).
+Plan parse_plan(const std::string& text, const std::string& origin = "plan", const std::string& base_dir = ".",
+                std::size_t max_runs = kMaxPlanRuns);
 Plan load_plan(const std::string& path);
 
 // The run identity of a resolved scene.

@@ -17,13 +17,13 @@ endif()
 add_test(NAME sweep_kill_resume COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_kill_resume.py $<TARGET_FILE:gdsweep> --kills 12)
 set_tests_properties(sweep_kill_resume PROPERTIES TIMEOUT 300)
 
-# Disk full: a small tmpfs (unshare -m, or mount), else RLIMIT_FSIZE; exit 4, last good state kept,
-# resume once there is space. By hand: bash tests/sweeps/test_disk_full.sh build/gdsweep --mechanism all
-add_test(NAME sweep_disk_full COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_disk_full.sh $<TARGET_FILE:gdsweep>)
-set_tests_properties(sweep_disk_full PROPERTIES TIMEOUT 300)
-
 # Bad-input corpus (issue 6): every case refused with its documented exit code and a message
 # naming the problem, nothing good overwritten or left half-written. By hand (one case: add part
 # of its name): /usr/bin/python3 tests/sweeps/bad_inputs/run_corpus.py build/gdsweep
 add_test(NAME bad_input_corpus COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/run_corpus.py $<TARGET_FILE:gdsweep>)
 set_tests_properties(bad_input_corpus PROPERTIES TIMEOUT 300)
+
+# Disk full: a small tmpfs (unshare -m, or mount), else RLIMIT_FSIZE; exit 4, last good state kept,
+# resume once there is space. By hand: bash tests/sweeps/test_disk_full.sh build/gdsweep --mechanism all
+add_test(NAME sweep_disk_full COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_disk_full.sh $<TARGET_FILE:gdsweep>)
+set_tests_properties(sweep_disk_full PROPERTIES TIMEOUT 300)
