@@ -1,8 +1,17 @@
 # The test tree mirrors the source tree: tests/engine, tests/analysis, tests/sweeps.
 include(GoogleTest)
-# Every time limit is scaled by GDSWEEP_TEST_TIMEOUT_SCALE (sanitized builds are slower): the
-# GoogleTest ones here, the script tests' at the end of their folder.
-function(gdsweep_scale_timeouts)
+# Tests that take minutes in a sanitized build (address,undefined: ~12x Release) and whose code
+# the shorter tests also run: label `long`. The sanitizer stage of .ci/run leaves them out
+# (ctest -LE long) to keep within its time; every other run includes them.
+set(GDSWEEP_LONG_TESTS
+  [=[NoLiftOff.GrainsMoveRigidlyApparentMassIsTheirMass]=]                   # 2.4M steps of the flat box
+  [=[AllPresets/DrivenPreset.GrainsStayInsideAndRunIsDeterministic/"flat"]=] # cone and obstacles stay
+  sweep_kill_resume                                                          # 12 kills; SweepCli.Sigkill* stays
+  analysis_plots)                                                            # mostly (unsanitized) python
+# At the end of each test folder (deferred from gdsweep_add_test): every time limit is scaled by
+# GDSWEEP_TEST_TIMEOUT_SCALE (sanitized builds are slower), and the long tests are labelled. The
+# GoogleTest cases exist only at ctest time: theirs are set by a file read after their discovery.
+function(gdsweep_finish_test_folder)
   get_directory_property(tests TESTS)
   foreach(t IN LISTS tests)
     get_test_property(${t} TIMEOUT limit)
@@ -11,6 +20,16 @@ function(gdsweep_scale_timeouts)
       set_tests_properties(${t} PROPERTIES TIMEOUT ${limit})
     endif()
   endforeach()
+  set(discovered "")
+  foreach(t IN LISTS GDSWEEP_LONG_TESTS)
+    if(TEST "${t}")
+      set_tests_properties("${t}" PROPERTIES LABELS long)
+    else()  # one command per name: a name not in this folder is ignored
+      string(APPEND discovered "set_tests_properties([==[${t}]==] PROPERTIES LABELS long)\n")
+    endif()
+  endforeach()
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/long_tests.cmake "${discovered}")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/long_tests.cmake)
 endfunction()
 function(gdsweep_add_test name)
   add_executable(${name} ${ARGN})
@@ -18,10 +37,10 @@ function(gdsweep_add_test name)
   math(EXPR discovery "60 * ${GDSWEEP_TEST_TIMEOUT_SCALE}")
   math(EXPR limit "600 * ${GDSWEEP_TEST_TIMEOUT_SCALE}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${discovery} PROPERTIES TIMEOUT ${limit})
-  get_directory_property(deferred GDSWEEP_TIMEOUTS_DEFERRED)
-  if(NOT deferred AND NOT GDSWEEP_TEST_TIMEOUT_SCALE EQUAL 1)
-    set_directory_properties(PROPERTIES GDSWEEP_TIMEOUTS_DEFERRED ON)
-    cmake_language(DEFER CALL gdsweep_scale_timeouts)
+  get_directory_property(deferred GDSWEEP_FOLDER_DEFERRED)
+  if(NOT deferred)
+    set_directory_properties(PROPERTIES GDSWEEP_FOLDER_DEFERRED ON)
+    cmake_language(DEFER CALL gdsweep_finish_test_folder)
   endif()
 endfunction()
 foreach(sub engine analysis sweeps)
