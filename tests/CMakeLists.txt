@@ -51,3 +51,7 @@ endforeach()
 if(GDSWEEP_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
+# .ci/run itself: any failed step, or a ctest that runs no test, must turn it red (stubbed
+# cmake/ctest, about a second).
+add_test(NAME ci_guard COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ci/test_ci_guard.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(ci_guard PROPERTIES TIMEOUT 60)

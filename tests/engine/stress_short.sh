@@ -4,7 +4,9 @@
 # Each run must complete with finite results and |relative energy residual| <= 0.2 (exit 0), or be
 # flagged unstable with a reason and a step (exit 3), or be refused as invalid input without writing
 # an output (exit 2). A crash, another exit code, a garbage result or an exit 3 without a stored
-# record fails the test.
+# record fails the test. Each case also names the outcomes it may have: the ordinary cases must
+# complete (a test that refused or flagged everything would otherwise pass), the extreme ones may
+# be flagged or refused, and a step far beyond the stability bound must never "complete".
 #   stress_short.sh GDSWEEP_BINARY [WORK_DIR]
 set -u
 G=${1:?usage: stress_short.sh GDSWEEP_BINARY [WORK_DIR]}
@@ -22,8 +24,8 @@ attr() {  # file object/attr -> its value (strings keep their quotes)
 }
 finite() { awk -v v="$1" 'BEGIN { exit !(v != "" && v !~ /nan|inf/ && v + 0 == v + 0) }'; }
 
-case_() {  # name, then gdsweep run arguments after the output
-  local name=$1; shift
+case_() {  # allowed outcomes (completed|unstable|refused, "|"-separated), name, then gdsweep run arguments
+  local allowed=$1 name=$2; shift 2
   n=$((n + 1))
   local out=$W/case$n.h5 log=$W/case$n.log
   rm -f "$out"
@@ -51,6 +53,9 @@ case_() {  # name, then gdsweep run arguments after the output
   else
     verdict=FAIL; detail="exit code $rc (crash?)"
   fi
+  if [ "$verdict" != FAIL ] && [[ "|$allowed|" != *"|$verdict|"* ]]; then
+    detail="$verdict, expected $allowed: $detail"; verdict=FAIL
+  fi
   case $verdict in
     completed) completed=$((completed + 1)) ;; unstable) unstable=$((unstable + 1)) ;; refused) refused=$((refused + 1)) ;;
     *) failed=$((failed + 1)); echo "FAIL: $name: $detail"; sed 's/^/    /' "$log" | head -5; return ;;
@@ -59,18 +64,18 @@ case_() {  # name, then gdsweep run arguments after the output
 }
 
 few=(--set particles.count=20)
-case_ "20 grains, dt 2e-6"                 "${few[@]}" --set time.dt=2e-6
-case_ "20 grains, dt 20x (4e-5)"           "${few[@]}" --set time.dt=4e-5
-case_ "20 grains, U=3r, dt 4e-6 half_step" "${few[@]}" --set drive.amplitude_r=3 --set time.dt=4e-6 --set 'time.velocity_estimate="half_step"'
-case_ "20 grains, prescribed 100 g"        "${few[@]}" --set 'drive.mode="prescribed"' --set drive.amplitude=$A100 --set time.dt=1e-6
-case_ "20 grains, mu=0, no damping"        "${few[@]}" --set contact.mu=0 --set contact.gamma_n=0 --set contact.gamma_t=0 --set time.dt=2e-6 --set settle.max_time=0.3
-case_ "20 grains, mu=1"                    "${few[@]}" --set contact.mu=1 --set time.dt=2e-6
-case_ "20 grains, soft E=1e7, dt 1e-6"     "${few[@]}" --set particles.youngs_modulus=1e7 --set time.dt=1e-6
-case_ "20 grains, soft E=1e7, dt 4e-5"     "${few[@]}" --set particles.youngs_modulus=1e7 --set time.dt=4e-5
-case_ "20 grains, hard E=1e13, dt 2e-6"    "${few[@]}" --set particles.youngs_modulus=1e13 --set walls.youngs_modulus=1e13 --set time.dt=2e-6
-case_ "one grain, U=2r"                    --set particles.count=1 --set drive.amplitude_r=2 --set time.dt=2e-6
-case_ "no grains"                          --set particles.count=0 --set time.dt=2e-6
-case_ "dt = nan"                           "${few[@]}" --set time.dt=nan
+case_ "completed"         "20 grains, dt 2e-6"                 "${few[@]}" --set time.dt=2e-6
+case_ "refused|unstable"  "20 grains, dt 20x (4e-5)"           "${few[@]}" --set time.dt=4e-5
+case_ "completed|unstable" "20 grains, U=3r, dt 4e-6 half_step" "${few[@]}" --set drive.amplitude_r=3 --set time.dt=4e-6 --set 'time.velocity_estimate="half_step"'
+case_ "completed"         "20 grains, prescribed 100 g"        "${few[@]}" --set 'drive.mode="prescribed"' --set drive.amplitude=$A100 --set time.dt=1e-6
+case_ "unstable"          "20 grains, mu=0, no damping"        "${few[@]}" --set contact.mu=0 --set contact.gamma_n=0 --set contact.gamma_t=0 --set time.dt=2e-6 --set settle.max_time=0.3
+case_ "completed"         "20 grains, mu=1"                    "${few[@]}" --set contact.mu=1 --set time.dt=2e-6
+case_ "completed"         "20 grains, soft E=1e7, dt 1e-6"     "${few[@]}" --set particles.youngs_modulus=1e7 --set time.dt=1e-6
+case_ "refused|unstable"  "20 grains, soft E=1e7, dt 4e-5"     "${few[@]}" --set particles.youngs_modulus=1e7 --set time.dt=4e-5
+case_ "refused|unstable"  "20 grains, hard E=1e13, dt 2e-6"    "${few[@]}" --set particles.youngs_modulus=1e13 --set walls.youngs_modulus=1e13 --set time.dt=2e-6
+case_ "completed"         "one grain, U=2r"                    --set particles.count=1 --set drive.amplitude_r=2 --set time.dt=2e-6
+case_ "completed"         "no grains"                          --set particles.count=0 --set time.dt=2e-6
+case_ "refused"           "dt = nan"                           "${few[@]}" --set time.dt=nan
 
 echo "tally: runs $n, completed $completed, flagged unstable $unstable, refused $refused, failed (crash or garbage) $failed"
 [ $failed -eq 0 ]

@@ -12,9 +12,11 @@ if(GDSWEEP_MPI)
   set_tests_properties(sweep_mpi PROPERTIES TIMEOUT 300)
 endif()
 
-# Crash safety: SIGKILL at random moments (seed printed), resume, every file readable, same digest.
-# Longer by hand: /usr/bin/python3 tests/sweeps/test_kill_resume.py build/gdsweep --kills 100
-add_test(NAME sweep_kill_resume COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_kill_resume.py $<TARGET_FILE:gdsweep> --kills 12)
+# Crash safety: SIGKILL at moments drawn from a seed, resume, every file readable, same digest.
+# The seed is pinned so that a red CI can be replayed (-DGDSWEEP_KILL_SEED=S; the script prints
+# it); other schedules by hand: /usr/bin/python3 tests/sweeps/test_kill_resume.py build/gdsweep --kills 100
+set(GDSWEEP_KILL_SEED 20261215 CACHE STRING "seed of the kill schedule of sweep_kill_resume")
+add_test(NAME sweep_kill_resume COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_kill_resume.py $<TARGET_FILE:gdsweep> --kills 12 --seed ${GDSWEEP_KILL_SEED})
 set_tests_properties(sweep_kill_resume PROPERTIES TIMEOUT 300)
 
 # Bad-input corpus (issue 6): every case refused with its documented exit code and a message

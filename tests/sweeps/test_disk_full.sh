@@ -138,12 +138,24 @@ REF_DIGEST=$(digest "$WORK/reference")
 
 # ---- the sweep ----------------------------------------------------------------------------------
 
+# The state the "kept" check compares with: empty only while nothing exists yet (no MARKER file);
+# a snapshot that cannot be taken of an existing folder fails the test (an empty snapshot would
+# make the check vacuous).
+snapshot_or_empty() {
+  local dir=$1 marker=$2
+  if [ -e "$marker" ]; then
+    $FILES snapshot "$dir" "$WORK/snap.json" || fail "cannot take a snapshot of $dir"
+  else
+    echo '{"files": {}, "checkpoints": {}, "runs_done": -1}' > "$WORK/snap.json"
+  fi
+}
+
 sweep_case() {
   local dir=$1 limits=$2 n=0 failed=0 kinds=""
   echo "  sweep into $([ "$MECH" = tmpfs ] && echo "the small file system" || echo "a folder with a file size limit"):"
   for limit in $limits; do
     n=$((n + 1))
-    [ -f "$dir/sweep.toml" ] && $FILES snapshot "$dir" "$WORK/snap.json" || echo '{"files": {}, "checkpoints": {}, "runs_done": -1}' > "$WORK/snap.json"
+    snapshot_or_empty "$dir" "$dir/sweep.toml"
     attempt "$limit" "sweep$n" "$BIN" sweep "$WORK/plan.toml" -o "$dir" --threads 2 --progress none
     if [ "$CODE" = 0 ]; then
       echo "    (${limit} KiB: the sweep completed)"
@@ -198,7 +210,7 @@ run_case() {
     rm -f "$ck".*.tmp.*  # (the kill's leftover, if any; a sweep deletes them itself)
   fi
   # the checkpoint write fails (tmpfs: when the third one does not fit; ulimit: the first after the resume)
-  [ -f "$ck.a" ] && $FILES snapshot "$dir" "$WORK/snap.json" || echo '{"files": {}, "checkpoints": {}, "runs_done": -1}' > "$WORK/snap.json"
+  snapshot_or_empty "$dir" "$ck.a"
   attempt "$first" run1 "${run[@]}"
   expect_io_error "$dir/checkpoints"
   grep -q "last good checkpoint is kept" "$ERR" || fail "no word of the kept checkpoint:\n$(cat "$ERR")"

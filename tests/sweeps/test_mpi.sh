@@ -28,7 +28,10 @@ grep -q "x 2 ranks" "$WORK/mpi.log" || { echo "not 2 ranks:"; cat "$WORK/mpi.log
 D1=$("$BIN" status "$WORK/single" --digest | sed -n 's/^result digest: //p')
 D2=$("$BIN" status "$WORK/mpi" --digest | sed -n 's/^result digest: //p')
 echo "single process: $D1   2 ranks: $D2"
-[ -n "$D1" ] && [ "$D1" = "$D2" ]
+# an empty digest (status failed, or printed something else) must not pass as "equal"
+[ -n "$D1" ] || { echo "FAILED: no digest of the single-process store"; exit 1; }
+[ -n "$D2" ] || { echo "FAILED: no digest of the 2-rank store"; exit 1; }
+[ "$D1" = "$D2" ] || { echo "FAILED: the 2-rank store differs from the single-process one"; exit 1; }
 # resume semantics: a rerun under mpirun has nothing to do
 "${MPIRUN[@]}" "$BIN" sweep "$WORK/plan.toml" -o "$WORK/mpi" --threads 1 --progress none > "$WORK/mpi2.log" 2>&1
 grep -q "8 reused, 0 run now" "$WORK/mpi2.log" || { cat "$WORK/mpi2.log"; exit 1; }

@@ -164,7 +164,9 @@ TEST_F(SweepCli, SigintStopsCleanlyAndResumesToTheSameStore) {
   kill(p.pid, SIGINT);
   const int code = wait_for(p);
   const std::string err = slurp(p.err_path);
-  if (code == 0) GTEST_SKIP() << "the sweep finished before the signal";
+  // A sweep that finished first would leave the interrupt untested: that is a failure of the
+  // test's set-up (one thread, signalled after the first of 8 runs is stored), not a skip.
+  ASSERT_NE(code, 0) << "the sweep finished before the signal: the interrupt was not tested";
   EXPECT_EQ(code, 5) << err;
   EXPECT_NE(err.find("Resume with the same command"), std::string::npos) << err;
   expect_readable(dir);
@@ -176,13 +178,28 @@ TEST_F(SweepCli, SigintStopsCleanlyAndResumesToTheSameStore) {
 
 TEST_F(SweepCli, SigkillAtSeveralPointsNeverLeavesAnUnreadableFile) {
   const std::string dir = tiny::fresh_dir("sigkill");
-  for (int delay_ms : {150, 600, 1200}) {
+  // Kill moments by state, not by clock (a fast machine would otherwise finish first): 150 ms
+  // after the start (settling, first checkpoints), and once 1, 3 and 5 of the 8 run files exist.
+  // Each kill must land on a running sweep: the process dies of SIGKILL, never exits by itself.
+  auto stored_runs = [&] {
+    int n = 0;
+    if (fs::is_directory(dir + "/runs"))
+      for (const auto& e : fs::directory_iterator(dir + "/runs")) n += e.path().extension() == ".h5";
+    return n;
+  };
+  for (int stored_before_kill : {0, 1, 3, 5}) {
+    const int before = stored_runs();
     const Proc p = spawn({"sweep", plan_path, "-o", dir, "--threads", "2", "--progress", "none"}, "sigkill");
-    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    if (stored_before_kill == 0) std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    const auto t0 = std::chrono::steady_clock::now();
+    const int target = stored_before_kill == 0 ? 0 : std::max(stored_before_kill, before + 1);
+    while (stored_runs() < target && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     kill(p.pid, SIGKILL);
-    wait_for(p);
+    EXPECT_EQ(wait_for(p), 128 + SIGKILL) << "the sweep ended before the kill (" << stored_runs() << " runs stored): the kill was not tested";
     expect_readable(dir);
   }
+  EXPECT_LT(stored_runs(), 8) << "every run was stored before the last kill";
   const auto r = run({"sweep", plan_path, "-o", dir, "--threads", "2", "--progress", "none"});
   EXPECT_EQ(r.code, 0) << r.err;
   expect_readable(dir);
