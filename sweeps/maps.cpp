@@ -106,11 +106,11 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
       auto it = rows.find(r->id);
       if (it == rows.end()) continue;
       if (it->second.failed()) { ++mp.failed[cell]; continue; }
-      const double code = verdict_code(it->second.chaos_verdict, it->second.chaos_period);
+      const double code = verdict_code(it->second.text("chaos_verdict"), it->second.num("chaos_period"));
       if (!std::isnan(code) && !(mp.verdict[cell] >= code)) mp.verdict[cell] = code;
-      eta[cell].add(it->second.eta);
-      mr[cell].add(it->second.mass_ratio);
-      ag[cell].add(it->second.A_G_over_g);
+      eta[cell].add(it->second.num("eta"));
+      mr[cell].add(it->second.num("mass_ratio"));
+      ag[cell].add(it->second.num("A_G_over_g"));
     }
     for (std::size_t c = 0; c < nU * nF; ++c) {
       mp.eta.push_back(eta[c].mean());

@@ -268,27 +268,15 @@ std::optional<RunRow> read_run_row(const std::string& path) {
       if (res.has_attr("failure_time_s")) r.reason += " (t = " + num_text(res.attr_double("failure_time_s")) + " s)";
       if (res.has_attr("hint") && !res.attr_string("hint").empty()) r.reason += "; hint: " + res.attr_string("hint");
     }
-    if (res.exists("A_F")) {
-      r.A_F = res.read_scalar("A_F");
-      r.phi_F = res.read_scalar("phi_F");
-      r.A_G = res.read_scalar("A_G");
-      r.phi_G = res.read_scalar("phi_G");
-      r.eta = res.read_scalar("eta");
-      r.mass_ratio = res.read_scalar("mass_ratio");
-      r.A_G_over_g = res.read_scalar("A_G_over_g");
-      r.periods = res.read_scalar("periods");
-    }
-    if (root.exists("analysis")) {
-      const auto an = root.open_group("analysis");
-      if (an.exists("verdict")) r.chaos_verdict = an.read_string("verdict");
-      if (an.exists("period")) r.chaos_period = an.read_scalar("period");
-      if (an.exists("K")) r.chaos_K = an.read_scalar("K");
-      if (an.exists("lyapunov_per_period")) r.lyapunov_per_period = an.read_scalar("lyapunov_per_period");
-    }
-    if (root.exists("energy")) r.energy_relative_residual = root.open_group("energy").read_scalar("relative_residual");
-    if (root.exists("provenance")) {
-      const auto prov = root.open_group("provenance");
-      if (prov.has_attr("wall_time_s")) r.wall_time_s = prov.attr_double("wall_time_s");
+    for (std::size_t c = 0; c < kRunColumnCount; ++c) {  // every result column of the table
+      const RunColumn& col = kRunColumns[c];
+      if (!root.exists(col.group)) continue;
+      const auto g = root.open_group(col.group);
+      const bool is_attr = col.item[0] == '@';
+      const std::string item = is_attr ? col.item + 1 : col.item;
+      if (is_attr ? !g.has_attr(item) : !g.exists(item)) continue;
+      if (col.kind == ColumnKind::text) r.texts[c] = is_attr ? g.attr_string(item) : g.read_string(item);
+      else r.numbers[c] = is_attr ? g.attr_double(item) : g.read_scalar(item);
     }
     return r;
   } catch (const h5::Error&) {
@@ -312,8 +300,8 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
     std::vector<std::string> ids, status, reason;
     std::vector<std::vector<std::string>> texts(m.text_columns.size());
     std::vector<std::vector<double>> nums(m.numeric_columns.size());
-    std::vector<double> A_F, phi_F, A_G, phi_G, eta, mr, ag, periods, resid, wall, cper, cK, lyap;
-    std::vector<std::string> verdict;
+    std::array<std::vector<double>, kRunColumnCount> col_num;
+    std::array<std::vector<std::string>, kRunColumnCount> col_text;
     for (const auto& run : m.runs) {
       ids.push_back(run.id);
       for (std::size_t c = 0; c < texts.size(); ++c) texts[c].push_back(run.texts[c]);
@@ -329,10 +317,10 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
       }
       status.push_back(row.status);
       reason.push_back(row.reason);
-      A_F.push_back(row.A_F); phi_F.push_back(row.phi_F); A_G.push_back(row.A_G); phi_G.push_back(row.phi_G);
-      eta.push_back(row.eta); mr.push_back(row.mass_ratio); ag.push_back(row.A_G_over_g);
-      periods.push_back(row.periods); resid.push_back(row.energy_relative_residual); wall.push_back(row.wall_time_s);
-      verdict.push_back(row.chaos_verdict); cper.push_back(row.chaos_period); cK.push_back(row.chaos_K); lyap.push_back(row.lyapunov_per_period);
+      for (std::size_t c = 0; c < kRunColumnCount; ++c) {
+        col_num[c].push_back(row.numbers[c]);
+        col_text[c].push_back(row.texts[c]);
+      }
     }
     h5u::attr(root, "format", "gdsweep-sweep");
     h5u::attr(root, "format_version", static_cast<long long>(kStoreFormatVersion));
@@ -352,20 +340,12 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
     for (std::size_t c = 0; c < nums.size(); ++c) h5u::doubles(sum.id, m.numeric_columns[c], nums[c], m.numeric_units[c]);
     h5u::strings(sum.id, "status", status);
     h5u::strings(sum.id, "reason", reason);
-    h5u::doubles(sum.id, "A_F", A_F, "N");
-    h5u::doubles(sum.id, "phi_F", phi_F, "rad");
-    h5u::doubles(sum.id, "A_G", A_G, "m s-2");
-    h5u::doubles(sum.id, "phi_G", phi_G, "rad");
-    h5u::doubles(sum.id, "eta", eta, "1");
-    h5u::doubles(sum.id, "mass_ratio", mr, "1");
-    h5u::doubles(sum.id, "A_G_over_g", ag, "1");
-    h5u::doubles(sum.id, "periods", periods, "1");
-    h5u::doubles(sum.id, "energy_relative_residual", resid, "1");
-    h5u::strings(sum.id, "chaos_verdict", verdict);
-    h5u::doubles(sum.id, "chaos_period", cper, "1");
-    h5u::doubles(sum.id, "chaos_K", cK, "1");
-    h5u::doubles(sum.id, "lyapunov_per_period", lyap, "period-1");
-    h5u::doubles(sum.id, "wall_time_s", wall, "s");
+    for (std::size_t c = 0; c < kRunColumnCount; ++c) {
+      const RunColumn& col = kRunColumns[c];
+      if (col.kind == ColumnKind::text) h5u::strings(sum.id, col.name, col_text[c]);
+      else h5u::doubles(sum.id, col.name, col_num[c], col.unit);
+      h5u::attr(h5u::open(sum.id, col.name).id, "description", col.description);
+    }
 
     const h5u::Obj runs = h5u::group(root, "runs");
     for (const auto& run : m.runs)

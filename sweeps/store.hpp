@@ -16,6 +16,7 @@
 
 #include "engine/run.hpp"
 #include "sweeps/plan.hpp"
+#include "sweeps/run_columns.hpp"
 
 namespace gds::sweep {
 
@@ -60,18 +61,6 @@ struct Manifest {
 Manifest make_manifest(const Plan& plan);
 void write_manifest(const Paths& p, const Manifest& m);
 std::optional<Manifest> read_manifest(const Paths& p);
-
-// The result columns of one run, read back from its run file.
-struct RunRow {
-  std::string status;  // completed, converged_early, unstable, invalid, error
-  std::string reason;  // why it failed (empty otherwise)
-  double A_F = NAN, phi_F = NAN, A_G = NAN, phi_G = NAN, eta = NAN, mass_ratio = NAN, A_G_over_g = NAN;
-  double periods = NAN, energy_relative_residual = NAN, wall_time_s = NAN;
-  // chaos indicators (/analysis of the run file), empty/NaN when not computed
-  std::string chaos_verdict;
-  double chaos_period = NAN, chaos_K = NAN, lyapunov_per_period = NAN;
-  bool failed() const { return status != "completed" && status != "converged_early"; }
-};
 
 // Statuses of runs whose run file exists (the run is done, successfully or not).
 bool status_is_done(const std::string& status);

@@ -354,8 +354,8 @@ double ns_per_grain_step(const Paths& p, const Manifest* m) {
   if (m && fs::is_directory(p.runs_dir()))
     for (const auto& r : m->runs) {
       auto row = read_run_row(p.run_file(r.id));
-      if (row && std::isfinite(row->wall_time_s) && !row->failed()) {
-        wall += row->wall_time_s;
+      if (row && std::isfinite(row->num("wall_time_s")) && !row->failed()) {
+        wall += row->num("wall_time_s");
         cost += r.cost;
       }
     }
@@ -447,20 +447,43 @@ void print_run_table(const Paths& p, std::ostream& out) {
   if (!m) throw InputError("DIR", "\"" + p.dir + "\"", "is not a gdsweep sweep folder (no sweep.toml)");
   const auto rows = load_rows(p, *m);
   const int cu = m->column("U_r"), cf = m->column("f");
-  char line[256];
-  std::snprintf(line, sizeof line, "%-16s  %-10s %6s %6s  %-15s %8s %8s %7s  %s\n", "id", "geometry", "U/r", "f_Hz", "status", "eta", "m/m_p",
-                "A_G/g", "chaos verdict");
-  out << line;
+  // Fixed columns, then every run column with a heading (sweeps/run_columns.hpp), text last.
+  auto cell = [](const std::string& v, std::size_t w) { return std::string(w > v.size() ? w - v.size() : 0, ' ') + v; };
+  auto number = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.4g", v);
+    return std::string(b);
+  };
+  std::vector<std::size_t> shown;
+  for (std::size_t c = 0; c < kRunColumnCount; ++c)
+    if (kRunColumns[c].heading && kRunColumns[c].kind == ColumnKind::number) shown.push_back(c);
+  for (std::size_t c = 0; c < kRunColumnCount; ++c)
+    if (kRunColumns[c].heading && kRunColumns[c].kind == ColumnKind::text) shown.push_back(c);
+  auto width = [&](std::size_t c) { return std::max<std::size_t>(std::strlen(kRunColumns[c].heading), 9); };
+  char head[128];
+  std::snprintf(head, sizeof head, "%-16s  %-10s %6s %6s  %-15s", "id", "geometry", "U/r", "f_Hz", "status");
+  out << head;
+  for (const std::size_t c : shown) out << "  " << (kRunColumns[c].kind == ColumnKind::text ? std::string(kRunColumns[c].heading) : cell(kRunColumns[c].heading, width(c)));
+  out << "\n";
   for (const auto& r : m->runs) {
     const auto it = rows.find(r.id);
     const RunRow* row = it == rows.end() ? nullptr : &it->second;
-    std::string verdict = row ? row->chaos_verdict : "";
-    if (row && verdict == "periodic" && row->chaos_period > 0) verdict += " " + std::to_string(static_cast<int>(row->chaos_period));
-    std::snprintf(line, sizeof line, "%-16s  %-10s %6.3g %6.3g  %-15s %8.4f %8.3f %7.2f  %s\n", r.id.c_str(), r.geometry.c_str(),
+    char line[128];
+    std::snprintf(line, sizeof line, "%-16s  %-10s %6.3g %6.3g  %-15s", r.id.c_str(), r.geometry.c_str(),
                   cu >= 0 ? r.numbers[static_cast<std::size_t>(cu)] : NAN, cf >= 0 ? r.numbers[static_cast<std::size_t>(cf)] : NAN,
-                  row ? row->status.c_str() : "pending", row ? row->eta : NAN, row ? row->mass_ratio : NAN, row ? row->A_G_over_g : NAN,
-                  verdict.c_str());
+                  row ? row->status.c_str() : "pending");
     out << line;
+    for (const std::size_t c : shown) {
+      if (kRunColumns[c].kind == ColumnKind::number) {
+        out << "  " << cell(number(row ? row->numbers[c] : NAN), width(c));
+        continue;
+      }
+      std::string v = row ? row->texts[c] : "";
+      if (c == run_column("chaos_verdict") && row && v == "periodic" && row->num("chaos_period") > 0)
+        v += " " + std::to_string(static_cast<int>(row->num("chaos_period")));
+      out << "  " << v;
+    }
+    out << "\n";
   }
 }
 

@@ -1,0 +1,75 @@
+#pragma once
+// The per-run result columns of a sweep: one table, in the spirit of the scene schema. Reading a
+// run file into a row (store.cpp), the store's /summary (one dataset per column, with its unit
+// and description as attributes), `gdsweep status --runs`, and the Python reader
+// (analysis/plots/gds_runfile.py reads the names and units from the store) all loop over it.
+// A new per-run quantity is one line here (plus, for a new run-file item, its writer).
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+namespace gds::sweep {
+
+enum class ColumnKind { number, text };
+
+struct RunColumn {
+  const char* name;         // summary column
+  const char* unit;         // SI unit of a number ("1": dimensionless); "" for text
+  const char* group;        // group of the run file it is read from
+  const char* item;         // dataset in that group, or "@name" for an attribute of the group
+  ColumnKind kind;
+  const char* description;  // stored with the column
+  const char* heading = nullptr;  // heading in `gdsweep status --runs`; nullptr: not shown there
+};
+
+// Order: the store's summary (after id, the axes, status and reason).
+inline constexpr RunColumn kRunColumns[] = {
+    {"A_F", "N", "results", "A_F", ColumnKind::number, "amplitude of the fundamental of F, eq. (3) of MODEL.md"},
+    {"phi_F", "rad", "results", "phi_F", ColumnKind::number, "phase of the fundamental of F, eq. (3)"},
+    {"A_G", "m s-2", "results", "A_G", ColumnKind::number, "amplitude of the fundamental of the acceleration z'', eq. (4)"},
+    {"phi_G", "rad", "results", "phi_G", ColumnKind::number, "phase of the fundamental of z'', eq. (4)"},
+    {"eta", "1", "results", "eta", ColumnKind::number, "loss factor tan(phi), eq. (5)", "eta"},
+    {"mass_ratio", "1", "results", "mass_ratio", ColumnKind::number, "apparent mass of the grains over their mass, m/m_p, eq. (6)", "m/m_p"},
+    {"A_G_over_g", "1", "results", "A_G_over_g", ColumnKind::number, "scaled acceleration A_G/g", "A_G/g"},
+    {"periods", "1", "results", "periods", ColumnKind::number, "whole drive periods measured"},
+    {"energy_relative_residual", "1", "energy", "relative_residual", ColumnKind::number,
+     "|work of F - change of device energy - dissipation| / turnover over the driven run (MODEL.md §6)"},
+    {"chaos_verdict", "", "analysis", "verdict", ColumnKind::text, "periodic, quasi_periodic, chaotic or undetermined (analysis/README.md)", "chaos verdict"},
+    {"chaos_period", "1", "analysis", "period", ColumnKind::number, "k of a periodic verdict"},
+    {"chaos_K", "1", "analysis", "K", ColumnKind::number, "0-1 test K of the stroboscopic section (information)"},
+    {"lyapunov_per_period", "period-1", "analysis", "lyapunov_per_period", ColumnKind::number,
+     "Rosenstein exponent of the stroboscopic section (information)"},
+    {"wall_time_s", "s", "provenance", "@wall_time_s", ColumnKind::number, "wall time of the driven run"},
+};
+inline constexpr std::size_t kRunColumnCount = std::size(kRunColumns);
+
+// Index of a column by name; kRunColumnCount if there is none.
+constexpr std::size_t run_column(std::string_view name) {
+  for (std::size_t i = 0; i < kRunColumnCount; ++i)
+    if (name == kRunColumns[i].name) return i;
+  return kRunColumnCount;
+}
+
+// The result columns of one run, read back from its run file.
+struct RunRow {
+  std::string status;  // completed, converged_early, unstable, invalid, error
+  std::string reason;  // why it failed (empty otherwise)
+  std::array<double, kRunColumnCount> numbers = filled(NAN);  // NaN where absent or a text column
+  std::array<std::string, kRunColumnCount> texts{};           // empty where absent or a number column
+
+  // Value of a column by name (a name not in the table throws std::out_of_range).
+  double num(std::string_view name) const { return numbers.at(run_column(name)); }
+  const std::string& text(std::string_view name) const { return texts.at(run_column(name)); }
+  bool failed() const { return status != "completed" && status != "converged_early"; }
+
+ private:
+  static constexpr std::array<double, kRunColumnCount> filled(double v) {
+    std::array<double, kRunColumnCount> a{};
+    for (auto& x : a) x = v;
+    return a;
+  }
+};
+
+}  // namespace gds::sweep
