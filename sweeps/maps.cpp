@@ -98,6 +98,8 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
     mp.runs.assign(nU * nF, 0);
     mp.failed.assign(nU * nF, 0);
     mp.verdict.assign(nU * nF, NAN);
+    mp.analysed.assign(nU * nF, 0);
+    mp.chaotic.assign(nU * nF, 0);
     for (const auto* r : members[k]) {
       const std::size_t a = static_cast<std::size_t>(std::lower_bound(mp.U.begin(), mp.U.end(), r->numbers[iU]) - mp.U.begin());
       const std::size_t b = static_cast<std::size_t>(std::lower_bound(mp.f.begin(), mp.f.end(), r->numbers[iF]) - mp.f.begin());
@@ -107,7 +109,11 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
       if (it == rows.end()) continue;
       if (it->second.failed()) { ++mp.failed[cell]; continue; }
       const double code = verdict_code(it->second.text("chaos_verdict"), it->second.num("chaos_period"));
-      if (!std::isnan(code) && !(mp.verdict[cell] >= code)) mp.verdict[cell] = code;
+      if (!std::isnan(code)) {
+        mp.verdict[cell] = mp.analysed[cell] == 0 || mp.verdict[cell] == code ? code : kVerdictMixed;
+        ++mp.analysed[cell];
+        mp.chaotic[cell] += it->second.text("chaos_verdict") == "chaotic" ? 1 : 0;
+      }
       eta[cell].add(it->second.num("eta"));
       mr[cell].add(it->second.num("mass_ratio"));
       ag[cell].add(it->second.num("A_G_over_g"));
@@ -157,7 +163,7 @@ void write_maps(hid_t parent, const std::vector<Map>& maps) {
     h5u::matrix(mg.id, "A_G_over_g", mp.A_G_over_g, nU, nF, "1");
     attach("A_G_over_g", "scaled acceleration A_G/g");
     h5u::matrix(mg.id, "chaos_verdict", mp.verdict, nU, nF, "1");
-    attach("chaos_verdict", "chaos verdict of the primary-mass response (least regular over replicates)");
+    attach("chaos_verdict", "chaos verdict of the primary-mass response (the seeds' common verdict, or mixed)");
     {
       const h5u::Obj d = h5u::open(mg.id, "chaos_verdict");
       h5u::attr(d.id, "legend", kVerdictLegend);
@@ -166,6 +172,10 @@ void write_maps(hid_t parent, const std::vector<Map>& maps) {
     attach("runs", "planned runs in the cell");
     h5u::int_matrix(mg.id, "failed", mp.failed, nU, nF, "1");
     attach("failed", "failed runs in the cell");
+    h5u::int_matrix(mg.id, "analysed_runs", mp.analysed, nU, nF, "1");
+    attach("analysed_runs", "runs of the cell with a chaos verdict");
+    h5u::int_matrix(mg.id, "chaotic_runs", mp.chaotic, nU, nF, "1");
+    attach("chaotic_runs", "runs of the cell whose verdict is chaotic");
   }
 }
 
@@ -180,7 +190,7 @@ std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::
     std::ofstream out(path, std::ios::trunc);
     out << "geometry";
     for (const auto& kv : mp.fixed) out << "," << kv.first;
-    out << ",U_m,U_r,f_Hz,runs,failed,eta,eta_std,mass_ratio,mass_ratio_std,A_G_over_g,chaos_verdict_code\n";
+    out << ",U_m,U_r,f_Hz,runs,failed,eta,eta_std,mass_ratio,mass_ratio_std,A_G_over_g,chaos_verdict_code,analysed_runs,chaotic_runs\n";
     for (std::size_t a = 0; a < mp.U.size(); ++a)
       for (std::size_t b = 0; b < mp.f.size(); ++b) {
         const std::size_t c = a * mp.f.size() + b;
@@ -188,7 +198,8 @@ std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::
         for (const auto& kv : mp.fixed) out << "," << kv.second;
         out << "," << num_text(mp.U[a]) << "," << num_text(mp.U_r[a]) << "," << num_text(mp.f[b]) << "," << mp.runs[c] << ","
             << mp.failed[c] << "," << num_text(mp.eta[c]) << "," << num_text(mp.eta_std[c]) << "," << num_text(mp.mass_ratio[c]) << ","
-            << num_text(mp.mass_ratio_std[c]) << "," << num_text(mp.A_G_over_g[c]) << "," << num_text(mp.verdict[c]) << "\n";
+            << num_text(mp.mass_ratio_std[c]) << "," << num_text(mp.A_G_over_g[c]) << "," << num_text(mp.verdict[c]) << ","
+            << mp.analysed[c] << "," << mp.chaotic[c] << "\n";
       }
     if (!out.flush()) throw h5::Error("cannot write " + path);
     files.push_back(path);

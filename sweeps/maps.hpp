@@ -14,7 +14,11 @@
 namespace gds::sweep {
 
 // Codes of the verdict map.
-inline constexpr const char* kVerdictLegend = "0 periodic (period 1), 1 periodic (period k > 1), 2 quasi_periodic, 3 chaotic, 4 undetermined";
+// A cell whose replicate seeds reach different verdicts (a multistable damper, or one on the edge
+// of chaos) is "mixed"; chaotic_runs / analysed_runs say how many of its seeds were chaotic.
+inline constexpr const char* kVerdictLegend =
+    "0 periodic (period 1), 1 periodic (period k > 1), 2 quasi_periodic, 3 chaotic, 4 undetermined, 5 mixed (the seeds disagree)";
+inline constexpr double kVerdictMixed = 5;
 double verdict_code(const std::string& verdict, double period);
 
 struct Map {
@@ -26,8 +30,9 @@ struct Map {
   std::vector<double> eta, mass_ratio, A_G_over_g;
   std::vector<double> eta_std, mass_ratio_std;  // over replicates (0 for one replicate)
   std::vector<long long> runs, failed;          // runs in the cell, of which failed
-  // chaos verdict code (kVerdictLegend), the least regular over replicates; NaN: not analysed
+  // chaos verdict code (kVerdictLegend): the replicates' common verdict, or mixed; NaN: not analysed
   std::vector<double> verdict;
+  std::vector<long long> analysed, chaotic;  // replicates with a verdict, of which chaotic
   double at(const std::vector<double>& m, std::size_t iU, std::size_t iF) const { return m[iU * f.size() + iF]; }
 };
 

@@ -333,7 +333,9 @@ VERDICT_CLASSES = [  # code, label, colour
     (2, "quasi-periodic", "#5aa05a"),
     (3, "chaotic", "#c8372d"),
     (4, "undetermined", "#b0b0b0"),
+    (5, "mixed (seeds disagree)", "#e8a33d"),
 ]
+MIXED = 5
 
 
 def verdict_code(v, k):
@@ -367,6 +369,8 @@ def maps_from_rows(rows):
         cnt = np.zeros((len(U), len(F)))
         verdict = np.full((len(U), len(F)), math.nan)
         kk = np.zeros((len(U), len(F)), int)
+        analysed = np.zeros((len(U), len(F)), int)
+        chaotic = np.zeros((len(U), len(F)), int)
         for r in rs:
             i = int(np.argmin(abs(U - r["U_r"])))
             j = int(np.argmin(abs(F - r["f"])))
@@ -374,14 +378,17 @@ def maps_from_rows(rows):
                 acc[k][i, j] += r[k]
             cnt[i, j] += 1
             c = verdict_code(r["verdict"], r["period"])
-            if not math.isnan(c):  # replicates: the least regular verdict wins
-                verdict[i, j] = c if math.isnan(verdict[i, j]) else max(verdict[i, j], c)
+            if not math.isnan(c):  # replicates: their common verdict, or mixed (as sweeps/maps.cpp)
+                verdict[i, j] = c if analysed[i, j] == 0 or verdict[i, j] == c else MIXED
                 kk[i, j] = max(kk[i, j], r["period"])
+                analysed[i, j] += 1
+                chaotic[i, j] += r["verdict"] == "chaotic"
         with np.errstate(invalid="ignore"):
             for k in acc:
                 m[k] = np.where(cnt > 0, acc[k] / np.maximum(cnt, 1), math.nan)
         m["verdict"] = verdict if not np.all(np.isnan(verdict)) else None
         m["period"] = kk
+        m["analysed"], m["chaotic"] = analysed, chaotic
         out.append(m)
     return out
 
@@ -402,6 +409,8 @@ def plot_maps(a):
             for m in maps:
                 m["verdict"] = by_geo.get(m["geometry"], {}).get("verdict")
                 m["period"] = by_geo.get(m["geometry"], {}).get("period")
+                m["analysed"] = by_geo.get(m["geometry"], {}).get("analysed")
+                m["chaotic"] = by_geo.get(m["geometry"], {}).get("chaotic")
                 if m["verdict"] is not None and m["verdict"].shape != m["eta"].shape:
                     m["verdict"] = None
         except DataError:
@@ -448,7 +457,10 @@ def plot_maps(a):
                     for j, fq in enumerate(m["f"]):
                         c = v[i, j]
                         if not math.isnan(c):
-                            txt = {0: "1", 1: str(int(m["period"][i, j])), 2: "QP", 3: "C", 4: "?"}[int(c)]
+                            if int(c) == MIXED:  # "2/3 C": chaotic in 2 of 3 seeds
+                                txt = f"{int(m['chaotic'][i, j])}/{int(m['analysed'][i, j])} C"
+                            else:
+                                txt = {0: "1", 1: str(int(m["period"][i, j])), 2: "QP", 3: "C", 4: "?"}[int(c)]
                             ax.text(u, fq, txt, ha="center", va="center", fontsize=6,
                                     color="white" if int(c) in (0, 3) else "black")
             if irow == 0:

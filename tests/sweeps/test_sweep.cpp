@@ -55,6 +55,46 @@ std::string Sweep::reference_dir, Sweep::reference_digest;
 
 }  // namespace
 
+// Seed replicates (issue 12): a cell whose seeds agree shows their verdict; one whose seeds
+// disagree is "mixed" and says how many of its seeds were chaotic ("chaotic in 2 of 3 seeds").
+TEST(Maps, ReplicateSeedsGiveTheCommonVerdictOrAMixedCellWithItsChaoticCount) {
+  const Plan plan = parse_plan(std::string("name = \"rep\"\nbase = \"flat\"\n") + tiny::kSet +
+                               "\n[axes]\ngeometry = [\"flat\"]\nU_r = [0.5, 1.0]\nf = [15.0]\nseed = { replicates = 3 }\n");
+  const Manifest man = make_manifest(plan);
+  ASSERT_EQ(man.runs.size(), 6u);
+  const int iU = man.column("U_r");
+  std::map<std::string, RunRow> rows;
+  int low = 0, high = 0;
+  for (const auto& r : man.runs) {
+    RunRow row;
+    row.status = "completed";
+    row.numbers[run_column("eta")] = 0.1;
+    const bool high_U = r.numbers[static_cast<std::size_t>(iU)] > 0.75;
+    // U = 0.5r: periodic 1 in all three seeds; U = 1r: chaotic, periodic 1, chaotic
+    row.texts[run_column("chaos_verdict")] = high_U ? (high++ == 1 ? "periodic" : "chaotic") : (++low, "periodic");
+    row.numbers[run_column("chaos_period")] = row.texts[run_column("chaos_verdict")] == "periodic" ? 1 : 0;
+    rows[r.id] = row;
+  }
+  const auto maps = build_maps(man, rows);
+  ASSERT_EQ(maps.size(), 1u);
+  const Map& mp = maps[0];
+  ASSERT_EQ(mp.U_r.size(), 2u);
+  EXPECT_EQ(mp.at(mp.verdict, 0, 0), 0.0);  // periodic 1 everywhere
+  EXPECT_EQ(mp.analysed[0], 3);
+  EXPECT_EQ(mp.chaotic[0], 0);
+  EXPECT_EQ(mp.at(mp.verdict, 1, 0), kVerdictMixed);
+  EXPECT_EQ(mp.analysed[1], 3);
+  EXPECT_EQ(mp.chaotic[1], 2);
+  const auto files = write_maps_csv(tiny::fresh_dir("mixed_csv"), maps);
+  std::ifstream in(files.at(0));
+  std::string header, line0, line1;
+  std::getline(in, header);
+  std::getline(in, line0);
+  std::getline(in, line1);
+  EXPECT_NE(header.find("chaos_verdict_code,analysed_runs,chaotic_runs"), std::string::npos) << header;
+  EXPECT_NE(line1.find(",5,3,2"), std::string::npos) << line1;
+}
+
 TEST(Scheduler, LongestFirstAndEveryTaskOnce) {
   EXPECT_EQ(longest_first({1, 5, 3, 5}), (std::vector<std::size_t>{1, 3, 2, 0}));
   std::vector<int> seen(50, 0);
