@@ -16,3 +16,21 @@ target_link_libraries(gdsweep_analysis
 target_compile_features(gdsweep_analysis PUBLIC cxx_std_20)
 # run_analysis reads and writes run files through the engine's HDF5 wrapper.
 target_link_libraries(gdsweep_analysis PUBLIC gdsweep_engine)
+
+# The Python package (analysis/python/gdsweep: sweep folders as xarray Datasets, run files as
+# arrays): copied into the build (PYTHONPATH=BUILD/python) and installed where Debian's python3
+# finds it for the install prefix (lib/python3.X/dist-packages; /usr/local by default).
+file(GLOB gdsweep_python_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/gdsweep/*.py)
+foreach(f IN LISTS gdsweep_python_files)
+  get_filename_component(name ${f} NAME)
+  configure_file(${f} ${PROJECT_BINARY_DIR}/python/gdsweep/${name} COPYONLY)
+endforeach()
+execute_process(COMMAND /usr/bin/python3 -c "import sys; print(f'{sys.version_info[0]}.{sys.version_info[1]}')"
+                OUTPUT_VARIABLE gdsweep_py_version OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT gdsweep_py_version)
+  set(gdsweep_py_version 3)
+endif()
+set(GDSWEEP_PYTHON_INSTALL_DIR "lib/python${gdsweep_py_version}/dist-packages" CACHE STRING
+    "where `cmake --install` puts the gdsweep Python package, relative to the prefix")
+install(FILES ${gdsweep_python_files} DESTINATION ${GDSWEEP_PYTHON_INSTALL_DIR}/gdsweep)
+install(FILES plots/gdsweep_plot.py plots/gds_runfile.py DESTINATION share/gdsweep/plots)

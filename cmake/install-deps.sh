@@ -9,5 +9,5 @@ DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recomme
   build-essential cmake pkg-config git \
   libeigen3-dev libhdf5-dev hdf5-tools libfftw3-dev \
   libgtest-dev libgmock-dev libbenchmark-dev libtomlplusplus-dev libcli11-dev \
-  python3 python3-numpy python3-matplotlib python3-h5py libopenmpi-dev openmpi-bin \
+  python3 python3-numpy python3-matplotlib python3-h5py python3-xarray python3-h5netcdf libopenmpi-dev openmpi-bin \
   clang libclang-rt-dev libomp-dev

@@ -14,6 +14,10 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# the gdsweep Python package: beside this folder in the source tree (analysis/python), else installed
+_PKG = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "python")
+if os.path.isdir(os.path.join(_PKG, "gdsweep")):
+    sys.path.insert(0, os.path.abspath(_PKG))
 
 import matplotlib  # noqa: E402
 
@@ -215,6 +219,50 @@ def plot_poincare(a):
     if a.title:
         fig.suptitle(a.title)
     save(fig, a.output or default_out("poincare", a.inputs))
+
+
+def plot_twins(a):
+    """Twin runs: the stroboscopic separation of each twin from its run against the periods after the
+    perturbation, in units of the attractor size (1 = the size of the whole response), log scale.
+    A stable cycle draws the twins down to the grain-jitter floor; chaos carries them up to ~1."""
+    import gdsweep  # the package (analysis/python); needs xarray
+    files = expand_inputs(a.inputs)
+    runs = []
+    for p in files:
+        r = gdsweep.open_run(p)
+        if r.twins is None:
+            warn(f"{p}: no twin runs (scene key twins.pairs = 0)")
+            continue
+        runs.append((p, r))
+    if not runs:
+        raise DataError("no run with twin runs among the inputs (set twins.pairs > 0 in the scene or plan)")
+    fig, axes, _ = grid(len(runs), a.cols, key=False)
+    for ax, (p, r) in zip(axes, runs):
+        tw = r.twins
+        sz, szd = r.analysis.get("scale_z"), r.analysis.get("scale_zdot")
+        if not (isinstance(sz, float) and sz > 0 and isinstance(szd, float) and szd > 0):
+            if r.signals is not None and "z" in r.signals and "zdot" in r.signals:
+                sz, szd = float(r.signals.z.std()), float(r.signals.zdot.std())
+            else:
+                raise DataError(f"{p}: no attractor scale (run `gdsweep analyse` on it, or store the z and zdot signals)")
+        d = np.sqrt((tw.dz.values / sz) ** 2 + (tw.dzdot.values / szd) ** 2)
+        n = tw.n.values
+        for k in range(d.shape[0]):
+            start = int(tw.start_period.values[k]) if "start_period" in tw else k
+            ax.semilogy(n, np.where(d[k] > 0, d[k], np.nan), lw=0.9, marker=".", ms=3, label=f"from period {start}")
+        ax.axhline(1.0, color="0.4", lw=0.6, ls="--")
+        floor = r.analysis.get("chaos_floor", r.analysis.get("twin_floor"))
+        if isinstance(floor, float) and floor > 0:
+            ax.axhline(floor, color="0.6", lw=0.6, ls=":")
+        verdict = r.analysis.get("verdict", "")
+        panel_title(ax, os.path.basename(p).removesuffix(".h5") if not r.sweep else
+                    f"{r.sweep.get('geometry', '')}, U/r = {r.scene.get('drive.amplitude_r', float('nan')):.3g}", str(verdict))
+        ax.set_xlabel("periods after the perturbation")
+        ax.set_ylabel("separation / attractor size")
+        ax.legend(fontsize=6, loc="lower right")
+    if a.title:
+        fig.suptitle(a.title)
+    save(fig, a.output or default_out("twins", a.inputs))
 
 
 SIGNAL_LABEL = {
@@ -528,6 +576,11 @@ def build_parser():
     sp.add_argument("--fmax", type=float, help="upper limit in multiples of the drive frequency (default 12.5)")
     sp.add_argument("--relative", action="store_true", help="frequency axis in units of the drive frequency")
     sp.set_defaults(func=plot_spectrum)
+
+    sp = sub.add_parser("twins", help="twin runs: separation from the run against periods after the perturbation")
+    common(sp, "run files or sweep folders, one panel per run with twins")
+    sp.add_argument("--cols", type=int, default=3, help="panels per row (default 3)")
+    sp.set_defaults(func=plot_twins)
 
     sp = sub.add_parser("response", help="m/m_p and eta vs A_G/g at fixed f, one curve per geometry (paper Fig. 3)")
     common(sp, "a sweep folder, run files, or summary CSV files")

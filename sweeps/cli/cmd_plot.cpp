@@ -20,8 +20,8 @@
 #include "engine/input_error.hpp"
 #include "sweeps/cli/commands.hpp"
 
-// The build gives the source tree (sweeps/CMakeLists.txt: GDSWEEP_SOURCE_DIR); an explicit
-// GDSWEEP_PLOT_SCRIPT_DEFAULT (e.g. an installed copy) takes precedence.
+// The build gives the source tree (sweeps/CMakeLists.txt: GDSWEEP_SOURCE_DIR), used when no
+// installed copy sits beside the binary; GDSWEEP_PLOT_SCRIPT overrides both.
 #ifndef GDSWEEP_PLOT_SCRIPT_DEFAULT
 #ifdef GDSWEEP_SOURCE_DIR
 #define GDSWEEP_PLOT_SCRIPT_DEFAULT GDSWEEP_SOURCE_DIR "/analysis/plots/gdsweep_plot.py"
@@ -39,8 +39,20 @@ std::string env_or(const char* name, const std::string& fallback) {
   return v && *v ? std::string(v) : fallback;
 }
 
+// The script beside an installed binary (BIN/../share/gdsweep/plots, `cmake --install`), else the
+// source tree the binary was built from.
+std::string default_script() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto installed = exe.parent_path().parent_path() / "share" / "gdsweep" / "plots" / "gdsweep_plot.py";
+    if (std::filesystem::is_regular_file(installed, ec)) return installed.string();
+  }
+  return GDSWEEP_PLOT_SCRIPT_DEFAULT;
+}
+
 int plot_command(const std::vector<std::string>& args) {
-  const std::string script = env_or("GDSWEEP_PLOT_SCRIPT", GDSWEEP_PLOT_SCRIPT_DEFAULT);
+  const std::string script = env_or("GDSWEEP_PLOT_SCRIPT", default_script());
   const std::string python = env_or("GDSWEEP_PYTHON", "/usr/bin/python3");
   if (script.empty() || !std::filesystem::is_regular_file(script)) {
     std::cerr << "gdsweep: error: plotting script not found (\"" << script

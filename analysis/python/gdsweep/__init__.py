@@ -1,0 +1,20 @@
+"""Python access to gdsweep results, the way the field reads them: xarray.
+
+    import gdsweep
+    ds = gdsweep.open_sweep("quick")                  # a sweep folder (or its store.h5)
+    ds.eta.sel(geometry="flat", f=15.0)               # loss factor against U_r (and seed)
+    run = gdsweep.open_run(ds.run_path.sel(geometry="flat", U_r=0.75, f=15.0, seed=1).item())
+    run.signals.z.plot()                              # a run's signals over t
+
+`open_sweep` gives one Dataset over every axis of the plan (geometry, U_r or U, f, seed and any
+other scene key swept), with every result column of the store's summary as a variable (its unit
+and description as attributes, as the store records them: sweeps/run_columns.hpp), the run id and
+run file of each cell, and NaN / empty where a cell has no run. `open_run` gives a run file's
+scene, results, signals, stroboscopic samples, twin runs and analysis as arrays.
+
+Needs numpy, h5py and xarray (Debian: python3-numpy python3-h5py python3-xarray).
+"""
+from ._sweep import open_sweep, axes_of
+from ._run import open_run, RunFile
+
+__all__ = ["open_sweep", "open_run", "RunFile", "axes_of"]

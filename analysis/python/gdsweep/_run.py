@@ -1,0 +1,120 @@
+"""One run file (engine/run_output.cpp layout, README "The run file") as arrays."""
+import os
+
+import h5py
+import numpy as np
+import xarray as xr
+
+
+def _text(v):
+    if isinstance(v, (bytes, np.bytes_)):
+        return v.decode("utf-8", "replace")
+    if isinstance(v, np.ndarray) and v.shape == ():
+        return _text(v[()])
+    return v.item() if hasattr(v, "item") and getattr(v, "shape", None) == () else v
+
+
+def _attrs(obj):
+    return {k: _text(v) for k, v in obj.attrs.items()}
+
+
+def _scalars(group):
+    """{name: value} of a group's scalar datasets (strings decoded) and its attributes."""
+    out = _attrs(group)
+    for k, d in group.items():
+        if isinstance(d, h5py.Dataset) and d.shape == ():
+            out[k] = _text(d[()])
+    return out
+
+
+def _series(group, dim, index):
+    """The 1-D datasets of a group that share the length of `index` as a Dataset over `dim`."""
+    idx = group[index][()]
+    data = {}
+    for k, d in group.items():
+        if k == index or not isinstance(d, h5py.Dataset) or d.shape[:1] != idx.shape:
+            continue
+        a = {"units": _text(d.attrs["unit"])} if "unit" in d.attrs else {}
+        dims = (dim,) + tuple(f"{k}_{i}" for i in range(1, d.ndim))
+        data[k] = (dims, d[()], a)
+    a = {"units": _text(group[index].attrs["unit"])} if "unit" in group[index].attrs else {}
+    return xr.Dataset(data, coords={dim: (dim, idx, a)}, attrs=_attrs(group))
+
+
+class RunFile:
+    """A run file, read whole on opening (run files are small).
+
+    status: completed, converged_early or unstable; scene: {key: value} of every resolved scene
+    parameter (SI units; units in scene_units) and scene_toml, the scene as a file;
+    results: eta, mass_ratio, A_G_over_g, ... (and failure_reason for a failed run);
+    signals: Dataset over t (s) of the stored signals (None if none were stored);
+    strobe: Dataset over period of the stroboscopic samples t, z, zdot, measured;
+    twins: Dataset over (pair, n) of the twin runs' separations dz, dzdot (None without twins);
+    analysis: {name: value} of /analysis scalars, analysis_arrays: {path: array} of the rest;
+    energy, provenance, sweep: {name: value}.
+    """
+
+    def __init__(self, path, group="/"):
+        self.path = os.fspath(path)
+        with h5py.File(self.path, "r") as f:
+            root = f[group]
+            if _text(root.attrs.get("format", b"")) != "gdsweep-run":
+                raise ValueError(f"{self.path}: not a gdsweep run file (format attribute)")
+            self.status = _text(root.attrs["status"])
+            sc = root["scene"]
+            self.scene_toml = _text(sc.attrs["toml"])
+            self.scene, self.scene_units = {}, {}
+            if "parameters" in sc:
+                for k, d in sc["parameters"].items():
+                    self.scene[k] = _text(d[()])
+                    if "unit" in d.attrs:
+                        self.scene_units[k] = _text(d.attrs["unit"])
+            self.results = _scalars(root["results"]) if "results" in root else {}
+            self.energy = _scalars(root["energy"]) if "energy" in root else {}
+            self.provenance = _attrs(root["provenance"]) if "provenance" in root else {}
+            self.sweep = _attrs(root["sweep"]) if "sweep" in root else {}
+            self.signals = _series(root["signals"], "t", "t") if "signals" in root and "t" in root["signals"] else None
+            self.strobe = _series(root["strobe"], "period", "period") if "strobe" in root and "period" in root["strobe"] else None
+            self.twins = self._twins(root["twins"]) if "twins" in root else None
+            self.analysis, self.analysis_arrays = {}, {}
+            if "analysis" in root:
+                self.analysis = _scalars(root["analysis"])
+
+                def visit(name, obj):
+                    if isinstance(obj, h5py.Dataset) and obj.shape != ():
+                        self.analysis_arrays[name] = obj[()]
+                    elif isinstance(obj, h5py.Dataset) and "/" in name:
+                        self.analysis[name] = _text(obj[()])
+                root["analysis"].visititems(visit)
+
+    @staticmethod
+    def _twins(g):
+        data = {}
+        for k in ("dz", "dzdot"):
+            if k in g:
+                a = {"units": _text(g[k].attrs["unit"])} if "unit" in g[k].attrs else {}
+                data[k] = (("pair", "n"), g[k][()], a)
+        per_pair = {}
+        for k in ("start_period", "delta_zdot", "status"):
+            if k in g:
+                v = g[k][()]
+                if v.dtype.kind in "SO":
+                    v = np.array([_text(x) for x in v], dtype=object)
+                per_pair[k] = ("pair", v)
+        n = data["dz"][1].shape[1] if "dz" in data else 0
+        return xr.Dataset({**data, **per_pair}, coords={"n": ("n", np.arange(n), {"description": "periods after the perturbation"})},
+                          attrs=_attrs(g))
+
+    @property
+    def ok(self):
+        return self.status in ("completed", "converged_early")
+
+    def __repr__(self):
+        r = self.results
+        core = ", ".join(f"{k} = {r[k]:.4g}" for k in ("eta", "mass_ratio", "A_G_over_g") if isinstance(r.get(k), float))
+        return f"<gdsweep run {os.path.basename(self.path)}: {self.status}{', ' + core if core else ''}>"
+
+
+def open_run(path, group="/"):
+    """Open one run file (or a run inside a sweep store: open_run('DIR/store.h5', '/runs/<id>'))."""
+    return RunFile(path, group)
