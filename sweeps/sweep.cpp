@@ -441,6 +441,28 @@ int print_status(const Paths& p, bool digest, std::ostream& out) {
   return 0;
 }
 
+void print_results_guide(const Paths& p, std::ostream& out) {
+  const auto m = read_manifest(p);
+  if (!m) return;
+  const auto rows = load_rows(p, *m);
+  std::size_t failed = 0;
+  for (const auto& [id, row] : rows) failed += row.failed() ? 1 : 0;
+  const int cu = m->column("U_r"), cf = m->column("f");
+  out << "results (" << rows.size() - failed << " runs with results, " << failed << " failed):\n"
+      << "  store           " << p.store() << "  (per-run summary and maps; HDF5)\n"
+      << "  per-run table   gdsweep status " << p.dir << " --runs  (eta, m/m_p, A_G/g, chaos verdict)\n"
+      << "  maps, figures   gdsweep maps " << p.dir << "  (writes " << p.maps_dir() << "/*.csv, maps.png and response_f*.png)\n"
+      << "  Python          gdsweep.open_sweep(\"" << p.dir << "\")  (README: Python access)\n";
+  for (const auto& r : m->runs) {
+    const auto it = rows.find(r.id);
+    if (it == rows.end() || !it->second.failed()) continue;
+    char where[96];
+    std::snprintf(where, sizeof where, "%s, U/r = %.3g, f = %.3g Hz", r.geometry.c_str(),
+                  cu >= 0 ? r.numbers[static_cast<std::size_t>(cu)] : NAN, cf >= 0 ? r.numbers[static_cast<std::size_t>(cf)] : NAN);
+    out << "  failed          " << r.id << " (" << where << "): " << it->second.status << ": " << it->second.reason << "\n";
+  }
+}
+
 // `gdsweep status DIR --runs`: one line per planned run, in plan order.
 void print_run_table(const Paths& p, std::ostream& out) {
   const auto m = read_manifest(p);

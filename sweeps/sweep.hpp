@@ -55,6 +55,9 @@ void print_dry_run(const Plan& plan, const Paths& p, int threads, std::ostream& 
 int print_status(const Paths& p, bool digest, std::ostream& out);
 // `gdsweep status DIR --runs`: every planned run with its state, eta, m/m_p, A_G/g and verdict.
 void print_run_table(const Paths& p, std::ostream& out);
+// What a finished sweep produced and where: the store, the per-run table, the maps and figures,
+// Python access, and every failed run with its reason (printed at the end of `gdsweep sweep`).
+void print_results_guide(const Paths& p, std::ostream& out);
 
 // Nanoseconds per grain-step used for estimates: measured from the runs stored in the folder,
 // else a default measured on the development machine.

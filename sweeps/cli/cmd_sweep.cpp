@@ -1,5 +1,6 @@
 // `gdsweep sweep PLAN -o DIR`: run a plan into a sweep folder (resumes when rerun);
 // `gdsweep status DIR`: what is done, failed, pending; `gdsweep maps DIR`: maps, CSV and figures.
+#include <algorithm>
 #include <omp.h>
 
 #include <cstdlib>
@@ -80,7 +81,8 @@ int sweep_command(const SweepArgs& a) {
                  rep.interrupted, rep.skipped, a.plan.c_str(), a.dir.c_str());
     return sweep::kExitInterrupted;
   }
-  if (rep.failed) std::printf("%zu failed run(s) recorded with their reason: gdsweep status %s\n", rep.failed, a.dir.c_str());
+  std::fflush(stdout);
+  sweep::print_results_guide(sweep::Paths{a.dir}, std::cout);
   return 0;
 }
 
@@ -128,11 +130,21 @@ int maps_command(const std::string& dir, bool plot) {
       cmds.push_back("'" + self + "' plot response '" + dir + "' --frequency " + buf + " -o '" + p.maps_dir() + "/response_f" + buf + "'");
     }
     std::fflush(stdout);
+    bool drawn = !ec;
     for (const auto& c : cmds)
       if (ec || std::system(c.c_str()) != 0) {
         std::fprintf(stderr, "gdsweep: figures not drawn (needs `gdsweep plot`, python3, numpy, matplotlib): %s\n", c.c_str());
+        drawn = false;
         break;
       }
+    if (drawn) {
+      std::vector<std::string> figs;
+      for (const auto& e : fs::directory_iterator(p.maps_dir(), ec))
+        if (e.path().extension() == ".png") figs.push_back(e.path().string());
+      std::sort(figs.begin(), figs.end());
+      std::printf("figures (PNG, and PDF beside each):\n");
+      for (const auto& f : figs) std::printf("  %s\n", f.c_str());
+    }
   }
   return 0;
 }

@@ -152,6 +152,27 @@ TEST_F(SweepCli, StatusAndMaps) {
   EXPECT_EQ(completed, 8) << t.out;
 }
 
+// The end of a sweep tells the user what they got (issue 15): the store, the per-run table, the
+// maps and figures, Python access, and each failed run with its reason.
+TEST_F(SweepCli, TheEndOfASweepSaysWhereTheResultsAreAndWhichRunsFailed) {
+  const std::string dir = tiny::fresh_dir("cli_guide");
+  const std::string plan = std::string("name = \"guide\"\nbase = \"flat\"\n") + tiny::kSet +
+                           "\n[axes]\ngeometry = [\"flat\"]\nU_r = [0.5]\nf = [15.0]\n"
+                           "[[points]]\nU_r = 1.0\nf = 15.0\n\"time.transient\" = 0.5\n";
+  const auto r = run({"sweep", write_plan("guide", plan), "-o", dir, "--threads", "1", "--progress", "none"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("results (1 runs with results, 1 failed)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("gdsweep status " + dir + " --runs"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("gdsweep maps " + dir), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("gdsweep.open_sweep(\"" + dir + "\")"), std::string::npos) << r.out;
+  const auto failed = r.out.find("failed          ");
+  ASSERT_NE(failed, std::string::npos) << r.out;
+  const std::string line = r.out.substr(failed, r.out.find('\n', failed) - failed);
+  EXPECT_NE(line.find("U/r = 1"), std::string::npos) << line;
+  EXPECT_NE(line.find("invalid: "), std::string::npos) << line;
+  EXPECT_NE(line.find("time.transient"), std::string::npos) << line;
+}
+
 TEST_F(SweepCli, SigintStopsCleanlyAndResumesToTheSameStore) {
   const std::string dir = tiny::fresh_dir("sigint");
   const Proc p = spawn({"sweep", plan_path, "-o", dir, "--threads", "1", "--progress", "lines"}, "sigint");
