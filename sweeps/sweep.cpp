@@ -185,12 +185,14 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
   double cost_todo = 0;
   for (std::size_t i = 0; i < plan.runs.size(); ++i) {
     auto it = rows.find(plan.runs[i].id);
-    if (it != rows.end() && status_is_done(it->second.status)) {
+    if (it != rows.end() && status_is_done(it->second.status) && !(opt.retry_failed && it->second.failed())) {
       if (root) remove_checkpoints(paths, plan.runs[i].id);  // left by a kill just after the run was stored
       ++rep.reused;
       rep.failed += it->second.failed() ? 1 : 0;
       continue;
     }
+    if (opt.retry_failed && it != rows.end() && it->second.failed() && root && fs::exists(paths.run_file(plan.runs[i].id)))
+      fs::remove(paths.run_file(plan.runs[i].id));  // --retry-failed: the failed record goes; the run is pending again
     rows.erase(plan.runs[i].id);
     todo.push_back(i);
     cost.push_back(plan.runs[i].cost);
@@ -322,8 +324,27 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
 
   ScheduleHooks hooks;
   hooks.stop = stop_now;
+  // Under MPI each rank stores its own runs: rank 0's progress line counts every rank's from the
+  // run files in the folder (stored files only appear whole, by rename), at most once a second.
+  auto last_scan = std::chrono::steady_clock::now();
+  auto count_all_ranks = [&] {
+    if (!root || opt.ranks <= 1) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last_scan).count() < 1.0) return;
+    last_scan = now;
+    std::size_t done = rep.reused;
+    double cost_done = 0;
+    for (std::size_t i : todo)
+      if (fs::exists(paths.run_file(plan.runs[i].id))) {
+        ++done;
+        cost_done += plan.runs[i].cost;
+      }
+    counts.done = std::max(counts.done, done);
+    counts.cost_done = std::max(counts.cost_done, cost_done);
+  };
   hooks.tick = [&] {
     stop_now();
+    count_all_ranks();
     counts.running = running.load();
     progress.update(counts);
   };

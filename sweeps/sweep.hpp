@@ -20,6 +20,7 @@ struct SweepOptions {
   std::string dir;
   int threads = 0;               // 0: all cores (omp_get_max_threads)
   bool force = false;            // run into a folder that holds another base scene
+  bool retry_failed = false;     // rerun the runs stored as failed (after a fix of the scene or the code)
   double max_walltime_s = 0;     // 0: no limit
   std::string progress = "auto"; // auto, bar, lines, none
   std::string command;           // recorded in the folder's lock file (who holds it)

@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 struct SweepArgs {
   std::string plan, dir, progress = "auto";
   int threads = 0;
-  bool dry_run = false, force = false;
+  bool dry_run = false, force = false, retry_failed = false;
   double max_walltime = 0;
 };
 
@@ -48,6 +48,7 @@ int sweep_command(const SweepArgs& a) {
   opt.dir = a.dir;
   opt.threads = threads;
   opt.force = a.force;
+  opt.retry_failed = a.retry_failed;
   opt.max_walltime_s = a.max_walltime;
   opt.progress = a.progress;
   opt.command = "gdsweep sweep " + a.plan + " -o " + a.dir;
@@ -162,6 +163,8 @@ Action add_sweep_command(CLI::App& app) {
   cmd->add_option("--max-walltime", a->max_walltime, "Stop cleanly (checkpoints) after this many seconds")
       ->check(number_at_least(0, false, "must be a number of seconds >= 0 (0: no limit)"));
   cmd->add_flag("--force", a->force, "Run into a folder that holds a sweep of another base scene");
+  cmd->add_flag("--retry-failed", a->retry_failed,
+                "Rerun the runs stored as failed (unstable, invalid, error), e.g. after a fix of the scene or the code");
   cmd->add_option("--progress", a->progress, "Progress display: auto (bar on a terminal, lines otherwise), bar, lines, none")
       ->check(CLI::IsMember({"auto", "bar", "lines", "none"}));
   return [a] { return sweep_command(*a); };

@@ -287,6 +287,20 @@ U_r = 1.0
   EXPECT_EQ(f.root().attr_int("runs_failed"), 2);
   // failed runs are done: a rerun does not retry them
   EXPECT_EQ(run_sweep(parse_plan(plan), quiet(dir, 2)).ran, 0u);
+  // --retry-failed reruns exactly the failed ones (here they fail again: nothing was fixed), and
+  // leaves the completed run's file as it was
+  std::ifstream good_in(p.run_file(m->runs[0].id), std::ios::binary);
+  const std::string good((std::istreambuf_iterator<char>(good_in)), std::istreambuf_iterator<char>());
+  SweepOptions retry = quiet(dir, 2);
+  retry.retry_failed = true;
+  const auto again = run_sweep(parse_plan(plan), retry);
+  EXPECT_EQ(again.reused, 1u);
+  EXPECT_EQ(again.ran, 2u);
+  EXPECT_EQ(again.failed, 2u);
+  EXPECT_TRUE(again.complete);
+  std::ifstream good_after(p.run_file(m->runs[0].id), std::ios::binary);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(good_after)), std::istreambuf_iterator<char>()), good);
+  EXPECT_EQ(load_rows(p, *m).at(m->runs[2].id).status, "unstable");
 }
 
 TEST(SweepCheckpoint, RunsInterruptedMidwayResumeFromCheckpointsToTheSameStore) {
