@@ -9,6 +9,7 @@ add_library(gdsweep_engine STATIC
   recorder.cpp
   run.cpp
   run_output.cpp
+  scene_accuracy.cpp
   scene_presets.cpp
   scene_toml.cpp
   scene_validate.cpp

@@ -99,6 +99,8 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
     mp.failed.assign(nU * nF, 0);
     mp.verdict.assign(nU * nF, NAN);
     mp.analysed.assign(nU * nF, 0);
+    mp.below_validated.assign(nU * nF, 0);
+    std::size_t noted = 0, with_result = 0;
     mp.chaotic.assign(nU * nF, 0);
     for (const auto* r : members[k]) {
       const std::size_t a = static_cast<std::size_t>(std::lower_bound(mp.U.begin(), mp.U.end(), r->numbers[iU]) - mp.U.begin());
@@ -108,6 +110,11 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
       auto it = rows.find(r->id);
       if (it == rows.end()) continue;
       if (it->second.failed()) { ++mp.failed[cell]; continue; }
+      ++with_result;
+      if (const std::string& note = it->second.text("accuracy_note"); !note.empty()) {
+        ++mp.below_validated[cell];
+        if (noted++ == 0) mp.warning = note;
+      }
       const double code = verdict_code(it->second.text("chaos_verdict"), it->second.num("chaos_period"));
       if (!std::isnan(code)) {
         mp.verdict[cell] = mp.analysed[cell] == 0 || mp.verdict[cell] == code ? code : kVerdictMixed;
@@ -118,6 +125,7 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
       mr[cell].add(it->second.num("mass_ratio"));
       ag[cell].add(it->second.num("A_G_over_g"));
     }
+    if (noted) mp.warning = std::to_string(noted) + " of " + std::to_string(with_result) + " runs " + mp.warning;
     for (std::size_t c = 0; c < nU * nF; ++c) {
       mp.eta.push_back(eta[c].mean());
       mp.eta_std.push_back(eta[c].stddev());
@@ -136,6 +144,7 @@ void write_maps(hid_t parent, const std::vector<Map>& maps) {
   for (const auto& mp : maps) {
     const h5u::Obj mg = h5u::group(g.id, mp.name);
     h5u::attr(mg.id, "geometry", mp.geometry);
+    if (!mp.warning.empty()) h5u::attr(mg.id, "warning", mp.warning);
     for (const auto& [k, v] : mp.fixed) h5u::attr(mg.id, k, v);
     h5u::doubles(mg.id, "U", mp.U, "m");
     h5u::doubles(mg.id, "f", mp.f, "Hz");
@@ -176,6 +185,8 @@ void write_maps(hid_t parent, const std::vector<Map>& maps) {
     attach("analysed_runs", "runs of the cell with a chaos verdict");
     h5u::int_matrix(mg.id, "chaotic_runs", mp.chaotic, nU, nF, "1");
     attach("chaotic_runs", "runs of the cell whose verdict is chaotic");
+    h5u::int_matrix(mg.id, "below_validated_runs", mp.below_validated, nU, nF, "1");
+    attach("below_validated_runs", "runs of the cell shorter or coarser than the run-time/error study validated");
   }
 }
 
@@ -190,7 +201,7 @@ std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::
     std::ofstream out(path, std::ios::trunc);
     out << "geometry";
     for (const auto& kv : mp.fixed) out << "," << kv.first;
-    out << ",U_m,U_r,f_Hz,runs,failed,eta,eta_std,mass_ratio,mass_ratio_std,A_G_over_g,chaos_verdict_code,analysed_runs,chaotic_runs\n";
+    out << ",U_m,U_r,f_Hz,runs,failed,eta,eta_std,mass_ratio,mass_ratio_std,A_G_over_g,chaos_verdict_code,analysed_runs,chaotic_runs,below_validated_runs\n";
     for (std::size_t a = 0; a < mp.U.size(); ++a)
       for (std::size_t b = 0; b < mp.f.size(); ++b) {
         const std::size_t c = a * mp.f.size() + b;
@@ -199,7 +210,7 @@ std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::
         out << "," << num_text(mp.U[a]) << "," << num_text(mp.U_r[a]) << "," << num_text(mp.f[b]) << "," << mp.runs[c] << ","
             << mp.failed[c] << "," << num_text(mp.eta[c]) << "," << num_text(mp.eta_std[c]) << "," << num_text(mp.mass_ratio[c]) << ","
             << num_text(mp.mass_ratio_std[c]) << "," << num_text(mp.A_G_over_g[c]) << "," << num_text(mp.verdict[c]) << ","
-            << mp.analysed[c] << "," << mp.chaotic[c] << "\n";
+            << mp.analysed[c] << "," << mp.chaotic[c] << "," << mp.below_validated[c] << "\n";
       }
     if (!out.flush()) throw h5::Error("cannot write " + path);
     files.push_back(path);

@@ -33,6 +33,8 @@ struct Map {
   // chaos verdict code (kVerdictLegend): the replicates' common verdict, or mixed; NaN: not analysed
   std::vector<double> verdict;
   std::vector<long long> analysed, chaotic;  // replicates with a verdict, of which chaotic
+  std::vector<long long> below_validated;    // runs shorter or coarser than the study validated
+  std::string warning;                       // non-empty when any run of the map is (their note)
   double at(const std::vector<double>& m, std::size_t iU, std::size_t iF) const { return m[iU * f.size() + iF]; }
 };
 

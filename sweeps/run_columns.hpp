@@ -42,6 +42,8 @@ inline constexpr RunColumn kRunColumns[] = {
     {"lyapunov_per_period", "period-1", "analysis", "lyapunov_per_period", ColumnKind::number,
      "Rosenstein exponent of the stroboscopic section (information)"},
     {"wall_time_s", "s", "provenance", "@wall_time_s", ColumnKind::number, "wall time of the driven run"},
+    {"accuracy_note", "", "sweep", "@accuracy_note", ColumnKind::text,
+     "why the run is shorter or coarser than the run-time/error study validated (empty: within it)"},
 };
 inline constexpr std::size_t kRunColumnCount = std::size(kRunColumns);
 

@@ -19,6 +19,7 @@
 #include "engine/h5.hpp"
 #include "engine/input_error.hpp"
 #include "engine/run_output.hpp"
+#include "engine/scene_accuracy.hpp"
 #include "engine/scene_io.hpp"
 #include "sweeps/h5util.hpp"
 #include "sweeps/maps.hpp"
@@ -210,6 +211,8 @@ void write_sweep_attrs(const h5::Group& root, const PlannedRun& run) {
   const auto sw = root.create_group("sweep");
   sw.attr("run_id", run.id);
   sw.attr("geometry", run.geometry);
+  // shorter or coarser than the run-time/error study validated (engine/scene_accuracy.hpp)
+  if (const std::string note = outside_validated_protocol(run.scene); !note.empty()) sw.attr("accuracy_note", note);
   for (const auto& c : run.coords) {
     if (c.numeric) sw.attr(c.key, c.number);
     else sw.attr(c.key, c.text);

@@ -348,6 +348,8 @@ def store_maps(sweep_dir):
                 continue
             geometry = _text(g.attrs["geometry"]) if "geometry" in g.attrs else name
             m = dict(name=name, geometry=geometry, U_r=U_r, f=np.asarray(g["f"][()], float))
+            if "warning" in g.attrs:  # runs shorter or coarser than the run-time/error study validated
+                m["warning"] = _text(g.attrs["warning"])
             for k in ("eta", "mass_ratio", "A_G_over_g"):
                 m[k] = np.asarray(g[k][()], float).reshape(len(U_r), len(m["f"]))
             out.append(m)

@@ -531,6 +531,10 @@ def plot_maps(a):
         handles.append(plt.Rectangle((0, 0), 1, 1, fc="white", ec="0.82", hatch="////"))
         labels = [l for _, l, _ in VERDICT_CLASSES] + ["no successful run"]
         axes[-1][-1].legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7)
+    warnings = sorted({f"{m['name']}: {m['warning']}" for m in maps if m.get("warning")})
+    if warnings:  # the maps of short or coarse runs say so on the figure
+        warn("; ".join(warnings))
+        fig.supxlabel("warning: " + "\n".join(warnings), fontsize=5.5, color="#a03020")  # (laid out below the panels)
     if a.title:
         fig.suptitle(a.title)
     save(fig, a.output or default_out("maps", a.inputs))

@@ -18,6 +18,7 @@
 #include "engine/placement.hpp"
 #include "engine/run.hpp"
 #include "engine/run_output.hpp"
+#include "engine/scene_accuracy.hpp"
 #include "engine/scene_io.hpp"
 #include "sweeps/cli/commands.hpp"
 
@@ -108,6 +109,9 @@ int run_command(const RunArgs& a) {
     }
   } catch (const InputError& e) {
     return report_input_error(e);
+  }
+  if (const std::string note = outside_validated_protocol(scene); !note.empty() && !a.quiet) {
+    std::fprintf(stderr, "gdsweep: note: this run is %s\n", note.c_str());
   }
   opt.progress = !a.quiet;
   opt.checkpoint_path = a.checkpoint;  // resumed from when rerun; removed once OUT is written

@@ -12,6 +12,7 @@
 
 #include "engine/atomic_file.hpp"
 #include "engine/input_error.hpp"
+#include "engine/scene_accuracy.hpp"
 #include "sweeps/cli/commands.hpp"
 #include "sweeps/maps.hpp"
 #include "sweeps/mpi.hpp"
@@ -37,6 +38,14 @@ int sweep_command(const SweepArgs& a) {
     plan = sweep::load_plan(a.plan);
   } catch (const InputError& e) {
     return report_input_error(e);
+  }
+  {  // say at the start when runs are shorter or coarser than the study validated
+    std::size_t noted = 0;
+    std::string first;
+    for (const auto& r : plan.runs)
+      if (r.valid)
+        if (std::string n = outside_validated_protocol(r.scene); !n.empty() && noted++ == 0) first = n;
+    if (noted) std::fprintf(stderr, "gdsweep: note: %zu of %zu runs are %s\n", noted, plan.runs.size(), first.c_str());
   }
   sweep::MpiSession mpi;
   const int threads = a.threads > 0 ? a.threads : omp_get_max_threads();
@@ -106,6 +115,8 @@ int maps_command(const std::string& dir, bool plot) {
     const auto files = sweep::write_maps_csv(p.maps_dir(), maps);
     std::printf("%zu map(s) written to %s (/maps, U and f as dimension scales)\n", maps.size(), p.store().c_str());
     for (const auto& f : files) std::printf("  %s\n", f.c_str());
+    for (const auto& mp : maps)
+      if (!mp.warning.empty()) std::printf("warning: map %s: %s\n", mp.name.c_str(), mp.warning.c_str());
     if (rows.size() < m->runs.size()) std::printf("note: %zu of %zu runs are not stored yet; their cells are NaN\n", m->runs.size() - rows.size(), m->runs.size());
   } catch (const sweep::FolderBusy& e) {
     std::cerr << "gdsweep: error: " << e.what() << "\n";

@@ -1,0 +1,36 @@
+#include "engine/scene_accuracy.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "engine/system.hpp"
+
+namespace gds {
+
+std::string outside_validated_protocol(const Scene& s) {
+  if (s.drive.mode != DriveMode::spring_mass || s.drive.frequency_Hz <= 0) return {};
+  const double T = 1.0 / s.drive.frequency_Hz, dt = effective_dt(s);
+  const long long measured = static_cast<long long>(std::floor(driven_time_s(s) / T + 1e-9)) -
+                             static_cast<long long>(std::ceil(transient_time_s(s) / T - 1e-9));
+  const bool predicted = s.time.velocity_estimate == VelocityEstimate::predicted;
+  const double dt_max = predicted ? ValidatedProtocol::max_dt_predicted_s : ValidatedProtocol::max_dt_half_step_s;
+  std::ostringstream why;
+  why.precision(3);
+  const char* sep = "";
+  if (measured < ValidatedProtocol::min_measured_periods) {
+    why << measured << " measured periods (validated: >= " << ValidatedProtocol::min_measured_periods << ")";
+    sep = ", ";
+  }
+  if (transient_time_s(s) < ValidatedProtocol::min_transient_s - 1e-12) {
+    why << sep << "a " << transient_time_s(s) << " s transient (validated: >= " << ValidatedProtocol::min_transient_s << " s)";
+    sep = ", ";
+  }
+  if (dt > dt_max * (1 + 1e-9)) why << sep << "dt " << dt << " s with " << (predicted ? "predicted" : "half_step")
+                                    << " velocities (validated: <= " << dt_max << " s)";
+  const std::string w = why.str();
+  if (w.empty()) return {};
+  return "below the validated run length or step: " + w +
+         "; eta and m/m_p may be outside the tolerance of the run-time/error study (tests/bench/study/README.md)";
+}
+
+}  // namespace gds

@@ -1,0 +1,26 @@
+#pragma once
+// What the run-time/error study (tests/bench/study/README.md) validated: the run lengths and steps
+// whose eta and m/m_p lie within the study's tolerance (1 % or the seed scatter) of the paper's
+// protocol. A scene outside them still runs; sweeps and runs say so, and its maps carry the note.
+#include <string>
+
+#include "engine/scene.hpp"
+
+namespace gds {
+
+struct ValidatedProtocol {
+  // 1.2 s driven / 0.2 s transient at 15 Hz: 15 measured periods after 0.2 s, the shortest
+  // lengths the study measured within tolerance of 6 s / 2 s runs.
+  static constexpr int min_measured_periods = 15;
+  static constexpr double min_transient_s = 0.2;
+  // Steps: `predicted` up to 1e-6 s (the default); `half_step` (first order) only at the paper's
+  // 8.75e-8 s, its reference (at 5e-7 and 1e-6 m/m_p already left the tolerance in the flat cavity).
+  static constexpr double max_dt_predicted_s = 1.0e-6;
+  static constexpr double max_dt_half_step_s = 8.75e-8;
+};
+
+// Empty if the scene's run length and step are within what the study validated (spring-mass
+// drive); otherwise one sentence naming what falls short, by how much, and the reference.
+std::string outside_validated_protocol(const Scene& scene);
+
+}  // namespace gds
