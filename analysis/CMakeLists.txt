@@ -7,6 +7,8 @@ add_library(gdsweep_analysis STATIC
   poincare.cpp
   zero_one_test.cpp
   lyapunov.cpp
+  bootstrap.cpp
+  twins.cpp
   chaos_verdict.cpp
   run_analysis.cpp)
 # Users write #include "analysis/spectrum.hpp". The public headers include neither FFTW nor Eigen.

@@ -24,84 +24,280 @@ const char* to_string(VerdictReason r) {
     case VerdictReason::too_few_periods: return "too_few_periods";
     case VerdictReason::noise_dominated: return "noise_dominated";
     case VerdictReason::inconsistent: return "inconsistent";
+    case VerdictReason::needs_twins: return "needs_twins";
+    case VerdictReason::twins_inconclusive: return "twins_inconclusive";
   }
   return "?";
 }
 
 namespace {
 
-void summarise(ChaosVerdict& v) {
-  char buf[320];
-  std::snprintf(buf, sizeof buf, "%s%s (%s): %zu periods, D1=%.3g, K=%.3f, E=%.3f/%.3f, lambda=%.3f/period",
-                to_string(v.regime),
-                v.regime == Regime::periodic ? (" k=" + std::to_string(v.period)).c_str() : "",
-                to_string(v.reason), v.periods,
-                v.poincare.dispersion.size() > 1 ? v.poincare.dispersion[1] : 0.0,
-                v.zero_one ? v.zero_one->K : -1.0, v.determinism ? v.determinism->error : -1.0,
-                v.determinism ? v.determinism->surrogate_error : -1.0,
-                v.lyapunov ? v.lyapunov->exponent : 0.0);
-  v.summary = buf;
+std::string fmt(const char* f, double a) {
+  char b[96];
+  std::snprintf(b, sizeof b, f, a);
+  return b;
 }
 
-}  // namespace
+std::string ci(const DispersionEstimate& e) {
+  char b[96];
+  std::snprintf(b, sizeof b, "D%zu=%.3g [%.3g, %.3g]", e.k, e.value, e.lo, e.hi);
+  return b;
+}
 
-// Decision, in order (each step only if the previous did not decide):
-//  1. fewer than min_periods_periodic points -> undetermined (too_few_periods).
-//  2. Poincare says periodic -> periodic k. The Poincare test compares the dispersion about the k
-//     cluster centres with the attractor size and requires the residual to be noise-like (or
-//     decaying), so measurement noise of a few % cannot turn a periodic orbit into chaos; K is
-//     not used here because the 0-1 test returns K ~ 1 for a noisy fixed point of the section.
-//  3. fewer than min_periods points -> undetermined (too_few_periods): the 0-1 test and the
-//     Lyapunov fit need long series (README).
-//  4. The nearest-neighbour prediction error E of the section against shuffled surrogates: if it
-//     is not below determinism_ratio x the surrogate floor, the section is noise as far as the
-//     data can tell -> undetermined (noise_dominated). This is what stops noise (K ~ 1, Rosenstein
-//     slope > 0) from being called chaos.
-//  5. Poincare quasi-periodic (order-preserving closed curve) and K < K_chaotic -> quasi_periodic;
-//     K < K_regular alone (deterministic, non-periodic, non-diffusive) -> quasi_periodic too.
-//  6. K > K_chaotic and Rosenstein exponent per period > lyapunov_min -> chaotic.
-//  7. anything else -> undetermined (inconsistent).
-ChaosVerdict classify_section(const Section& s, const VerdictOptions& opt) {
+void summarise(ChaosVerdict& v) {
+  const auto& e = v.evidence;
+  std::string s = to_string(v.regime);
+  if (v.regime == Regime::periodic) s += " k=" + std::to_string(v.period);
+  if (v.regime == Regime::chaotic && e.bands > 1) s += " (" + std::to_string(e.bands) + " bands)";
+  s += " (" + std::string(to_string(v.reason)) + "): " + std::to_string(v.periods) + " periods";
+  if (e.D1.replicates) s += ", " + ci(e.D1);
+  if (e.Dk.replicates && e.Dk.k != 1) s += ", " + ci(e.Dk);
+  if (std::isfinite(e.floor)) s += ", floor " + fmt("%.3g", e.floor) + " (" + e.floor_source + ")";
+  if (e.twins) {
+    s += ", twins " + std::string(to_string(e.twins->behaviour));
+    if (std::isfinite(e.twins->multiplier)) s += " mu=" + fmt("%.3g", e.twins->multiplier);
+    if (std::isfinite(e.twins->fsle_lambda)) s += " fsle=" + fmt("%.3g", e.twins->fsle_lambda) + "/period";
+    if (std::isfinite(e.twins->saturation)) s += " sat=" + fmt("%.2f", e.twins->saturation);
+  }
+  s += "; info: K=" + fmt("%.3f", v.zero_one ? v.zero_one->K : -1.0) +
+       ", E=" + fmt("%.3f", v.determinism ? v.determinism->error : -1.0) + "/" +
+       fmt("%.3f", v.determinism ? v.determinism->surrogate_error : -1.0) +
+       ", lambda_R=" + fmt("%.3f", v.lyapunov ? v.lyapunov->exponent : 0.0) + "/period";
+  v.summary = s;
+}
+
+// The smallest k whose section clusters: D_k < cluster_tol and, for k > 1, clearly tighter than
+// at every divisor (D_k < divisor_ratio D_d; one cluster has D_k ~ D_1 for every k). 0: none.
+std::size_t cluster_k(const PoincareResult& p, const PoincareOptions& o) {
+  for (std::size_t k = 1; k < p.dispersion.size(); ++k) {
+    if (!(p.dispersion[k] < o.cluster_tol)) continue;
+    bool tighter = true;
+    for (std::size_t d = 1; d < k; ++d)
+      if (k % d == 0 && !(p.dispersion[k] < o.divisor_ratio * p.dispersion[d])) tighter = false;
+    if (tighter) return k;
+  }
+  return 0;
+}
+
+// The information-only indicators (0-1 test, Rosenstein, determinism vs shuffles): computed when
+// the series is long enough for them (40 points: N/10 >= 4 lags of the 0-1 test, 20 steps of the
+// Rosenstein curve).
+void information_indicators(const Section& s, const VerdictOptions& opt, ChaosVerdict& v) {
+  if (v.periods < 40) return;
+  const std::vector<Point2> p = section_points(s);
+  v.zero_one = zero_one_test(s.x, opt.zero_one);
+  RosensteinOptions ro = opt.rosenstein;
+  ro.dt = 1.0;  // exponent per drive period
+  ro.max_steps = std::min<std::size_t>(ro.max_steps, 20);
+  ro.theiler = ro.theiler ? ro.theiler : 1;
+  if (!s.v.empty()) {
+    v.determinism = determinism(p, opt.surrogates, opt.seed, opt.determinism_ratio);
+    std::vector<double> st(2 * p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) st[2 * i] = p[i].a, st[2 * i + 1] = p[i].b;
+    v.lyapunov = rosenstein_states(st, 2, ro);
+  } else {
+    v.determinism = determinism_scalar(s.x, opt.surrogates, opt.seed, opt.determinism_ratio);
+    ro.dimension = 2;  // a map series: delay pairs are the natural state
+    ro.delay = 1;
+    v.lyapunov = rosenstein(s.x, ro);
+  }
+}
+
+ChaosVerdict classify(const Section& s, const TwinData* twin_data, const VerdictOptions& opt) {
   ChaosVerdict v;
+  auto& e = v.evidence;
   v.periods = s.size();
   if (v.periods < opt.min_periods_periodic) {
     v.reason = VerdictReason::too_few_periods;
+    v.reason_text = std::to_string(v.periods) + " section points: at least " + std::to_string(opt.min_periods_periodic) +
+                    " are needed for an exact period and " + std::to_string(opt.min_periods) +
+                    " for any other verdict; run more periods";
     v.poincare.points = v.periods;
     summarise(v);
     return v;
   }
   v.poincare = analyse_section(s, opt.poincare);
-  // 40: the least the 0-1 test (N/10 >= 4 lags) and the Rosenstein fit (20 steps) can use.
-  const bool long_enough = v.periods >= std::max<std::size_t>(opt.min_periods, 40);
-  // The other indicators are computed whenever the series is long enough, also for a periodic
-  // section, so that every verdict carries all its numbers.
-  if (long_enough) {
-    const std::vector<Point2> p = section_points(s);
-    v.zero_one = zero_one_test(s.x, opt.zero_one);
-    RosensteinOptions ro = opt.rosenstein;
-    ro.dt = 1.0;  // exponent per drive period
-    ro.max_steps = std::min<std::size_t>(ro.max_steps, 20);
-    ro.theiler = ro.theiler ? ro.theiler : 1;
-    if (!s.v.empty()) {
-      v.determinism = determinism(p, opt.surrogates, opt.seed, opt.determinism_ratio);
-      std::vector<double> st(2 * p.size());
-      for (std::size_t i = 0; i < p.size(); ++i) st[2 * i] = p[i].a, st[2 * i + 1] = p[i].b;
-      v.lyapunov = rosenstein_states(st, 2, ro);
-    } else {
-      v.determinism = determinism_scalar(s.x, opt.surrogates, opt.seed, opt.determinism_ratio);
-      ro.dimension = 2;  // a map series: delay pairs are the natural state
-      ro.delay = 1;
-      v.lyapunov = rosenstein(s.x, ro);
-    }
-  }
+  const PoincareOptions& po = opt.poincare;
+  const std::vector<Point2> pts = section_points(s);
+  e.D1 = dispersion_estimate(pts, 1, opt.bootstrap);
+  e.cluster_k = cluster_k(v.poincare, po);
+  const std::size_t kk = v.poincare.kind == SectionKind::periodic ? v.poincare.period : (e.cluster_k ? e.cluster_k : 1);
+  e.Dk = kk == 1 ? e.D1 : dispersion_estimate(pts, kk, opt.bootstrap);
+  information_indicators(s, opt, v);
 
-  if (v.poincare.kind == SectionKind::periodic) {
+  // 1. exactly periodic: round-off level scatter needs no statistics
+  if (v.poincare.kind == SectionKind::periodic && v.poincare.dispersion[v.poincare.period] < po.exact_tol) {
     v.regime = Regime::periodic;
     v.period = v.poincare.period;
-  } else if (!long_enough) {
+    v.reason_text = "D" + std::to_string(v.period) + " below " + fmt("%.0e", po.exact_tol) + " (exact period)";
+    summarise(v);
+    return v;
+  }
+  // 2. every other verdict needs a D_k with a meaningful uncertainty
+  if (v.periods < opt.min_periods) {
     v.reason = VerdictReason::too_few_periods;
-  } else if (!v.determinism->deterministic) {
+    v.reason_text = std::to_string(v.periods) + " section points: a verdict on a section that is not exactly periodic needs " +
+                    std::to_string(opt.min_periods) + " (D_k's block-bootstrap interval); run more periods";
+    summarise(v);
+    return v;
+  }
+
+  // 3. the jitter floor: measured by the twins (decay plateau), else given by the caller
+  if (twin_data && !twin_data->empty()) {
+    e.twins = analyse_twins(*twin_data, s.scale_x, s.scale_v, e.D1.value, opt.twins);
+    // the saturation of a banded / clustered section is measured against its own cluster spread
+    if (e.cluster_k > 1 && e.twins->plateau > 0) e.twins->saturation = e.twins->plateau / (2.0 * e.Dk.value);
+  }
+  const TwinResult* tw = e.twins && e.twins->behaviour != TwinBehaviour::none ? &*e.twins : nullptr;
+  // Twins that end further apart than two independent points of the section at their phase
+  // (saturation > max_saturation) are no longer on the main run's branch: they slipped to another
+  // phase of the k-cycle or to a coexisting attractor, and a phase-by-phase difference says
+  // nothing about the stability of either. The section decides then, and says so.
+  std::string slip_note;
+  if (tw && std::isfinite(tw->saturation) && tw->saturation > opt.max_saturation) {
+    slip_note = " (twins end " + fmt("%.3g", tw->saturation) +
+                " x the section's own spread apart: they left the main run's branch - another phase of the cycle or a "
+                "coexisting attractor - so they cannot judge its stability; twins with a smaller epsilon would)";
+    tw = nullptr;
+  }
+  if (tw && tw->behaviour == TwinBehaviour::decay && std::isfinite(tw->floor)) {
+    e.floor = tw->floor;
+    e.floor_source = tw->floor_upper_bound ? "twins_upper_bound" : "twins";
+  } else if (std::isfinite(opt.jitter_floor)) {
+    e.floor = opt.jitter_floor;
+    e.floor_source = "caller";
+  }
+  if (std::isfinite(e.floor)) e.scatter_above_floor = e.Dk.lo > opt.floor_factor * e.floor;
+  const std::string dk = ci(e.Dk);
+
+  if (tw) {
+    // 4. twins decide
+    const std::size_t k = e.cluster_k;
+    switch (tw->behaviour) {
+      case TwinBehaviour::decay:
+        if (k) {
+          v.regime = Regime::periodic;
+          v.period = k;
+          v.reason_text = "twins decay (multiplier " + fmt("%.3g", tw->multiplier) + "/period): stable " + std::to_string(k) +
+                          "-cycle; " + dk;
+          if (e.scatter_above_floor)
+            v.reason_text += " is above " + fmt("%.3g", opt.floor_factor) + " x the twins' floor " + fmt("%.3g", e.floor) +
+                             ": the scatter is not the dynamics' own sensitivity (an outside force, a drift or an unsettled transient)";
+          else
+            v.reason_text += " is the jitter floor " + fmt("%.3g", e.floor);
+        } else {
+          v.reason = VerdictReason::twins_inconclusive;
+          v.reason_text = "twins decay (stable to perturbations) but the section clusters at no k <= " +
+                          std::to_string(po.max_period) + " (D1 " + fmt("%.3g", e.D1.value) +
+                          "): a transient or a long period; run more periods";
+        }
+        break;
+      case TwinBehaviour::exponential_growth: {
+        const double sat = tw->saturation;
+        if (std::isfinite(sat) && sat >= opt.min_saturation) {
+          v.regime = Regime::chaotic;
+          e.bands = k > 1 ? k : 0;
+          v.reason_text = "twins grow exponentially (FSLE " + fmt("%.3g", tw->fsle_lambda) + "/period over " +
+                          std::to_string(tw->fsle.size()) + " scales, slope " + fmt("%.2f", tw->fsle_slope) + ") to " +
+                          fmt("%.2f", sat) + " of the section's spread by period " + fmt("%.0f", tw->saturation_period);
+          if (std::isfinite(tw->multiplier))
+            v.reason_text += "; the kick first decays (multiplier " + fmt("%.3g", tw->multiplier) +
+                             "/period): a stable mean cycle driven irregularly by the many-body dynamics at the scale " +
+                             fmt("%.3g", tw->plateau / 2.0);
+        } else {
+          v.reason = VerdictReason::twins_inconclusive;
+          v.reason_text = "twins grow exponentially but level off at " + fmt("%.2f", sat) +
+                          " of the section's spread: longer twins (more periods L) would show whether they reach it";
+        }
+        break;
+      }
+      case TwinBehaviour::diffusive_growth:
+        if (k) {
+          v.regime = Regime::periodic;
+          v.period = k;
+          v.reason_text = "twins separate diffusively (FSLE slope " + fmt("%.2f", tw->fsle_slope) +
+                          "): an irregular force on a stable " + std::to_string(k) + "-cycle; " + dk;
+        } else {
+          v.reason = VerdictReason::twins_inconclusive;
+          v.reason_text = "twins separate diffusively and the section clusters at no k: more periods would tell a slow drift from a long period";
+        }
+        break;
+      case TwinBehaviour::fast_growth:
+        v.reason = VerdictReason::twins_inconclusive;
+        v.reason_text = "twins reach their plateau " + fmt("%.3g", tw->plateau) + " from " + fmt("%.3g", tw->d0) + " in " +
+                        fmt("%.0f", tw->saturation_period) +
+                        " period(s), too fast to tell exponential from diffusive growth: twins with epsilon above the plateau "
+                        "(decay -> stable cycle) or 10x smaller (resolved growth) would decide";
+        break;
+      case TwinBehaviour::neutral:
+        if (v.poincare.kind == SectionKind::quasi_periodic) {
+          v.regime = Regime::quasi_periodic;
+          v.period = v.poincare.period;
+          v.reason_text = "twins keep their separation (neutral phase) and the section is an order-preserving closed curve";
+        } else if (tw->plateau > tw->d0) {
+          v.reason = VerdictReason::twins_inconclusive;
+          v.reason_text = "twins level off at " + fmt("%.3g", tw->plateau) + ", within " + fmt("%.2g", opt.twins.growth_factor) +
+                          " x their start " + fmt("%.3g", tw->d0) + " (" + dk +
+                          "): the scatter is at the scale of the perturbation; twins with epsilon >= 2 x the plateau (decay: "
+                          "stable cycle, floor measured) or a jitter floor from seed replicates would decide";
+        } else {
+          v.reason = VerdictReason::twins_inconclusive;
+          v.reason_text = "twins neither grow nor decay beyond their pair-to-pair scatter over " + std::to_string(tw->periods) +
+                          " periods: longer twins (more periods L, more pairs) would decide";
+        }
+        break;
+      case TwinBehaviour::none: break;
+    }
+    summarise(v);
+    return v;
+  }
+
+  // 5. the section alone (no usable twins)
+  const std::string twins_note =
+      !slip_note.empty() ? slip_note : e.twins ? " (twins unusable: " + e.twins->description + ")" : "";
+  if (v.poincare.kind == SectionKind::periodic) {
+    const std::size_t k = v.poincare.period;
+    if (v.poincare.converging) {
+      v.regime = Regime::periodic;
+      v.period = k;
+      v.reason_text = "the scatter about the " + std::to_string(k) + "-cycle decays (a transient not yet over)";
+    } else if (std::isfinite(e.floor)) {
+      if (!e.scatter_above_floor) {
+        v.regime = Regime::periodic;
+        v.period = k;
+        v.reason_text = dk + " consistent with the jitter floor " + fmt("%.3g", e.floor) + " (" + e.floor_source + ")";
+      } else {
+        v.reason = VerdictReason::needs_twins;
+        v.reason_text = dk + " is above " + fmt("%.3g", opt.floor_factor) + " x the jitter floor " + fmt("%.3g", e.floor) +
+                        ": twins would tell a broad stable cycle (decay) from chaos (exponential growth)" + twins_note;
+      }
+    } else {
+      e.floor = po.noisy_tol;
+      e.floor_source = "assumed_noisy_tol";
+      if (e.Dk.hi < po.noisy_tol) {
+        v.regime = Regime::periodic;
+        v.period = k;
+        v.reason_text = dk + " below the assumed grain scale " + fmt("%.3g", po.noisy_tol) +
+                        " (no jitter floor measured: twins would measure it)" + twins_note;
+      } else {
+        v.reason = VerdictReason::needs_twins;
+        v.reason_text = dk + " reaches the assumed grain scale " + fmt("%.3g", po.noisy_tol) +
+                        " and a 2-D section cannot tell jitter from high-dimensional chaos: twins (or a jitter floor from seed "
+                        "replicates) decide" + twins_note;
+      }
+    }
+    summarise(v);
+    return v;
+  }
+  // Scattered or a closed curve. The determinism gate is one-sided: a section predictable from
+  // its own past (E well below the shuffled floor) is low-dimensional, and there K and Rosenstein
+  // separate a torus from chaos; an unpredictable section proves nothing (high-dimensional chaos
+  // looks white in 2-D) and stays undetermined until twins are run.
+  if (!v.determinism->deterministic) {
     v.reason = VerdictReason::noise_dominated;
+    v.reason_text = "the section is not predictable from its own past (E " + fmt("%.3f", v.determinism->error) +
+                    " vs shuffled " + fmt("%.3f", v.determinism->surrogate_error) +
+                    "): noise or high-dimensional chaos; twins decide" + twins_note;
   } else {
     const double K = v.zero_one->K;
     const bool lyap_pos = v.lyapunov->ok && v.lyapunov->exponent > opt.lyapunov_min;
@@ -110,14 +306,29 @@ ChaosVerdict classify_section(const Section& s, const VerdictOptions& opt) {
     if ((curve && (K < opt.K_chaotic || lyap_zero)) || (K < opt.K_regular && lyap_zero)) {
       v.regime = Regime::quasi_periodic;
       v.period = curve ? v.poincare.period : 0;
+      v.reason_text = "deterministic section, order-preserving curve / K ~ 0 and no growth (section alone)" + twins_note;
     } else if (!curve && K > opt.K_chaotic && lyap_pos) {
       v.regime = Regime::chaotic;
+      const std::size_t k = e.cluster_k;
+      e.bands = k > 1 && e.Dk.value < 0.5 * e.D1.value ? k : 0;
+      v.reason_text = "low-dimensional chaos in the section itself (E " + fmt("%.3f", v.determinism->error) + " vs " +
+                      fmt("%.3f", v.determinism->surrogate_error) + ", K " + fmt("%.2f", K) + ", lambda_R " +
+                      fmt("%.2f", v.lyapunov->exponent) + "/period); " + ci(e.D1) + twins_note;
     } else {
       v.reason = VerdictReason::inconsistent;
+      v.reason_text = "deterministic section, but the 0-1 test and the Rosenstein slope disagree: twins decide" + twins_note;
     }
   }
   summarise(v);
   return v;
+}
+
+}  // namespace
+
+ChaosVerdict classify_section(const Section& s, const VerdictOptions& opt) { return classify(s, nullptr, opt); }
+
+ChaosVerdict classify_section(const Section& s, const TwinData& twins, const VerdictOptions& opt) {
+  return classify(s, &twins, opt);
 }
 
 ChaosVerdict classify_trajectory(std::span<const double> z, std::span<const double> zdot, double dt,

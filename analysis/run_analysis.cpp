@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <stdexcept>
 
@@ -23,6 +24,96 @@ ChaosVerdict analyse_strobe(const std::vector<double>& z, const std::vector<doub
   s.scale_x = scale_z;
   s.scale_v = scale_zdot;
   return classify_section(s, opt);
+}
+
+ChaosVerdict analyse_strobe(const std::vector<double>& z, const std::vector<double>& zdot, double scale_z,
+                            double scale_zdot, const TwinData& twins, const VerdictOptions& opt) {
+  if (z.size() != zdot.size()) throw std::invalid_argument("analyse_strobe: z and zdot lengths differ");
+  Section s;
+  s.x = z;
+  s.v = zdot;
+  s.scale_x = scale_z;
+  s.scale_v = scale_zdot;
+  return classify_section(s, twins, opt);
+}
+
+namespace {
+
+// A 1-D dataset of strings, fixed-length or variable-length.
+std::vector<std::string> read_strings(const h5::Group& g, const std::string& name) {
+  std::vector<std::string> out;
+  const hid_t ds = H5Dopen2(g.id(), name.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw h5::Error("missing dataset " + name);
+  const hid_t ft = H5Dget_type(ds), sp = H5Dget_space(ds);
+  const hssize_t n = H5Sget_simple_extent_npoints(sp);
+  bool ok = n >= 0 && H5Tget_class(ft) == H5T_STRING;
+  if (ok && n > 0) {
+    if (H5Tis_variable_str(ft) > 0) {
+      std::vector<char*> buf(static_cast<std::size_t>(n), nullptr);
+      const hid_t mt = H5Tcopy(H5T_C_S1);
+      H5Tset_size(mt, H5T_VARIABLE);
+      ok = H5Dread(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) >= 0;
+      if (ok)
+        for (char* c : buf) out.emplace_back(c ? c : "");
+      if (ok) H5Dvlen_reclaim(mt, sp, H5P_DEFAULT, buf.data());
+      H5Tclose(mt);
+    } else {
+      const std::size_t w = H5Tget_size(ft);
+      std::vector<char> buf(static_cast<std::size_t>(n) * w + 1, '\0');
+      const hid_t mt = H5Tcopy(H5T_C_S1);
+      H5Tset_size(mt, w);
+      ok = H5Dread(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) >= 0;
+      for (hssize_t i = 0; ok && i < n; ++i) {
+        const char* c = buf.data() + static_cast<std::size_t>(i) * w;
+        out.emplace_back(c, strnlen(c, w));
+      }
+      H5Tclose(mt);
+    }
+  }
+  H5Sclose(sp);
+  H5Tclose(ft);
+  H5Dclose(ds);
+  if (!ok) throw h5::Error("cannot read " + name + " as strings");
+  return out;
+}
+
+}  // namespace
+
+TwinData read_twins(const h5::Group& g) {
+  TwinData t;
+  for (const char* a : {"pairs", "periods"})
+    if (!g.has_attr(a)) throw h5::Error(std::string("missing attribute /twins/") + a);
+  const auto P = g.attr_int("pairs"), L = g.attr_int("periods");
+  if (P < 0 || L < 0) throw h5::Error("/twins: negative pairs or periods");
+  t.pairs = static_cast<std::size_t>(P);
+  t.periods = static_cast<std::size_t>(L);
+  if (g.has_attr("epsilon")) t.epsilon = g.attr_double("epsilon");
+  if (g.has_attr("perturbation")) {
+    try {
+      t.perturbation = g.attr_string("perturbation");
+    } catch (const h5::Error&) {
+      t.perturbation = "?";  // a variable-length string attribute (h5py): not needed for the analysis
+    }
+  }
+  if (t.pairs == 0) return t;
+  for (const char* d : {"start_period", "delta_zdot", "dz", "dzdot", "status"})
+    if (!g.exists(d)) throw h5::Error(std::string("missing dataset /twins/") + d);
+  t.start_period = g.read_ints("start_period");
+  t.delta_zdot = g.read_doubles("delta_zdot");
+  t.status = read_strings(g, "status");
+  std::size_t rz = 0, cz = 0, rv = 0, cv = 0;
+  const auto dz = g.read_matrix("dz", rz, cz), dv = g.read_matrix("dzdot", rv, cv);
+  if (rz != t.pairs || rv != t.pairs || cz != t.periods + 1 || cv != t.periods + 1)
+    throw h5::Error("/twins: dz, dzdot must be [pairs][periods + 1] = [" + std::to_string(t.pairs) + "][" +
+                    std::to_string(t.periods + 1) + "], found [" + std::to_string(rz) + "][" + std::to_string(cz) + "] and [" +
+                    std::to_string(rv) + "][" + std::to_string(cv) + "]");
+  if (t.start_period.size() != t.pairs || t.delta_zdot.size() != t.pairs || t.status.size() != t.pairs)
+    throw h5::Error("/twins: start_period, delta_zdot and status must have `pairs` entries");
+  for (std::size_t p = 0; p < t.pairs; ++p) {
+    t.dz.emplace_back(dz.begin() + static_cast<std::ptrdiff_t>(p * cz), dz.begin() + static_cast<std::ptrdiff_t>((p + 1) * cz));
+    t.dzdot.emplace_back(dv.begin() + static_cast<std::ptrdiff_t>(p * cv), dv.begin() + static_cast<std::ptrdiff_t>((p + 1) * cv));
+  }
+  return t;
 }
 
 namespace {
@@ -159,6 +250,19 @@ RunAnalysis analyse_run(const h5::Group& root, const RunAnalysisOptions& opt) {
     a.scale_source = "section";
   }
 
+  // ---- twin runs (the main evidence when present) ----
+  TwinData twins;
+  if (root.exists("twins")) {
+    twins = read_twins(root.open_group("twins"));
+    if (!twins.empty() && !(a.scale_z > 0.0 && a.scale_zdot > 0.0)) {
+      a.notes.push_back("/twins present but no attractor scale (no z/zdot signals, no A_G): twins not used");
+      twins = TwinData{};
+    }
+  } else {
+    a.notes.push_back("no /twins: verdict from the section alone");
+  }
+  auto classify = [&](const Section& s) { return twins.empty() ? classify_section(s, opt.verdict) : classify_section(s, twins, opt.verdict); };
+
   // ---- verdict from the measured stroboscopic samples ----
   if (root.exists("strobe") && root.open_group("strobe").exists("z")) {
     const h5::Group st = root.open_group("strobe");
@@ -170,12 +274,17 @@ RunAnalysis analyse_run(const h5::Group& root, const RunAnalysisOptions& opt) {
     std::vector<double> zm, zdm;
     for (std::size_t i = 0; i < z.size(); ++i)
       if (measured[i]) zm.push_back(z[i]), zdm.push_back(zd[i]);
-    a.verdict = analyse_strobe(zm, zdm, a.scale_z, a.scale_zdot, opt.verdict);
+    Section s;
+    s.x = zm;
+    s.v = zdm;
+    s.scale_x = a.scale_z;
+    s.scale_v = a.scale_zdot;
+    a.verdict = classify(s);
   } else if (has_signal("z") && has_signal("zdot")) {
     a.notes.push_back("no /strobe: section interpolated from the stored z, zdot");
     const auto z = sig.read_doubles("z"), zd = sig.read_doubles("zdot");
     Section s = stroboscopic_section(z, zd, w.dt, omega, w.start);
-    a.verdict = classify_section(s, opt.verdict);
+    a.verdict = classify(s);
   } else {
     throw h5::Error("missing dataset /strobe/z (and no /signals/z, /signals/zdot to build a section from)");
   }
@@ -306,6 +415,56 @@ void write_analysis(const h5::Group& root, const RunAnalysis& a) {
     g.write_scalar("determinism_surrogate_error", v.determinism->surrogate_error, "1");
     const double floor = v.determinism->surrogate_min > 0 ? v.determinism->surrogate_min : v.determinism->surrogate_error;
     g.write_scalar("determinism_ratio", floor > 0 ? v.determinism->error / floor : 1.0, "1");
+  }
+
+  // ---- the verdict's evidence (flat scalars: the store's summary columns) ----
+  const auto& e = v.evidence;
+  write_text(g, "reason_text", v.reason_text);
+  auto put = [&](const char* name, double x, const char* unit) {
+    if (std::isfinite(x)) g.write_scalar(name, x, unit);
+  };
+  if (e.D1.replicates) {
+    put("chaos_D1", e.D1.value, "1");
+    put("chaos_D1_corrected", e.D1.corrected, "1");
+    put("chaos_D1_lo", e.D1.lo, "1");
+    put("chaos_D1_hi", e.D1.hi, "1");
+    put("chaos_k", static_cast<double>(e.Dk.k), "1");
+    put("chaos_Dk", e.Dk.value, "1");
+    put("chaos_Dk_lo", e.Dk.lo, "1");
+    put("chaos_Dk_hi", e.Dk.hi, "1");
+    put("chaos_tau", e.Dk.tau, "period");
+    put("chaos_n_eff", e.Dk.n_eff, "1");
+    put("chaos_ci_level", e.Dk.level, "1");
+  }
+  put("chaos_floor", e.floor, "1");
+  write_text(g, "chaos_floor_source", e.floor_source);
+  put("chaos_scatter_above_floor", e.scatter_above_floor ? 1.0 : 0.0, "1");
+  put("chaos_bands", static_cast<double>(e.bands), "1");
+  if (e.twins) {
+    const auto& t = *e.twins;
+    write_text(g, "twin_behaviour", to_string(t.behaviour));
+    write_text(g, "twin_description", t.description);
+    put("twin_pairs_ok", static_cast<double>(t.pairs_ok), "1");
+    put("twin_periods", static_cast<double>(t.periods), "period");
+    put("twin_d0", t.d0, "1");
+    put("twin_dip", t.dip, "1");
+    put("twin_plateau", t.plateau, "1");
+    put("twin_floor", t.floor, "1");
+    put("twin_floor_upper_bound", t.floor_upper_bound ? 1.0 : 0.0, "1");
+    put("twin_decay_per_period", t.multiplier, "1");
+    put("twin_saturation", t.saturation, "1");
+    put("twin_saturation_period", t.saturation_period, "period");
+    put("fsle_lambda", t.fsle_lambda, "period-1");
+    put("fsle_slope", t.fsle_slope, "1");
+    put("fsle_scales", static_cast<double>(t.fsle.size()), "1");
+    if (!t.curve.empty()) g.write("twin_curve", t.curve, "1");
+    if (!t.fsle.empty()) {
+      std::vector<double> dl, lm, tm;
+      for (const auto& sc : t.fsle) dl.push_back(sc.delta), lm.push_back(sc.lambda), tm.push_back(sc.mean_time);
+      g.write("fsle_delta", dl, "1");
+      g.write("fsle_lambda_of_delta", lm, "period-1");
+      g.write("fsle_time", tm, "period");
+    }
   }
 
   if (!a.spectra.empty()) {

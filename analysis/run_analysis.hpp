@@ -16,7 +16,7 @@
 
 namespace gds::analysis {
 
-inline constexpr int kAnalysisFormatVersion = 1;
+inline constexpr int kAnalysisFormatVersion = 2;  ///< 2: verdict evidence, twins (issue 12)
 
 /// Verdict from the measured stroboscopic samples (z, z') of a run, one per drive period.
 /// scale_z, scale_zdot: the attractor size that normalises the section, normally the standard
@@ -26,6 +26,14 @@ inline constexpr int kAnalysisFormatVersion = 1;
 ChaosVerdict analyse_strobe(const std::vector<double>& z, const std::vector<double>& zdot,
                             double scale_z = 0.0, double scale_zdot = 0.0,
                             const VerdictOptions& opt = {});
+
+/// The same with twin runs (analysis/twins.hpp); scale_z, scale_zdot must then be > 0.
+ChaosVerdict analyse_strobe(const std::vector<double>& z, const std::vector<double>& zdot, double scale_z,
+                            double scale_zdot, const TwinData& twins, const VerdictOptions& opt = {});
+
+/// Reads the run's /twins group (layout in analysis/run_analysis.md). Throws gds::h5::Error
+/// naming what is missing or inconsistent.
+TwinData read_twins(const h5::Group& twins_group);
 
 /// Spectrum of one stored signal over the measurement window.
 struct SignalSpectrum {

@@ -134,26 +134,35 @@ TEST(Verdict, PureNoiseIsNoiseDominated) {
   }
 }
 
+// Issue 12: a verdict from 100 measured periods. Fewer: undetermined (too_few_periods) unless the
+// section is exactly periodic (D_k at round-off level needs no statistics; 32 points suffice).
+// (Before issue 12 a chaotic verdict needed 200 points and logistic(4, 100) was too_few_periods.)
 TEST(Verdict, TooFewPeriods) {
   auto v = ga::classify_section(scalar(gt::logistic(4.0, 20)));
   EXPECT_EQ(v.regime, Regime::undetermined);
   EXPECT_EQ(v.reason, ga::VerdictReason::too_few_periods);
-  // 100 periods decide a periodic orbit, not (by default) a chaotic one
-  EXPECT_EQ(ga::classify_section(scalar(gt::logistic(3.83, 100))).regime, Regime::periodic);
-  v = ga::classify_section(scalar(gt::logistic(4.0, 100)));
+  EXPECT_NE(v.reason_text.find("run more periods"), std::string::npos) << v.reason_text;
+  EXPECT_EQ(ga::classify_section(scalar(gt::logistic(3.83, 40))).regime, Regime::periodic);
+  v = ga::classify_section(scalar(gt::logistic(4.0, 99)));
   EXPECT_EQ(v.reason, ga::VerdictReason::too_few_periods);
+  v = ga::classify_section(scalar(gt::logistic(4.0, 100)));
+  EXPECT_EQ(v.regime, Regime::chaotic) << v.summary;
 }
 
 // Periods needed (README): with the default thresholds, 20 independent windows of each kind at
-// N = min_periods (200) periods are all classified right: Duffing chaos, Duffing chaos + 3 % noise,
-// a quasi-periodic golden-mean rotation, pure noise (never chaotic), and noisy period-4 at 32
-// periods (min_periods_periodic). At N = 40 the chaotic windows are not all right (measured: the
-// 0-1 test and the Lyapunov fit are too short), which is why the default is not lower.
+// N = min_periods (100) periods are all classified right: Duffing chaos, Duffing chaos + 3 % noise,
+// a quasi-periodic golden-mean rotation, pure noise (never chaotic), and a period-4 orbit with 3 %
+// measurement noise when that known noise level is passed as the jitter floor (the API hook for a
+// floor measured elsewhere). A noisy (not exact) period-4 window of 32 points is too short now
+// (issue 12: a D_k from fewer than 100 correlated points has no meaningful interval). At N = 40
+// the chaotic windows are not all right (the 0-1 test and the Lyapunov fit are too short).
 TEST(Verdict, PeriodsNeeded) {
   const ga::VerdictOptions def;
   const auto chaos = duffing(0.5, 20 * def.min_periods + 10, 0.0, 1);
   const auto cs = ga::stroboscopic_section(chaos.x, chaos.v, chaos.dt, 1.2, 0);
-  const auto p4 = duffing(0.29, 20 * def.min_periods_periodic + 10, 0.03, 5);
+  const auto p4 = duffing(0.29, 20 * def.min_periods + 10, 0.03, 5);
+  ga::VerdictOptions with_floor = def;
+  with_floor.jitter_floor = 0.03;  // the added measurement noise, per coordinate = its dispersion
   const auto ps = ga::stroboscopic_section(p4.x, p4.v, p4.dt, 1.2, 0);
   int chaos_ok = 0, chaos_noisy_ok = 0, qp_ok = 0, noise_chaotic = 0, p4_ok = 0;
   const std::size_t N = def.min_periods;
@@ -172,8 +181,12 @@ TEST(Verdict, PeriodsNeeded) {
     q.scale_x = 0.8, q.scale_v = 0.9;
     qp_ok += ga::classify_section(q, def).regime == Regime::quasi_periodic;
     noise_chaotic += ga::classify_section(scalar(gt::gaussian_noise(N, 300 + r)), def).regime == Regime::chaotic;
-    const auto v4 = ga::classify_section(sub(ps, static_cast<std::size_t>(r) * def.min_periods_periodic, def.min_periods_periodic), def);
-    p4_ok += v4.regime == Regime::periodic && v4.period == 4;
+    const auto v4 = ga::classify_section(sub(ps, static_cast<std::size_t>(r) * N, N), with_floor);
+    p4_ok += v4.regime == Regime::periodic && v4.period == 4 && v4.evidence.floor_source == "caller";
+    if (r == 0) {
+      const auto short4 = ga::classify_section(sub(ps, 0, def.min_periods_periodic), with_floor);
+      EXPECT_EQ(short4.reason, ga::VerdictReason::too_few_periods) << short4.summary;
+    }
   }
   EXPECT_EQ(chaos_ok, 20);
   EXPECT_EQ(chaos_noisy_ok, 20);

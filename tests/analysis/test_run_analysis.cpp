@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <numbers>
 #include <string>
@@ -18,6 +19,7 @@
 #include "engine/run_output.hpp"
 #include "engine/scene_io.hpp"
 #include "test_systems.hpp"
+#include "twin_systems.hpp"
 
 namespace ga = gds::analysis;
 namespace gt = gds::analysis::testing;
@@ -307,4 +309,122 @@ TEST(RunAnalysis, RealRunRecomputedFundamentalsAgree) {
   EXPECT_EQ(static_cast<long long>(rb.loss.force.periods), otf.periods);
   EXPECT_NEAR(rb.loss.scaled_acceleration / otf.A_G_over_g, 1.0, 0.05);
   std::remove(path2.c_str());
+}
+
+namespace {
+
+// The damper model of tests/analysis/test_twins.cpp written as a run file with a /twins group in
+// the engine's layout (analysis/run_analysis.md).
+void write_twin_run(const std::string& path, const gt::TwinExperiment& ex, const gt::DamperModel& m, bool with_twins,
+                    std::int64_t periods_attr = -1) {
+  h5::File f(path, h5::File::Mode::truncate);
+  const auto root = f.root();
+  root.attr("format", std::string("gdsweep-run"));
+  root.attr("status", std::string("completed"));
+  const auto p = root.create_group("scene").create_group("parameters");
+  const double T = m.T();
+  const std::size_t periods = ex.section.size();
+  p.write_scalar("drive.frequency", 1.0 / T, "Hz");
+  p.write_scalar("time.transient", 0.0, "s");
+  p.write_scalar("time.duration", static_cast<double>(periods) * T, "s");
+  const auto sig = root.create_group("signals");
+  std::vector<double> t(ex.y.size());
+  for (std::size_t i = 0; i < t.size(); ++i) t[i] = static_cast<double>(i) * ex.dt;
+  sig.write("t", t, "s");
+  sig.write("z", ex.y, "m");
+  sig.write("zdot", ex.ydot, "m s-1");
+  const auto st = root.create_group("strobe");
+  st.write("z", ex.section.x, "m");
+  st.write("zdot", ex.section.v, "m s-1");
+  st.write("measured", std::vector<std::int64_t>(periods, 1), "1");
+  if (!with_twins) return;
+  const auto& tw = ex.twins;
+  const auto g = root.create_group("twins");
+  g.attr("pairs", static_cast<std::int64_t>(tw.pairs));
+  g.attr("periods", periods_attr >= 0 ? periods_attr : static_cast<std::int64_t>(tw.periods));
+  g.attr("epsilon", tw.epsilon);
+  g.attr("perturbation", std::string("primary velocity"));
+  g.write("start_period", tw.start_period, "1");
+  g.write("delta_zdot", tw.delta_zdot, "m s-1");
+  std::vector<double> dz, dv;
+  for (std::size_t q = 0; q < tw.pairs; ++q) {
+    dz.insert(dz.end(), tw.dz[q].begin(), tw.dz[q].end());
+    dv.insert(dv.end(), tw.dzdot[q].begin(), tw.dzdot[q].end());
+  }
+  g.write_matrix("dz", dz.data(), tw.pairs, tw.periods + 1, "m");
+  g.write_matrix("dzdot", dv.data(), tw.pairs, tw.periods + 1, "m s-1");
+  // status as fixed-length strings (the C API: the wrapper writes scalar strings only)
+  const std::size_t w = 16;
+  std::vector<char> buf(tw.pairs * w, '\0');
+  for (std::size_t q = 0; q < tw.pairs; ++q) std::memcpy(buf.data() + q * w, tw.status[q].c_str(), std::min(w, tw.status[q].size()));
+  const hid_t ty = H5Tcopy(H5T_C_S1);
+  H5Tset_size(ty, w);
+  const hsize_t dims[1] = {tw.pairs};
+  const hid_t sp = H5Screate_simple(1, dims, nullptr);
+  const hid_t ds = H5Dcreate2(g.id(), "status", ty, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(ds, ty, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data());
+  H5Dclose(ds);
+  H5Sclose(sp);
+  H5Tclose(ty);
+}
+
+}  // namespace
+
+// /twins is read when present and decides; its evidence is written under /analysis with units.
+// The jittered cycle (bath kf = 0.01) -> periodic 1 with a measured floor; the strongly driven
+// read-out of the chaotic ring (kf = 1) -> chaotic; without /twins the same file says what twins
+// would resolve.
+TEST(RunAnalysis, TwinsAreReadAndDecide) {
+  for (double kf : {0.01, 1.0}) {
+    gt::DamperModel m;
+    m.kf = kf;
+    m.kb = 1.0;
+    const auto ex = gt::twin_experiment(m, 300, 120, 8, 60);
+    const std::string path = temp_path(kf < 0.1 ? "ra_twins_thin" : "ra_twins_chaos");
+    write_twin_run(path, ex, m, true);
+    const ga::RunAnalysis a = ga::analyse_run_file(path);
+    EXPECT_EQ(a.scale_source, "signals");
+    ASSERT_TRUE(a.verdict.evidence.twins.has_value());
+    if (kf < 0.1) {
+      EXPECT_EQ(a.verdict.regime, ga::Regime::periodic) << a.verdict.summary;
+      EXPECT_EQ(a.verdict.evidence.floor_source, "twins");
+    } else {
+      EXPECT_EQ(a.verdict.regime, ga::Regime::chaotic) << a.verdict.summary;
+    }
+    {
+      h5::File f(path, h5::File::Mode::read);
+      const auto g = f.root().open_group("analysis");
+      EXPECT_EQ(g.attr_int("format_version"), 2);
+      EXPECT_EQ(dataset_unit(g, "chaos_D1"), "1");
+      EXPECT_LE(g.read_scalar("chaos_D1_lo"), g.read_scalar("chaos_D1"));
+      EXPECT_GE(g.read_scalar("chaos_D1_hi"), g.read_scalar("chaos_D1_lo"));
+      EXPECT_EQ(dataset_unit(g, "fsle_lambda"), kf < 0.1 ? "<missing dataset>" : "period-1");
+      EXPECT_EQ(g.read_string("twin_behaviour"), kf < 0.1 ? "decay" : "exponential_growth");
+      EXPECT_EQ(g.exists("twin_floor"), kf < 0.1);
+      EXPECT_EQ(dataset_unit(g, "twin_curve"), "1");
+      EXPECT_FALSE(g.read_string("reason_text").empty());
+    }
+    write_twin_run(path, ex, m, false);
+    const ga::RunAnalysis b = ga::analyse_run_file(path);
+    EXPECT_FALSE(b.verdict.evidence.twins.has_value());
+    if (kf > 0.1) EXPECT_NE(b.verdict.reason_text.find("twins"), std::string::npos) << b.verdict.reason_text;
+    std::remove(path.c_str());
+  }
+}
+
+// A /twins group that does not match its own attributes is refused with a message naming it.
+TEST(RunAnalysis, InconsistentTwinsAreNamed) {
+  gt::DamperModel m;
+  m.kf = 0.01;
+  m.kb = 1.0;
+  const auto ex = gt::twin_experiment(m, 50, 40, 3, 12);
+  const std::string path = temp_path("ra_twins_bad");
+  write_twin_run(path, ex, m, true, 20);  // the attribute claims 20 periods, the rows hold 13
+  try {
+    ga::analyse_run_file(path);
+    FAIL() << "no error";
+  } catch (const h5::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/twins"), std::string::npos) << e.what();
+  }
+  std::remove(path.c_str());
 }

@@ -1,0 +1,261 @@
+#include "analysis/twins.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace gds::analysis {
+
+const char* to_string(TwinBehaviour b) {
+  switch (b) {
+    case TwinBehaviour::none: return "none";
+    case TwinBehaviour::decay: return "decay";
+    case TwinBehaviour::exponential_growth: return "exponential_growth";
+    case TwinBehaviour::diffusive_growth: return "diffusive_growth";
+    case TwinBehaviour::fast_growth: return "fast_growth";
+    case TwinBehaviour::neutral: return "neutral";
+  }
+  return "?";
+}
+
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+// First time (periods, interpolated linearly in ln d between samples) at which d reaches delta;
+// NaN if never.
+double crossing_time(const std::vector<double>& d, double delta) {
+  if (d.empty()) return NAN;
+  if (d[0] >= delta) return 0.0;
+  for (std::size_t n = 1; n < d.size(); ++n) {
+    if (d[n] >= delta) {
+      const double a = std::log(std::max(d[n - 1], 1e-300)), b = std::log(d[n]);
+      const double f = b > a ? (std::log(delta) - a) / (b - a) : 1.0;
+      return static_cast<double>(n - 1) + std::clamp(f, 0.0, 1.0);
+    }
+  }
+  return NAN;
+}
+
+// The same for a falling curve: first time d drops to delta.
+double crossing_time_down(const std::vector<double>& d, double delta) {
+  if (d.empty()) return NAN;
+  if (d[0] <= delta) return 0.0;
+  for (std::size_t n = 1; n < d.size(); ++n) {
+    if (d[n] <= delta) {
+      const double a = std::log(d[n - 1]), b = std::log(std::max(d[n], 1e-300));
+      const double f = b < a ? (a - std::log(delta)) / (a - b) : 1.0;
+      return static_cast<double>(n - 1) + std::clamp(f, 0.0, 1.0);
+    }
+  }
+  return NAN;
+}
+
+// Least-squares slope and intercept of y against x.
+std::pair<double, double> line_fit(const std::vector<double>& x, const std::vector<double>& y) {
+  const double n = static_cast<double>(x.size());
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) sx += x[i], sy += y[i], sxx += x[i] * x[i], sxy += x[i] * y[i];
+  const double den = n * sxx - sx * sx;
+  if (!(std::abs(den) > 0)) return {NAN, NAN};
+  const double s = (n * sxy - sx * sy) / den;
+  return {s, (sy - s * sx) / n};
+}
+
+}  // namespace
+
+TwinResult analyse_twins(const TwinData& t, double sz, double szd, double D1, const TwinOptions& opt) {
+  TwinResult r;
+  r.periods = t.periods;
+  const std::size_t L = t.periods;
+  if (t.pairs == 0 || !(sz > 0.0) || !(szd > 0.0)) {
+    r.description = t.pairs == 0 ? "no twins" : "no attractor scale to normalise the twins";
+    return r;
+  }
+  // normalised separation curves
+  std::vector<std::size_t> ok;
+  r.d.resize(t.pairs);
+  for (std::size_t p = 0; p < t.pairs; ++p) {
+    const bool rows = p < t.dz.size() && p < t.dzdot.size() && t.dz[p].size() >= L + 1 && t.dzdot[p].size() >= L + 1;
+    r.d[p].assign(L + 1, NAN);
+    if (!rows) continue;
+    bool finite = true;
+    for (std::size_t n = 0; n <= L; ++n) {
+      const double a = t.dz[p][n] / sz, b = t.dzdot[p][n] / szd;
+      r.d[p][n] = std::sqrt(a * a + b * b);
+      finite = finite && std::isfinite(r.d[p][n]);
+    }
+    const bool status_ok = p >= t.status.size() || t.status[p] == "ok";
+    if (status_ok && finite && r.d[p][0] > 0.0) ok.push_back(p);
+  }
+  r.pairs_ok = ok.size();
+  if (r.pairs_ok < opt.min_pairs || L < opt.min_periods) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%zu usable pairs of %zu periods (need %zu pairs, %zu periods)", r.pairs_ok, L,
+                  opt.min_pairs, opt.min_periods);
+    r.description = buf;
+    return r;
+  }
+  // RMS over the pairs: for twins that have become independent draws of a cloud of dispersion D
+  // the mean square separation is exactly 4 D^2 (a median would give ~0.83 x 2 D for a Gaussian)
+  r.curve.resize(L + 1);
+  for (std::size_t n = 0; n <= L; ++n) {
+    double s2 = 0.0;
+    for (std::size_t p : ok) s2 += r.d[p][n] * r.d[p][n];
+    r.curve[n] = std::sqrt(s2 / static_cast<double>(ok.size()));
+  }
+  r.d0 = r.curve[0];
+
+  // plateau: the last third; per pair log(plateau / start) for the significance of a change
+  const std::size_t a = L - L / 3;
+  const std::size_t mid = a + (L - a) / 2;
+  {
+    double s2 = 0.0;
+    for (std::size_t n = a; n <= L; ++n) s2 += r.curve[n] * r.curve[n];
+    r.plateau = std::sqrt(s2 / static_cast<double>(L + 1 - a));
+  }
+  {
+    const double h1 = median(std::vector<double>(r.curve.begin() + static_cast<std::ptrdiff_t>(a),
+                                                 r.curve.begin() + static_cast<std::ptrdiff_t>(mid)));
+    const double h2 = median(std::vector<double>(r.curve.begin() + static_cast<std::ptrdiff_t>(mid), r.curve.end()));
+    r.plateau_flat = h1 > 0 && h2 > 0 && std::abs(std::log(h2 / h1)) < std::log(1.5);
+  }
+  std::vector<double> q;
+  for (std::size_t p : ok) {
+    double pp = 0.0;  // RMS over the last third, as the plateau
+    for (std::size_t n = a; n <= L; ++n) pp += r.d[p][n] * r.d[p][n];
+    pp = std::sqrt(pp / static_cast<double>(L + 1 - a));
+    q.push_back(std::log(std::max(pp, 1e-300) / r.d[p][0]));
+  }
+  double qm = 0, qv = 0;
+  for (double v : q) qm += v;
+  qm /= static_cast<double>(q.size());
+  for (double v : q) qv += (v - qm) * (v - qm);
+  r.plateau_se = std::sqrt(qv / static_cast<double>(q.size() - 1) / static_cast<double>(q.size()));
+
+  r.saturation_of_attractor = r.plateau / 2.0;
+  if (D1 > 0.0) r.saturation = r.plateau / (2.0 * D1);
+  for (std::size_t n = 0; n <= L; ++n)
+    if (r.curve[n] >= 0.8 * r.plateau) {
+      r.saturation_period = static_cast<double>(n);
+      break;
+    }
+
+  const double lr = std::log(opt.fsle_ratio);
+  // per-pair minima: a stable mean cycle first damps the kick (the curve dips), then the
+  // many-body dynamics may drive the twins apart again
+  std::vector<double> mins;
+  std::vector<std::size_t> tmin(t.pairs, 0);
+  for (std::size_t p : ok) {
+    std::size_t im = 0;
+    for (std::size_t n = 1; n <= L; ++n)
+      if (r.d[p][n] < r.d[p][im]) im = n;
+    tmin[p] = im;
+    mins.push_back(r.d[p][im]);
+  }
+  r.dip = median(mins);
+  std::size_t n_min = 0;
+  for (std::size_t n = 1; n <= L; ++n)
+    if (r.curve[n] < r.curve[n_min]) n_min = n;
+  // Floquet multiplier from the initial decay: ln curve over n = 0..n_min, above 1.5 x the
+  // plateau when the curve settles onto it from above (below it, plateau and decay mix), all of
+  // it when the curve dips below half the plateau (the twins regrow later).
+  if (n_min >= 1 && r.curve[n_min] < r.d0) {
+    const bool dips_below = r.curve[n_min] < 0.5 * r.plateau;
+    std::vector<double> xs, ys;
+    for (std::size_t n = 0; n <= n_min; ++n) {
+      if (!dips_below && !(r.curve[n] > 1.5 * r.plateau)) break;
+      if (!(r.curve[n] > 0.0)) break;
+      xs.push_back(static_cast<double>(n));
+      ys.push_back(std::log(r.curve[n]));
+      r.decay_fit_last = n;
+    }
+    if (xs.size() >= 2) r.multiplier = std::exp(line_fit(xs, ys).first);
+  }
+
+  const bool decays = qm < -opt.significance * r.plateau_se && r.plateau < r.d0;
+  const bool grows = qm > opt.significance * r.plateau_se && r.plateau >= opt.growth_factor * r.d0;
+  auto fsle_fit = [&] {
+    if (!r.fsle.empty()) {
+      double m = 0;
+      for (const auto& sc : r.fsle) m += sc.lambda;
+      r.fsle_lambda = m / static_cast<double>(r.fsle.size());
+    }
+    if (r.fsle.size() >= 2) {
+      std::vector<double> xs, ys;
+      for (const auto& sc : r.fsle) xs.push_back(std::log(sc.delta)), ys.push_back(std::log(std::abs(sc.lambda)));
+      r.fsle_slope = line_fit(xs, ys).first;
+    }
+  };
+  const std::size_t need = std::max<std::size_t>(opt.min_pairs, (ok.size() + 1) / 2);
+  char buf[400];
+  if (decays) {
+    r.behaviour = TwinBehaviour::decay;
+    if (r.plateau_flat) {
+      r.floor = r.plateau / 2.0;
+    } else {
+      r.floor = r.curve[L] / 2.0;
+      r.floor_upper_bound = true;
+    }
+    // FSLE of the decay: time to shrink by r from each scale d0 / r^j down to 1.5 x the plateau
+    const double lowest = std::max(1.5 * r.plateau, r.dip);
+    for (double delta = r.d0 / opt.fsle_ratio; delta / opt.fsle_ratio >= lowest; delta /= opt.fsle_ratio) {
+      double sum = 0.0;
+      std::size_t cnt = 0;
+      for (std::size_t p : ok) {
+        const double t1 = crossing_time_down(r.d[p], delta), t2 = crossing_time_down(r.d[p], delta / opt.fsle_ratio);
+        if (std::isfinite(t1) && std::isfinite(t2) && t2 > t1) sum += t2 - t1, ++cnt;
+      }
+      if (cnt < need) break;
+      r.fsle.push_back({delta, -lr / (sum / static_cast<double>(cnt)), sum / static_cast<double>(cnt), cnt});
+    }
+    fsle_fit();
+    std::snprintf(buf, sizeof buf,
+                  "decay: d0 %.3g -> plateau %.3g (%s, dip %.3g), multiplier %.3g/period over n=0..%zu, floor %s%.3g",
+                  r.d0, r.plateau, r.plateau_flat ? "flat" : "still decaying", r.dip, r.multiplier, r.decay_fit_last,
+                  r.floor_upper_bound ? "<= " : "", r.floor);
+  } else if (grows) {
+    // FSLE over the scales from just above the dip (or the start) up to the plateau; each pair's
+    // crossing times are taken after its own minimum
+    double sat_time = 0.0;
+    for (double delta = std::min(r.dip, r.d0) * opt.fsle_ratio; delta * opt.fsle_ratio <= r.plateau * (1.0 + 1e-12);
+         delta *= opt.fsle_ratio) {
+      double sum = 0.0;
+      std::size_t cnt = 0;
+      for (std::size_t p : ok) {
+        const std::vector<double> tail(r.d[p].begin() + static_cast<std::ptrdiff_t>(tmin[p]), r.d[p].end());
+        const double t1 = crossing_time(tail, delta), t2 = crossing_time(tail, delta * opt.fsle_ratio);
+        if (std::isfinite(t1) && std::isfinite(t2) && t2 > t1) sum += t2 - t1, ++cnt;
+      }
+      if (cnt < need) break;
+      r.fsle.push_back({delta, lr / (sum / static_cast<double>(cnt)), sum / static_cast<double>(cnt), cnt});
+      sat_time += sum / static_cast<double>(cnt);
+    }
+    fsle_fit();
+    r.growth_periods = sat_time;
+    const bool resolved = r.fsle.size() >= 2 && sat_time >= opt.min_growth_periods;
+    if (!resolved)
+      r.behaviour = TwinBehaviour::fast_growth;
+    else
+      r.behaviour = r.fsle_slope > opt.diffusive_slope ? TwinBehaviour::exponential_growth : TwinBehaviour::diffusive_growth;
+    std::snprintf(buf, sizeof buf,
+                  "%s: d0 %.3g (dip %.3g) -> plateau %.3g (80 %% at period %.0f), FSLE %zu scales over %.1f periods, "
+                  "lambda %.3g/period, slope %.2f, initial multiplier %.3g",
+                  to_string(r.behaviour), r.d0, r.dip, r.plateau, r.saturation_period, r.fsle.size(), sat_time, r.fsle_lambda,
+                  r.fsle_slope, r.multiplier);
+  } else {
+    r.behaviour = TwinBehaviour::neutral;
+    std::snprintf(buf, sizeof buf, "neutral: d0 %.3g, plateau %.3g (log ratio %.2f +- %.2f; growth needs x%.2g, decay < x1)",
+                  r.d0, r.plateau, qm, r.plateau_se, opt.growth_factor);
+  }
+  r.description = buf;
+  return r;
+}
+
+}  // namespace gds::analysis
