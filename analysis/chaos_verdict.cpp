@@ -307,10 +307,15 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
       v.regime = Regime::quasi_periodic;
       v.period = curve ? v.poincare.period : 0;
       v.reason_text = "deterministic section, order-preserving curve / K ~ 0 and no growth (section alone)" + twins_note;
+    } else if (!curve && e.cluster_k) {
+      // Clustered at k with predictable residuals: banded chaos, a thin torus - or red (slowly
+      // varying) jitter, which the 2-D predictor also forecasts. Only twins tell them apart.
+      v.reason = VerdictReason::needs_twins;
+      v.reason_text = dk + ": clustered, with scatter predictable from its own past (E " + fmt("%.3f", v.determinism->error) +
+                      " vs shuffled " + fmt("%.3f", v.determinism->surrogate_error) +
+                      "): banded chaos, a thin torus and slowly varying (red) jitter all look like this; twins decide" + twins_note;
     } else if (!curve && K > opt.K_chaotic && lyap_pos) {
       v.regime = Regime::chaotic;
-      const std::size_t k = e.cluster_k;
-      e.bands = k > 1 && e.Dk.value < 0.5 * e.D1.value ? k : 0;
       v.reason_text = "low-dimensional chaos in the section itself (E " + fmt("%.3f", v.determinism->error) + " vs " +
                       fmt("%.3f", v.determinism->surrogate_error) + ", K " + fmt("%.2f", K) + ", lambda_R " +
                       fmt("%.2f", v.lyapunov->exponent) + "/period); " + ci(e.D1) + twins_note;
