@@ -3,6 +3,7 @@ gdsweep_add_test(test_engine
   test_contact_law.cpp
   test_impacts.cpp
   test_momentum.cpp
+  test_rolling.cpp
   test_coupled_system.cpp
   test_presets.cpp
   test_scene_io.cpp

@@ -6,6 +6,7 @@
 
 #include "engine/contact_law.hpp"
 #include "engine/scene_io.hpp"
+#include "model_md.hpp"
 #include "test_scenes.hpp"
 
 namespace gds {
@@ -227,6 +228,92 @@ TEST(Impact, GrainObstacleHertzContact) {
   EXPECT_NEAR((t_out - t_in) / hertz_time(m.mass_kg, m.k_obstacle[0], v), 1.0, 2e-3);
   EXPECT_NEAR(amax / hertz_overlap(m.mass_kg, m.k_obstacle[0], v), 1.0, 1e-4);
   EXPECT_NEAR(sys.grains().v(0, 2), v, 1e-6) << "elastic bounce";
+}
+
+}  // namespace
+}  // namespace gds
+
+namespace gds {
+namespace {
+
+namespace mm = model_md;
+
+// §3 reference figures of the coefficient of restitution, through the full engine with the
+// preset's contact law: grain-grain 0.923, 0.881, 0.848 and grain-wall (steel) 0.952, 0.925,
+// 0.902 at 0.1, 1 and 4 m/s. The figures are rounded to three decimals (+-5e-4); the engine's
+// integration error at dt = 1e-8 s with the second-order velocity estimate (>= 1400 steps per
+// impact) is below 5e-5 (compare RestitutionMatchesViscoelasticHertz, 2e-3 at the paper's dt with
+// first-order velocities): tolerance 5.5e-4. A damping constant taken from gamma_t instead moves
+// e by more than 0.05.
+TEST(Impact, RestitutionFiguresOfTheSpec) {
+  Scene s = test::free_space(2, 1e-8);
+  s.time.velocity_estimate = VelocityEstimate::predicted;
+  const double v[3] = {0.1, 1.0, 4.0};
+  const double e_pp[3] = {0.923, 0.881, 0.848};  // MODEL.md §3, particle-particle
+  const double e_pw[3] = {0.952, 0.925, 0.902};  // MODEL.md §3, particle-wall ("about")
+  for (int q = 0; q < 3; ++q) {
+    const double pp = head_on(s, v[q], false).restitution, pw = head_on(s, v[q], true).restitution;
+    EXPECT_NEAR(pp, e_pp[q], 5.5e-4) << "grain-grain v = " << v[q];
+    EXPECT_NEAR(pw, e_pw[q], 5.5e-4) << "grain-wall v = " << v[q];
+    RecordProperty("e_pp_" + std::to_string(q), std::to_string(pp));
+    RecordProperty("e_pw_" + std::to_string(q), std::to_string(pw));
+  }
+}
+
+// Reference integrator of the Hertz-Kuwabara-Kono impact of §3 (written for this test): the
+// overlap a(t) of a body of effective mass m* on a stiffness k, m* a'' = -max(k a^{3/2} +
+// gamma_n a' sqrt(a), 0), a(0) = 0, a'(0) = v, by RK4 with `steps` steps per Hertz time; returns
+// the restitution -a'(t_c)/v and the contact time t_c (end of contact located by linear
+// interpolation of a between the last two steps).
+struct HkkImpact { double restitution, contact_time; };
+HkkImpact hkk_impact(double m_eff, double k, double gamma, double v, double steps = 2e5) {
+  const double tH = 3.2 * std::pow(m_eff * m_eff / (k * k * v), 0.2);  // > Hertz time, only sets h
+  const double h = tH / steps;
+  auto acc = [&](double a, double ad) { return a <= 0 ? 0.0 : -std::max(k * a * std::sqrt(a) + gamma * ad * std::sqrt(a), 0.0) / m_eff; };
+  double a = 0, ad = v, t = 0;
+  for (long long n = 0; n < 100 * static_cast<long long>(steps); ++n) {
+    const double k1a = ad, k1v = acc(a, ad);
+    const double k2a = ad + 0.5 * h * k1v, k2v = acc(a + 0.5 * h * k1a, ad + 0.5 * h * k1v);
+    const double k3a = ad + 0.5 * h * k2v, k3v = acc(a + 0.5 * h * k2a, ad + 0.5 * h * k2v);
+    const double k4a = ad + h * k3v, k4v = acc(a + h * k3a, ad + h * k3v);
+    const double an = a + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a), adn = ad + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    if (an <= 0 && n > 10) return {-adn / v, t + h * a / (a - an)};
+    a = an;
+    ad = adn;
+    t += h;
+  }
+  return {NAN, NAN};
+}
+
+// Walls of another material than the grains (aluminium-like: E = 7.0e10, nu = 0.33; §3: 1/E* =
+// (1-nu_i^2)/E_i + (1-nu_j^2)/E_j, R* = r for a plane, R* = r R_o/(r + R_o) for an obstacle):
+// k_wall and k_obstacle against the closed form; a grain-floor impact's contact time and
+// restitution against the reference integration of the HKK law with that k (literal constants).
+// The engine's contact time is resolved to a step (dt = 1e-8 s, < 1e-3 of t_c): tolerance 2 dt;
+// restitution as in RestitutionFiguresOfTheSpec, 5e-5.
+TEST(Impact, WallOfAnotherMaterialStiffnessContactTimeAndRestitution) {
+  Scene s = test::free_space(1, 1e-8);
+  s.time.velocity_estimate = VelocityEstimate::predicted;
+  s.walls.youngs_modulus_Pa = 7.0e10;
+  s.walls.poisson_ratio = 0.33;
+  s.obstacles.layout = ObstacleLayout::list;
+  s.obstacles.list = {Obstacle{{0.05, 0.05, 0.1}, 0.25 * mm::r}};
+  const double Es = mm::E_star(mm::E, mm::nu, 7.0e10, 0.33);
+  const double k_wall = mm::k_n(Es, mm::r), R_o = 0.25 * mm::r;
+  const Material mat = derive_material(s, build_geometry(s));
+  EXPECT_NEAR(mat.k_wall / k_wall, 1.0, 1e-12) << "k_wall = 4/3 E* sqrt(r)";
+  ASSERT_EQ(mat.k_obstacle.size(), 1u);
+  EXPECT_NEAR(mat.k_obstacle[0] / mm::k_n(Es, mm::r * R_o / (mm::r + R_o)), 1.0, 1e-12);
+  EXPECT_NEAR(mat.k_grain / mm::k_grain(), 1.0, 1e-12) << "grain-grain contacts keep the grains' material";
+  EXPECT_LT(k_wall, 0.6 * mm::k_wall()) << "the check needs a wall much softer than steel";
+  for (double v : {0.1, 1.0, 4.0}) {
+    const Impact im = head_on(s, v, true);
+    const HkkImpact ref = hkk_impact(mm::mass(), k_wall, mm::gamma_n, v);
+    EXPECT_NEAR(im.contact_time, ref.contact_time, 2e-8) << "v = " << v;
+    EXPECT_NEAR(im.restitution, ref.restitution, 5e-5) << "v = " << v;
+    RecordProperty("wall_tc_" + std::to_string(v), std::to_string(ref.contact_time));
+    RecordProperty("wall_e_" + std::to_string(v), std::to_string(ref.restitution));
+  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "engine/geometry.hpp"
 #include "engine/run.hpp"
@@ -86,6 +87,70 @@ TEST_P(DrivenPreset, GrainsStayInsideAndRunIsDeterministic) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllPresets, DrivenPreset, ::testing::Values("flat", "cone", "obstacles"));
+
+// Every number MODEL.md gives as the paper's default, in every preset, as a literal of the page:
+// §1 table (M, K, C, g, the drive f = 15 Hz in the spring-mass mode), §2 (steel walls, the three
+// cavities), §3 table (N, r, density, E, nu, mu, gamma_n, gamma_t).
+TEST(Presets, EveryValueOfModelMd) {
+  for (const char* name : {"flat", "cone", "obstacles"}) {
+    SCOPED_TRACE(name);
+    const Scene s = preset_scene(name);
+    EXPECT_EQ(s.primary.mass_kg, 2.37);              // §1: M = 2.37 kg
+    EXPECT_EQ(s.primary.stiffness_N_per_m, 21500.0); // §1: K = 21500 N/m
+    EXPECT_EQ(s.primary.damping_N_s_per_m, 7.6);     // §1: C = 7.6 N s/m
+    EXPECT_EQ(s.gravity_m_per_s2, 9.8);              // §1: g = 9.8 m/s^2
+    EXPECT_EQ(s.drive.mode, DriveMode::spring_mass); // §1: platform u = U cos(wt), eq. (1)
+    EXPECT_EQ(s.drive.frequency_Hz, 15.0);           // §1: f = 15 Hz
+    EXPECT_GE(s.drive.amplitude_m, 0.05 * 0.003);    // §1: U swept from about 0.05r ...
+    EXPECT_LE(s.drive.amplitude_m, 2.0 * 0.003);     //     ... to 2r
+    EXPECT_EQ(s.particles.count, 250);                // §3: 250 particles
+    EXPECT_EQ(s.particles.radius_m, 0.003);           // §3: r = 3 mm
+    EXPECT_EQ(s.particles.density_kg_per_m3, 8030.0); // §3: 8030 kg/m^3
+    EXPECT_EQ(s.particles.youngs_modulus_Pa, 2.03e11);// §3: E = 2.03e11 N/m^2
+    EXPECT_EQ(s.particles.poisson_ratio, 0.28);       // §3: nu = 0.28
+    EXPECT_EQ(s.walls.youngs_modulus_Pa, 2.03e11);    // §2: all walls steel, same E ...
+    EXPECT_EQ(s.walls.poisson_ratio, 0.28);           //     ... and nu as the grains
+    EXPECT_EQ(s.contact.mu, 0.3);                     // §3: mu = 0.3
+    EXPECT_EQ(s.contact.gamma_n, 3.660e3);            // §3: gamma_n = 3.660e3 kg s^-1 m^-1/2
+    EXPECT_EQ(s.contact.gamma_t, 1.098e4);            // §3: gamma_t = 1.098e4 kg s^-1 m^-1/2
+    // §3: particle mass 9.0817e-4 kg, m_p = 0.22704 kg (from the rounded figures of the page)
+    const double m = 8030.0 * 4.0 / 3.0 * std::numbers::pi * 0.003 * 0.003 * 0.003;
+    EXPECT_NEAR(m, 9.0817e-4, 0.00005e-4);
+    EXPECT_NEAR(250 * m, 0.22704, 0.000005);
+    // §1: f0 = sqrt(K/M)/(2 pi) = 15.16 Hz
+    EXPECT_NEAR(std::sqrt(s.primary.stiffness_N_per_m / s.primary.mass_kg) / (2 * std::numbers::pi), 15.16, 0.005);
+    // §2: every cavity is the 12.25r x 12.25r box of height 36.5r, floor at 0
+    const CavityGeometry g = build_geometry(s);
+    EXPECT_NEAR(s.box.side_m, 12.25 * 0.003, 1e-15);
+    EXPECT_NEAR(s.box.height_m, 36.5 * 0.003, 1e-15);
+    EXPECT_NEAR(2 * g.half_side_m, 12.25 * 0.003, 1e-15);
+    const std::string n = name;
+    EXPECT_EQ(g.has_cone, n == "cone");
+    EXPECT_EQ(g.obstacles.size(), n == "obstacles" ? 8u : 0u);
+    if (n == "flat" || n == "obstacles") {
+      EXPECT_NEAR(g.ceiling_m, 36.5 * 0.003, 1e-15);
+    }
+    if (n == "cone") {
+      // §2.2: cone height 12.25r, base diameter 12.25r, apex up, ceiling at 39.707r
+      EXPECT_EQ(s.cone.height_m, 12.25 * 0.003);
+      EXPECT_EQ(s.cone.diameter_m, 12.25 * 0.003);
+      EXPECT_EQ(s.cone.orientation, ConeOrientation::apex_up);
+      EXPECT_NEAR(g.ceiling_m, 39.707 * 0.003, 0.0005 * 0.003);
+      EXPECT_NEAR(g.cone.solid_volume_m3, 481.26 * 0.003 * 0.003 * 0.003, 0.005 * 0.003 * 0.003 * 0.003);
+    }
+    if (n == "obstacles") {
+      // §2.3: radius 0.25r, z_k = k 36.5r/5 (k = 1..4, two per layer), centres 2r from both nearest walls
+      for (int q = 0; q < 8; ++q) {
+        const auto& o = g.obstacles[q];
+        const int k = q / 2 + 1;
+        EXPECT_NEAR(o.radius_m, 0.25 * 0.003, 1e-18);
+        EXPECT_NEAR(o.centre_m[2], k * 36.5 * 0.003 / 5, 1e-15);
+        EXPECT_NEAR(6.125 * 0.003 - std::abs(o.centre_m[0]), 2 * 0.003, 1e-15);
+        EXPECT_NEAR(6.125 * 0.003 - std::abs(o.centre_m[1]), 2 * 0.003, 1e-15);
+      }
+    }
+  }
+}
 
 }  // namespace
 }  // namespace gds
