@@ -332,9 +332,13 @@ TEST(DrivenBed, LossFactorIsPositiveAndIsTheDissipationPerCycle) {
   RecordProperty("eta_from_dissipation", std::to_string(eta_D));
   RecordProperty("W1_over_D", std::to_string(W1 / w.D));
   RecordProperty("budget_over_D", std::to_string((std::abs(w.dE_grains) + std::abs(residual)) / w.D));
+  RecordProperty("residual_over_D", std::to_string(residual / w.D));
   EXPECT_GT(w.f.A_G_over_g, 1.0) << "a driven bed: the grains leave the floor";
   EXPECT_GT(w.f.eta, 0.02) << "eta > 0: the bed dissipates (about 0.05 at U = 0.75r)";
   EXPECT_GT(w.D, 0.0);
+  // the budget may not hide a wrong D: the §6 balance must close to the integration error
+  // (residual measured 1 % of D at dt = 1e-6 s, impacts at ~5 m/s last ~15 steps)
+  EXPECT_LT(std::abs(residual), 0.02 * w.D) << "residual " << residual << " J, D " << w.D << " J";
   const double tol = 1.5 * (std::abs(w.dE_grains) + std::abs(residual)) / w.D + 0.01;
   EXPECT_NEAR(W1 / w.D, 1.0, tol) << "W1 = " << W1 << " D = " << w.D << " dE_grains = " << w.dE_grains << " residual = " << residual;
   EXPECT_NEAR(eta_D / w.f.eta, 1.0, tol) << "eta from the dissipation " << eta_D << " vs eta from the phases " << w.f.eta;

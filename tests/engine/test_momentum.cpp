@@ -91,7 +91,8 @@ TEST(Momentum, FpartIsTheRateOfChangeOfGrainMomentumPlusWeight) {
 //     Delta L = sum_steps dt/2 (G_n + G_{n+1}),   |Delta L| <= B = sum_steps dt/2 (b_n + b_{n+1}),
 // G = -sum a n x F_t and b = sum a |F_t|, which the test evaluates from the state after each step
 // with its own implementation of the §3 law (the engine's forces use a velocity estimate within
-// the step instead of the end-of-step velocities: the difference is O(dt^2) per step).
+// the step instead of the end-of-step velocities: the difference is O(dt^2) per step, measured
+// 1e-5 of B; asserted to 1e-3 of B).
 // A lever arm of the wrong sign in the contact velocity and the torque gives dL/dt = sum (4r - a)
 // n x F_t instead, ~4r/a ~ 1e3 times the bound; I = 2/3 m r^2 in the engine leaves 40 % of the
 // torque impulse unbalanced, ~2r/a times the bound.
@@ -178,7 +179,7 @@ TEST(Momentum, AngularMomentumChangesOnlyThroughTheOverlapInTheLeverArm) {
   EXPECT_GT(dL.norm(), 1e3 * roundoff) << "the lever-arm change must be measurable";
   EXPECT_GT(torque_impulse, 100 * B);
   EXPECT_LE(dL.norm(), B * (1 + 1e-2) + roundoff) << "|dL| = " << dL.norm() << " bound sum dt a|F_t| = " << B;
-  EXPECT_LT((dL - dL_pred).norm(), 0.02 * B + roundoff)
+  EXPECT_LT((dL - dL_pred).norm(), 1e-3 * B + roundoff)
       << "dL = " << dL.transpose() << " vs -sum dt a n x F_t = " << dL_pred.transpose() << " (bound " << B << ")";
 }
 
