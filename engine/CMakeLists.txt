@@ -13,6 +13,7 @@ add_library(gdsweep_engine STATIC
   scene_toml.cpp
   scene_validate.cpp
   system.cpp
+  twins.cpp
 )
 target_include_directories(gdsweep_engine PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(gdsweep_engine

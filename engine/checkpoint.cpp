@@ -10,6 +10,7 @@
 #include "engine/atomic_file.hpp"
 #include "engine/h5.hpp"
 #include "engine/scene_io.hpp"
+#include "engine/twins.hpp"
 #include "gdsweep/version.hpp"
 
 namespace gds {
@@ -73,13 +74,9 @@ NeighborLists read_lists(const h5::Group& l, int n, int n_obstacles) {
   return L;
 }
 
-void write_file(const std::string& path, const System& sys, const Recorder& rec, const SettledState& settled, const RunLoopState& loop) {
-  const h5::File f(path, h5::File::Mode::in_memory);
-  const auto root = f.root();
-  root.attr("format", std::string("gdsweep-checkpoint"));
-  root.attr("format_version", static_cast<std::int64_t>(kCheckpointFormatVersion));
-  root.attr("code_version", std::string(build::kVersion) + " " + build::kGitCommit);
-  root.attr("scene_hash", static_cast<std::int64_t>(scene_hash(sys.scene())));
+}  // namespace
+
+void write_system_state(const h5::Group& root, const System& sys) {
   root.attr("step", static_cast<std::int64_t>(sys.step_index()));
   root.attr("time", sys.time());
 
@@ -103,6 +100,48 @@ void write_file(const std::string& path, const System& sys, const Recorder& rec,
   write_lists(root.create_group("lists"), sys.lists());
   write_lists(root.create_group("near_lists"), sys.near_lists());
   s.attr("near_displacement_bound", sys.near_displacement_bound());
+}
+
+void read_system_state(const h5::Group& root, System& sys) {
+  const auto g = root.open_group("grains");
+  GrainState& gs = sys.grains();
+  read_rows(g, "x", gs.x);
+  read_rows(g, "v", gs.v);
+  read_rows(g, "w", gs.w);
+  read_rows(g, "f", gs.f);
+  read_rows(g, "tau", gs.tau);
+  if (gs.size() != sys.scene().particles.count) throw h5::Error("grain count differs");
+  for (const SoA3* a : {&gs.v, &gs.w, &gs.f, &gs.tau})
+    if (a->rows() != gs.x.rows()) throw h5::Error("grain arrays differ in length");
+
+  const auto s = root.open_group("system");
+  const auto c = s.read_doubles("cavity");
+  const auto lf = s.read_doubles("last_forces");
+  const auto en = s.read_doubles("energy");
+  if (c.size() != 3 || lf.size() != 4 || en.size() != 5) throw h5::Error("system state has the wrong size");
+  sys.cavity() = {c[0], c[1], c[2]};
+  sys.energy() = {en[0], en[1], en[2], en[3], en[4]};
+
+  const int n = gs.size();
+  const int n_obstacles = static_cast<int>(sys.geometry().obstacles.size());
+  const NeighborLists L = read_lists(root.open_group("lists"), n, n_obstacles);
+  const NeighborLists N = read_lists(root.open_group("near_lists"), n, n_obstacles);
+  sys.restore_internals(L, N, {lf[0], lf[1], lf[2], lf[3]}, s.attr_double("displacement_bound"), s.attr_double("near_displacement_bound"),
+                        static_cast<int>(s.attr_int("rebuilds")));
+  sys.set_clock(root.attr_double("time"), root.attr_int("step"));
+}
+
+namespace {
+
+void write_file(const std::string& path, const System& sys, const Recorder& rec, const SettledState& settled, const RunLoopState& loop,
+                const TwinRuns* twins) {
+  const h5::File f(path, h5::File::Mode::in_memory);
+  const auto root = f.root();
+  root.attr("format", std::string("gdsweep-checkpoint"));
+  root.attr("format_version", static_cast<std::int64_t>(kCheckpointFormatVersion));
+  root.attr("code_version", std::string(build::kVersion) + " " + build::kGitCommit);
+  root.attr("scene_hash", static_cast<std::int64_t>(scene_hash(sys.scene())));
+  write_system_state(root, sys);
 
   const auto r = root.create_group("recorder");
   const Recorder::State st = rec.state();
@@ -134,6 +173,7 @@ void write_file(const std::string& path, const System& sys, const Recorder& rec,
   lp.attr("settle_wall_time_s", loop.settle_wall_time_s);
   lp.attr("max_overlap_m", loop.max_overlap_m);
   lp.attr("settled_reused", static_cast<std::int64_t>(loop.settled_reused ? 1 : 0));
+  if (twins) twins->write(root.create_group("twins"));
   root.attr("complete", static_cast<std::int64_t>(1));  // written last: a file without it is partial
   f.save();
 }
@@ -148,33 +188,10 @@ long long peek_step(const std::string& path, std::uint64_t hash) {
   return root.attr_int("step");
 }
 
-void read_file(const std::string& path, System& sys, Recorder& rec, SettledState& settled, RunLoopState& loop) {
+void read_file(const std::string& path, System& sys, Recorder& rec, SettledState& settled, RunLoopState& loop, TwinRuns* twins) {
   h5::File f(path, h5::File::Mode::read);
   const auto root = f.root();
-  const auto g = root.open_group("grains");
-  GrainState& gs = sys.grains();
-  read_rows(g, "x", gs.x);
-  read_rows(g, "v", gs.v);
-  read_rows(g, "w", gs.w);
-  read_rows(g, "f", gs.f);
-  read_rows(g, "tau", gs.tau);
-  if (gs.size() != sys.scene().particles.count) throw h5::Error("grain count differs");
-
-  const auto s = root.open_group("system");
-  const auto c = s.read_doubles("cavity");
-  const auto lf = s.read_doubles("last_forces");
-  const auto en = s.read_doubles("energy");
-  if (c.size() != 3 || lf.size() != 4 || en.size() != 5) throw h5::Error("system state has the wrong size");
-  sys.cavity() = {c[0], c[1], c[2]};
-  sys.energy() = {en[0], en[1], en[2], en[3], en[4]};
-
-  const int n = gs.size();
-  const int n_obstacles = static_cast<int>(sys.geometry().obstacles.size());
-  const NeighborLists L = read_lists(root.open_group("lists"), n, n_obstacles);
-  const NeighborLists N = read_lists(root.open_group("near_lists"), n, n_obstacles);
-  sys.restore_internals(L, N, {lf[0], lf[1], lf[2], lf[3]}, s.attr_double("displacement_bound"), s.attr_double("near_displacement_bound"),
-                        static_cast<int>(s.attr_int("rebuilds")));
-  sys.set_clock(root.attr_double("time"), root.attr_int("step"));
+  read_system_state(root, sys);
 
   const auto r = root.open_group("recorder");
   Recorder::State st;
@@ -205,17 +222,18 @@ void read_file(const std::string& path, System& sys, Recorder& rec, SettledState
   loop.settle_wall_time_s = lp.attr_double("settle_wall_time_s");
   loop.max_overlap_m = lp.attr_double("max_overlap_m");
   loop.settled_reused = lp.attr_int("settled_reused") != 0;
+  if (twins) twins->read(root.open_group("twins"));
 }
 
 }  // namespace
 
-void Checkpointer::write(const System& sys, const Recorder& rec, const SettledState& settled, const RunLoopState& loop) {
+void Checkpointer::write(const System& sys, const Recorder& rec, const SettledState& settled, const RunLoopState& loop, const TwinRuns* twins) {
   // (a failed write leaves both files as they were: the other one stays the newest good copy)
-  replace_file(path(next_), [&](const std::string& tmp) { write_file(tmp, sys, rec, settled, loop); });
+  replace_file(path(next_), [&](const std::string& tmp) { write_file(tmp, sys, rec, settled, loop, twins); });
   next_ = 1 - next_;
 }
 
-std::optional<CheckpointData> Checkpointer::restore(System& sys, Recorder& rec, SettledState& settled, RunLoopState& loop) {
+std::optional<CheckpointData> Checkpointer::restore(System& sys, Recorder& rec, SettledState& settled, RunLoopState& loop, TwinRuns* twins) {
   const std::uint64_t hash = scene_hash(sys.scene());
   long long best_step = -1;
   int best = -1;
@@ -234,7 +252,7 @@ std::optional<CheckpointData> Checkpointer::restore(System& sys, Recorder& rec, 
     if (attempt == 1 && !std::filesystem::exists(path(k))) break;
     try {
       if (attempt == 1) peek_step(path(k), hash);
-      read_file(path(k), sys, rec, settled, loop);
+      read_file(path(k), sys, rec, settled, loop, twins);
       next_ = 1 - k;  // never overwrite the file we resumed from first
       return CheckpointData{hash, sys.step_index(), path(k)};
     } catch (const std::exception& e) {

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "engine/h5.hpp"
 #include "engine/placement.hpp"
 #include "engine/recorder.hpp"
 #include "engine/system.hpp"
@@ -30,16 +31,26 @@ struct CheckpointData {
 
 std::uint64_t scene_hash(const Scene& scene);
 
+// The whole evolving state of one System (grains with their last forces, primary mass, clock as
+// attributes `step` and `time`, neighbour lists, energy account, list bookkeeping) in groups
+// `grains`, `system`, `lists`, `near_lists` of `group`: the main run's at the checkpoint's root,
+// each twin's under /twins/pair_<k>. Reading throws h5::Error on a damaged or foreign state.
+void write_system_state(const h5::Group& group, const System& sys);
+void read_system_state(const h5::Group& group, System& sys);
+
+class TwinRuns;
+
 class Checkpointer {
  public:
   explicit Checkpointer(std::string base_path) : base_(std::move(base_path)) {}
   bool enabled() const { return !base_.empty(); }
 
-  // Writes the next of the two alternating files.
-  void write(const System& sys, const Recorder& rec, const SettledState& settled, const RunLoopState& loop);
+  // Writes the next of the two alternating files (with the twin runs' state when given).
+  void write(const System& sys, const Recorder& rec, const SettledState& settled, const RunLoopState& loop, const TwinRuns* twins = nullptr);
   // Restores the newest valid checkpoint of this scene into sys/rec; returns nothing if there is
   // none (a missing, truncated, corrupt or foreign file is skipped, with a note on stderr).
-  std::optional<CheckpointData> restore(System& sys, Recorder& rec, SettledState& settled, RunLoopState& loop);
+  // With `twins`, their state must be in the file too (group /twins).
+  std::optional<CheckpointData> restore(System& sys, Recorder& rec, SettledState& settled, RunLoopState& loop, TwinRuns* twins = nullptr);
   // Deletes both files (after the result is stored).
   void remove() const;
 

@@ -1,5 +1,7 @@
 #include "engine/h5.hpp"
 
+#include <algorithm>
+
 #include "engine/atomic_file.hpp"
 
 namespace gds::h5 {
@@ -121,6 +123,16 @@ void Group::write_string(const std::string& name, const std::string& value) cons
   write_dataset(id(), name, t.id(), value.c_str(), sp, "");
 }
 
+void Group::write_strings(const std::string& name, const std::vector<std::string>& v) const {
+  std::size_t len = 1;
+  for (const auto& e : v) len = std::max(len, e.size());
+  std::vector<char> buf(v.size() * len, '\0');
+  for (std::size_t i = 0; i < v.size(); ++i) std::copy(v[i].begin(), v[i].end(), buf.begin() + static_cast<std::ptrdiff_t>(i * len));
+  Handle t = string_type(len);
+  H5Tset_strpad(t.id(), H5T_STR_NULLPAD);
+  write_dataset(id(), name, t.id(), v.empty() ? nullptr : buf.data(), dataspace(v.size()), "");
+}
+
 std::vector<double> Group::read_doubles(const std::string& name) const {
   Handle ds = open_dataset(id(), name);
   std::vector<double> v(dataset_size(ds));
@@ -153,6 +165,24 @@ std::string Group::read_string(const std::string& name) const {
   check_status(H5Dread(ds.id(), mt.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, s.data()), "read " + name);
   while (!s.empty() && s.back() == '\0') s.pop_back();
   return s;
+}
+
+std::vector<std::string> Group::read_strings(const std::string& name) const {
+  Handle ds = open_dataset(id(), name);
+  Handle ft(H5Dget_type(ds.id()), H5Tclose);
+  if (H5Tget_class(ft.id()) != H5T_STRING || H5Tis_variable_str(ft.id()) > 0) throw Error("HDF5: " + name + " is not an array of fixed-length strings");
+  const std::size_t len = H5Tget_size(ft.id()), n = dataset_size(ds);
+  std::vector<char> buf(n * len, '\0');
+  Handle mt = string_type(len);
+  H5Tset_strpad(mt.id(), H5T_STR_NULLPAD);
+  if (n > 0) check_status(H5Dread(ds.id(), mt.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "read " + name);
+  std::vector<std::string> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::string s(buf.begin() + static_cast<std::ptrdiff_t>(i * len), buf.begin() + static_cast<std::ptrdiff_t>((i + 1) * len));
+    while (!s.empty() && s.back() == '\0') s.pop_back();
+    out[i] = std::move(s);
+  }
+  return out;
 }
 
 namespace {

@@ -53,12 +53,15 @@ class Group {
   void write_matrix(const std::string& name, const double* data, std::size_t rows, std::size_t cols, const std::string& unit = "") const;
   void write_scalar(const std::string& name, double value, const std::string& unit = "") const;
   void write_string(const std::string& name, const std::string& value) const;
+  // 1-D array of fixed-length, null-padded strings (the longest sets the length).
+  void write_strings(const std::string& name, const std::vector<std::string>& v) const;
 
   std::vector<double> read_doubles(const std::string& name) const;
   std::vector<std::int64_t> read_ints(const std::string& name) const;
   std::vector<double> read_matrix(const std::string& name, std::size_t& rows, std::size_t& cols) const;
   double read_scalar(const std::string& name) const;
   std::string read_string(const std::string& name) const;
+  std::vector<std::string> read_strings(const std::string& name) const;
 
   void attr(const std::string& name, const std::string& value) const;
   void attr(const std::string& name, double value) const;

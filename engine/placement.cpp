@@ -49,6 +49,7 @@ std::uint64_t settle_key(const Scene& s) {
   Scene k = settle_scene(s);
   k.record = RecordConfig{};
   k.stop = StopConfig{};
+  k.twins = TwinsConfig{};
   k.name.clear();
   return fnv1a(scene_to_toml(k));
 }

@@ -35,8 +35,8 @@ Recorder::Recorder(const Scene& scene, const System& sys) : scene_(scene) {
   // Measurement over whole periods: start at the first period boundary at or after the
   // transient, end at the last boundary before the duration.
   const double steps_per_T = T_ / dt;
-  const long long first_period = static_cast<long long>(std::ceil(transient_time_s(scene) / T_ - 1e-9));
-  const long long last_period = static_cast<long long>(std::floor(driven_time_s(scene) / T_ + 1e-9));
+  const long long first_period = first_measured_period(scene);
+  const long long last_period = last_measured_period(scene);
   measure_start_ = std::llround(first_period * steps_per_T);
   measure_end_ = last_period > first_period ? std::llround(last_period * steps_per_T) : measure_start_;
   for (Signal s : scene.record.signals) {

@@ -12,6 +12,8 @@
 #include <sstream>
 
 #include "engine/checkpoint.hpp"
+#include "engine/stability.hpp"
+#include "engine/twins.hpp"
 #include "engine/input_error.hpp"
 #include "engine/scene_io.hpp"
 
@@ -36,65 +38,6 @@ double thread_cpu_s() {
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
-
-std::string fmt(double v, int precision = 4) {
-  std::ostringstream os;
-  os.precision(precision);
-  os << v;
-  return os.str();
-}
-
-// Blow-up detection (issue: never store garbage): non-finite state, an overlap above the set
-// fraction of r, a grain outside the cavity, energy created without input.
-class StabilityWatch {
- public:
-  StabilityWatch(const Scene& s, const System& sys) : s_(s), sys_(sys) {
-    const double r = s.particles.radius_m;
-    overlap_limit_ = s.checks.max_overlap_fraction * r;
-    const double m_p = s.particles.count * sys.material().mass_kg;
-    energy_scale_ = m_p * s.gravity_m_per_s2 * sys.geometry().ceiling_m;
-    const double v_ref = reference_impact_speed(s);
-    hint_ = "try time.dt <= " + fmt(hertz_contact_time(s, std::max(v_ref, 0.1)) / 50.0, 3) +
-            " s (50 steps per grain-grain contact at " + fmt(v_ref, 3) + " m/s)";
-  }
-
-  // Returns an empty string while the state is sound.
-  std::string every_step() const {
-    const double a = sys_.forces().max_overlap_m;
-    if (a > overlap_limit_ || !std::isfinite(a))
-      return "overlap " + fmt(a / s_.particles.radius_m) + " r exceeds checks.max_overlap_fraction = " + fmt(s_.checks.max_overlap_fraction);
-    return {};
-  }
-
-  std::string periodic() const {
-    const auto& g = sys_.grains();
-    const auto& c = sys_.cavity();
-    if (!std::isfinite(c.z) || !std::isfinite(c.zdot) || !std::isfinite(c.zacc)) return "non-finite primary-mass state";
-    if (!g.x.allFinite() || !g.v.allFinite() || !g.w.allFinite()) return "non-finite grain state";
-    const double hs = sys_.geometry().half_side_m, H = sys_.geometry().ceiling_m;
-    for (int i = 0; i < g.size(); ++i) {
-      const double zr = g.x(i, 2) - c.z;
-      if (std::abs(g.x(i, 0)) > hs || std::abs(g.x(i, 1)) > hs || zr < 0 || zr > H)
-        return "grain " + std::to_string(i) + " left the cavity (centre at x=" + fmt(g.x(i, 0)) + ", y=" + fmt(g.x(i, 1)) +
-               ", z-z_floor=" + fmt(zr) + " m)";
-    }
-    if (s_.record.energy_balance) {
-      const auto& e = sys_.energy();
-      const double residual = e.work_F - (sys_.device_energy() - e.E0) - e.dissipated;
-      const double scale = e.dissipated + std::abs(e.work_F) + energy_scale_;
-      if (-residual > 0.1 * scale)
-        return "energy grew without input: " + fmt(-residual) + " J created (more than 10 % of the energy turnover " + fmt(scale) + " J)";
-    }
-    return {};
-  }
-  const std::string& hint() const { return hint_; }
-
- private:
-  const Scene& s_;
-  const System& sys_;
-  double overlap_limit_, energy_scale_;
-  std::string hint_;
-};
 
 class Progress {
  public:
@@ -130,15 +73,19 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   Checkpointer ckpt(opt.checkpoint_path);
   auto sys = std::make_unique<System>(scene);
   auto rec = std::make_unique<Recorder>(scene, *sys);
+  // Twin runs: another System (or several) stepped beside this one; nothing at all when off.
+  auto make_twins = [&] { return scene.twins.pairs > 0 ? std::make_unique<TwinRuns>(scene) : nullptr; };
+  std::unique_ptr<TwinRuns> twins = make_twins();
 
   bool resumed = false;
   if (ckpt.enabled()) {
-    const auto from = ckpt.restore(*sys, *rec, res.settled, loop);
+    const auto from = ckpt.restore(*sys, *rec, res.settled, loop, twins.get());
     resumed = from.has_value();
     if (resumed) res.provenance.resumed_from_step = from->step;
     if (!resumed) {  // a failed restore may have left partial state: start clean
       sys = std::make_unique<System>(scene);
       rec = std::make_unique<Recorder>(scene, *sys);
+      twins = make_twins();
     }
   }
   if (!resumed) {
@@ -159,6 +106,10 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
       res.provenance.settle_steps = res.settled.settle_steps;
       res.provenance.dt_s = sys->dt();
       res.recorded = scene.record.signals;
+      if (twins) {
+        twins->finish("not run: settling failed");
+        res.twins = twins->results();
+      }
       return res;
     }
     sys->set_motion(scene.drive.mode == DriveMode::spring_mass ? CavityMotion::spring_mass : CavityMotion::prescribed);
@@ -187,7 +138,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   const double wall_before = loop.wall_time_s;
   auto save = [&] {
     loop.wall_time_s = wall_before + seconds_since(t0);
-    ckpt.write(*sys, *rec, res.settled, loop);
+    ckpt.write(*sys, *rec, res.settled, loop, twins.get());
     last_ckpt = Clock::now();
   };
   std::string failure;
@@ -195,6 +146,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   while (sys->step_index() < total && !rec->converged()) {
     sys->step(track);
     rec->after_step(*sys);
+    if (twins) twins->after_main_step(*sys, track);
     loop.max_overlap_m = std::max(loop.max_overlap_m, sys->forces().max_overlap_m);
     failure = watch.every_step();
     const long long n = sys->step_index();
@@ -250,6 +202,14 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     es.delta_E_J = sys->device_energy() - e.E0;
     es.residual_J = es.work_F_J - es.delta_E_J - es.dissipated_J;
     es.relative_residual = std::abs(es.residual_J) / std::max({es.dissipated_J, std::abs(es.work_F_J), 1e-300});
+  }
+  if (twins) {
+    const std::string at = " at step " + std::to_string(sys->step_index()) + ", before this twin finished";
+    if (interrupted) twins->finish("pending: the run was interrupted" + at + " (resume it from its checkpoint)");
+    else if (!failure.empty()) twins->finish("not completed: the main run went unstable" + at);
+    else if (rec->converged()) twins->finish("not completed: the main run stopped early (stop.early_stop)" + at);
+    else twins->finish("not completed: the main run ended" + at);
+    res.twins = twins->results();
   }
   res.t = rec->time();
   res.recorded = scene.record.signals;

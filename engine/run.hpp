@@ -10,6 +10,7 @@
 #include "engine/placement.hpp"
 #include "engine/recorder.hpp"
 #include "engine/scene.hpp"
+#include "engine/twins.hpp"
 
 namespace gds {
 
@@ -61,6 +62,7 @@ struct RunResult {
   std::vector<StrobeSample> strobe;
   Provenance provenance;
   SettledState settled;
+  TwinResults twins;  // twins.pairs > 0: the twin runs (engine/twins.hpp); else empty
 };
 
 struct RunOptions {

@@ -84,6 +84,26 @@ void write_run(const RunResult& run, const h5::Group& root) {
     st.write("measured", measured, "1");
   }
 
+  if (run.twins.pairs > 0) {  // twin runs (engine/twins.hpp), only when asked for
+    const auto& tw = run.twins;
+    const auto tg = root.create_group("twins");
+    tg.attr("pairs", static_cast<std::int64_t>(tw.pairs));
+    tg.attr("periods", static_cast<std::int64_t>(tw.periods));
+    tg.attr("epsilon", tw.epsilon);
+    tg.attr("perturbation", tw.perturbation);
+    const auto P = static_cast<std::size_t>(tw.pairs), cols = static_cast<std::size_t>(tw.periods) + 1;
+    std::vector<double> dz, dzdot;
+    for (std::size_t k = 0; k < P; ++k) {
+      dz.insert(dz.end(), tw.dz[k].begin(), tw.dz[k].end());
+      dzdot.insert(dzdot.end(), tw.dzdot[k].begin(), tw.dzdot[k].end());
+    }
+    tg.write("start_period", std::vector<std::int64_t>(tw.start_period.begin(), tw.start_period.end()), "1");
+    tg.write("delta_zdot", tw.delta_zdot, "m s-1");
+    tg.write_matrix("dz", dz.data(), P, cols, "m");
+    tg.write_matrix("dzdot", dzdot.data(), P, cols, "m s-1");
+    tg.write_strings("status", tw.status);
+  }
+
   const auto prov = root.create_group("provenance");
   const auto& p = run.provenance;
   prov.attr("version", std::string(build::kVersion));

@@ -4,6 +4,7 @@
 // parsing lives in scene_toml.cpp, the paper's presets in scene_presets.cpp, the rules that a
 // valid scene obeys in scene_validate.cpp.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -166,6 +167,16 @@ struct ChecksConfig {
   int check_interval_steps = 1000;     // how often grains are checked for escape and NaN
 };
 
+// Twin runs for the chaos verdict (issue 12): after the transient, copies of the system started
+// from the main run's state at `pairs` periods spread over the measurement window, each with the
+// primary mass's velocity kicked by epsilon times the rms of z' over the period before, followed
+// for `periods` periods beside the main run (engine/twins.hpp). 0 pairs: off, no cost.
+struct TwinsConfig {
+  int pairs = 0;
+  int periods = 12;
+  double epsilon = 0.05;  // relative perturbation
+};
+
 struct Scene {
   std::string name = "flat";   // preset it started from, or the user's label
   PrimaryConfig primary;
@@ -183,6 +194,7 @@ struct Scene {
   RecordConfig record;
   StopConfig stop;
   ChecksConfig checks;
+  TwinsConfig twins;
   std::uint64_t seed = 1;
 };
 
@@ -193,6 +205,16 @@ inline double driven_time_s(const Scene& s) {
 }
 inline double transient_time_s(const Scene& s) {
   return s.time.transient_periods > 0 ? s.time.transient_periods / s.drive.frequency_Hz : s.time.transient_s;
+}
+
+// The measured periods p0..p1 (drive period indices, t = k T): p0 is the first period boundary at
+// or after the transient, p1 the last boundary within the driven time; the fundamentals integrate
+// over (p0 T, p1 T] and the stroboscopic samples of p0..p1 are flagged `measured`.
+inline long long first_measured_period(const Scene& s) {
+  return static_cast<long long>(std::ceil(transient_time_s(s) / (1.0 / s.drive.frequency_Hz) - 1e-9));
+}
+inline long long last_measured_period(const Scene& s) {
+  return static_cast<long long>(std::floor(driven_time_s(s) / (1.0 / s.drive.frequency_Hz) + 1e-9));
 }
 
 // Sets dt, duration, transient and velocity estimate of a protocol ("fast" or "paper"); throws

@@ -36,6 +36,8 @@ std::string scene_to_toml(const Scene& scene);
 
 // The rules a runnable scene obeys (throws InputError). Run after every change.
 void validate_scene(const Scene& scene);
+// The part of it about [twins] (also checked when a run starts its twins).
+void validate_twins(const Scene& scene);
 
 // Every scalar of the resolved scene as (dotted key, value, SI unit), for HDF5 attributes.
 struct SceneEntry { std::string key; double value; std::string unit; };

@@ -150,6 +150,11 @@ const std::vector<Key>& schema() {
     k.push_back(num("checks", "max_overlap_fraction", "1", Rule::fraction, [](Scene& s) -> double& { return s.checks.max_overlap_fraction; }));
     k.push_back(integer("checks", "check_interval_steps", Rule::at_least_one, [](const Scene& s) { return s.checks.check_interval_steps; },
                         [](Scene& s, long long v) { s.checks.check_interval_steps = static_cast<int>(v); }));
+    k.push_back(integer("twins", "pairs", Rule::nonnegative, [](const Scene& s) { return s.twins.pairs; },
+                        [](Scene& s, long long v) { s.twins.pairs = static_cast<int>(v); }));
+    k.push_back(integer("twins", "periods", Rule::at_least_one, [](const Scene& s) { return s.twins.periods; },
+                        [](Scene& s, long long v) { s.twins.periods = static_cast<int>(v); }));
+    k.push_back(num("twins", "epsilon", "1", Rule::positive, [](Scene& s) -> double& { return s.twins.epsilon; }));
     return k;
   }();
   return keys;
@@ -450,11 +455,17 @@ std::string scene_to_toml(const Scene& s) {
     if (!sec.empty()) os << "\n[" << sec << "]\n";
   };
   Scene copy = s;
+  // [twins] (added after sweeps were stored) is written only when it differs from its defaults
+  // (off): the text of every scene without twins, and so its run id, settle key and checkpoint
+  // hash, stays what it was before the section existed.
+  const TwinsConfig no_twins;
+  const bool twins_default = s.twins.pairs == no_twins.pairs && s.twins.periods == no_twins.periods && s.twins.epsilon == no_twins.epsilon;
   // top-level keys must come before any table
   for (int pass = 0; pass < 2; ++pass)
     for (const auto& k : schema()) {
       const bool top = std::string(k.section).empty();
       if ((pass == 0) != top) continue;
+      if (twins_default && std::string(k.section) == "twins") continue;
       section(k.section);
       os << k.name << " = ";
       switch (k.kind) {

@@ -62,6 +62,27 @@ double stability_dt_bound(const Scene& s) {
   return 2.0 / w_max;
 }
 
+// Twin runs (engine/twins.hpp): a perturbed copy of the spring-mass system compared with the
+// main run at period boundaries, which must be step boundaries, all inside the measurement.
+void validate_twins(const Scene& s) {
+  if (s.twins.pairs <= 0) return;
+  const std::string pairs = std::to_string(s.twins.pairs);
+  constexpr int kMaxTwinPairs = 1000;
+  if (s.twins.pairs > kMaxTwinPairs)
+    throw InputError("twins.pairs", pairs, "at most " + std::to_string(kMaxTwinPairs) + " twin pairs (each costs as much per step as the main run)");
+  if (s.drive.mode != DriveMode::spring_mass)
+    throw InputError("twins.pairs", pairs, "twin runs need drive.mode = \"spring_mass\" (the twin's perturbation is a kick of the primary mass's velocity z'); the scene has drive.mode = \"prescribed\"");
+  if (!s.time.align_dt_to_period)
+    throw InputError("twins.pairs", pairs, "twin runs need time.align_dt_to_period = true (twin and main run are compared at period boundaries, which must fall on step boundaries)");
+  const long long p0 = first_measured_period(s), p1 = last_measured_period(s);
+  if (p0 < 1)
+    throw InputError("twins.pairs", pairs, "twin runs need at least one whole drive period before the measurement window (the perturbation is scaled by the rms of z' over the period before a twin starts): set time.transient to at least T = " + fmt(1.0 / s.drive.frequency_Hz) + " s or time.transient_periods >= 1");
+  if (p1 - p0 < s.twins.periods)
+    throw InputError("twins.periods", std::to_string(s.twins.periods),
+                     "each twin is followed for twins.periods periods inside the measurement window (periods " + std::to_string(p0) + ".." + std::to_string(p1) +
+                         ", " + std::to_string(p1 - p0) + " periods after the first): needs twins.periods <= " + std::to_string(p1 - p0) + ", or a longer run");
+}
+
 void validate_scene(const Scene& s) {
   const double r = s.particles.radius_m;
   // Before the geometry is built: obstacles.layers = 2000000000 would allocate 4e9 obstacles (and
@@ -135,6 +156,8 @@ void validate_scene(const Scene& s) {
   if (s.neighbor.skin_m > 4.0 * r) throw InputError("neighbor.skin", fmt(s.neighbor.skin_m), "must be at most 4 grain radii");
   if (s.record.sample_rate_Hz * s.time.dt_s > 1.0 + 1e-9)
     throw InputError("record.sample_rate", fmt(s.record.sample_rate_Hz), "must not exceed 1/dt = " + fmt(1.0 / s.time.dt_s) + " Hz");
+
+  validate_twins(s);
 }
 
 }  // namespace gds

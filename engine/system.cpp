@@ -111,6 +111,32 @@ void System::refresh() {
   energy_.power_D = last_.dissipation_W;
 }
 
+double System::kick_primary_velocity(double dv) {
+  const double before = cav_.zdot;
+  cav_.zdot = before + dv;
+  const double d = cav_.zdot - before;
+  // What the next step takes from the last force evaluation must follow the new z'. The step
+  // begins with a half kick by zacc (and, with predicted velocities, estimates z' with it), so
+  // zacc and the F behind it are updated here. F (eq. 2) depends on z' only through the dashpot,
+  // linearly: C (u' - z'_est) moves by exactly -C d, whichever estimate z'_est the step used.
+  // Re-evaluating all forces instead (System::refresh) would evaluate them with the end-of-step
+  // velocities, not the half-step/predicted estimate the main run used: the twin would then
+  // differ from the main run even for d = 0, by a kick of its own of order dt that grows like
+  // the perturbation. The contact forces' damping sees the cavity's velocity too (a grain on the
+  // floor feels gamma_n sqrt(a) (v - z')); they take the new z' at the next evaluation, half a
+  // step later: an impulse error of (dt/2) gamma_n sqrt(a) d per wall contact, ~2e-7 s*kg/s * d
+  // at dt = 1e-6 s for a grain under a few grain weights (a ~ 1e-8 m), against the kick M d
+  // itself (2.37 kg * d). With d = 0 nothing changes at all.
+  const double dF = -scene_.primary.damping_N_s_per_m * d;
+  last_.F += dF;
+  cav_.zacc += dF / scene_.primary.mass_kg;
+  // The kick puts energy in by hand, not through F: book it as initial energy, so that the
+  // residual of §6 stays the integration error.
+  energy_.E0 += 0.5 * scene_.primary.mass_kg * (cav_.zdot * cav_.zdot - before * before);
+  energy_.power_F = last_.F * cav_.zdot;
+  return d;
+}
+
 void System::step(bool track_energy) {
   const double h = 0.5 * dt_, g = scene_.gravity_m_per_s2;
   const double inv_m = 1.0 / mat_.mass_kg, inv_I = 1.0 / mat_.inertia_kg_m2;

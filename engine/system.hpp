@@ -96,6 +96,12 @@ class System {
   }
   double near_displacement_bound() const { return near_bound_; }
 
+  // Twin runs (engine/twins.hpp): a System is copied whole (grains, cavity, lists, last forces,
+  // energy account, clock; the builder holds its own copy of the geometry) and the copy is
+  // stepped by the same code. This kicks the primary mass's velocity by dv at the current step
+  // boundary (spring-mass mode) and returns the change as represented, z'_new - z'_old.
+  double kick_primary_velocity(double dv);
+
   // Platform motion u(t) = U cos(wt) and u'(t).
   double u(double t) const;
   double udot(double t) const;

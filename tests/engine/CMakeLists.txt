@@ -7,6 +7,7 @@ gdsweep_add_test(test_engine
   test_presets.cpp
   test_scene_io.cpp
   test_checkpoint.cpp
+  test_twins.cpp
 )
 target_link_libraries(test_engine PRIVATE gdsweep_engine)
 

@@ -1,0 +1,89 @@
+#pragma once
+// Twin runs for the chaos verdict (issue 12, item 2). After the transient the run is continued by
+// copies of the System started from the main run's state at chosen periods, each perturbed at a
+// macroscopic scale, and the stroboscopic separation of the primary mass between copy and main run
+// is recorded over the following periods: a stable cycle draws the twin back to the grain-jitter
+// level, a chaotic response carries it to the attractor's scale.
+//
+// - Start periods: the measured periods are p0..p1 (first_measured_period, last_measured_period);
+//   twin k = 0..P-1 starts at start_k = p0 + round(k (p1 - L - p0) / max(P - 1, 1)) (round half
+//   up), so that start_k + L <= p1. Twins may overlap in time.
+// - Perturbation, at t = start_k T (drive phase 0, a step boundary since dt is aligned): the twin
+//   is a whole copy of the main System with z' += delta, delta = epsilon * rms(z' - mean z') of
+//   the main run over the one whole period before (its z' after each of the period's steps);
+//   System::kick_primary_velocity says how the last force evaluation follows the kick.
+// - Each twin takes the main run's steps in lockstep (same dt, the same code) for L periods; at each
+//   period boundary (start_k + n) T, n = 0..L, dz = z_twin - z_main and dzdot = z'_twin - z'_main
+//   are recorded. Row n = 0 is (0, delta) exactly (delta as applied: z'_twin - z'_main).
+// - A twin that goes numerically unstable (the main run's checks: non-finite state, a grain outside
+//   the cavity, an overlap above checks.max_overlap_fraction, energy created) leaves the main run
+//   alone: its remaining rows are NaN and its status says why.
+// - The main run never reads a twin: its results are bit-identical with twins on or off.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/h5.hpp"
+#include "engine/scene.hpp"
+#include "engine/system.hpp"
+
+namespace gds {
+
+inline constexpr const char* kTwinPerturbation = "primary-mass velocity z' += epsilon * rms(z' - mean) of the preceding period";
+
+// What the twin runs measured (RunResult::twins; the run file's /twins group has the same content).
+struct TwinResults {
+  int pairs = 0;    // P (0: twins off, the rest empty)
+  int periods = 0;  // L, periods each twin is followed
+  double epsilon = 0;
+  std::string perturbation;
+  std::vector<long long> start_period;         // [P] drive period index of each start
+  std::vector<double> delta_zdot;              // [P] the kick applied, m/s (NaN: never started)
+  std::vector<std::vector<double>> dz, dzdot;  // [P][L+1] at t = (start + n) T: m, m/s (NaN: not reached)
+  std::vector<std::string> status;             // [P] "ok", or why the twin did not follow all L periods
+};
+
+// The start periods of scene.twins (empty when pairs = 0); the scene must pass validate_twins.
+std::vector<long long> twin_start_periods(const Scene& scene);
+
+class StabilityWatch;
+
+class TwinRuns {
+ public:
+  // Throws InputError if the scene cannot hold its twins (validate_twins).
+  explicit TwinRuns(const Scene& scene);
+  ~TwinRuns();
+  TwinRuns(const TwinRuns&) = delete;
+  TwinRuns& operator=(const TwinRuns&) = delete;
+
+  // Called after each driven step of the main run (and after its recorder): advances the active
+  // twins by the same step, records their rows at period boundaries, starts the twins due.
+  void after_main_step(const System& main, bool track_energy);
+  // The main run has ended: every pair that did not finish gets `why` as its status (its missing
+  // rows stay NaN) and the twins' Systems are released.
+  void finish(const std::string& why);
+
+  const TwinResults& results() const { return res_; }
+  int active_count() const;
+
+  // Checkpoints: everything that evolves (the rows so far, the z' statistics of the current
+  // period, each active twin's whole System under pair_<k>).
+  void write(const h5::Group& group) const;
+  void read(const h5::Group& group);  // throws h5::Error
+
+ private:
+  struct Twin;
+  void start_twin(int k, const System& main);
+  void fail(Twin& t, const std::string& why, long long step, double time);
+
+  const Scene scene_;  // a copy: restored twins are built from it
+  long long spp_ = 0, check_every_ = 1;
+  TwinResults res_;
+  int next_ = 0;  // next pair to start
+  std::vector<std::unique_ptr<Twin>> active_;
+  // Welford's running mean and sum of squared deviations of the main run's z' over the current period
+  long long zdot_n_ = 0;
+  double zdot_mean_ = 0, zdot_m2_ = 0;
+};
+
+}  // namespace gds

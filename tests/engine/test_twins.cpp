@@ -1,0 +1,349 @@
+// Twin runs for the chaos verdict (engine/twins.hpp): copies of the system started from the main
+// run's state with the primary mass's velocity kicked, followed beside it. Each test names the law
+// it checks.
+#include <gtest/gtest.h>
+#include <toml++/toml.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+
+#include "engine/h5.hpp"
+#include "engine/input_error.hpp"
+#include "engine/run.hpp"
+#include "engine/run_output.hpp"
+#include "engine/scene_io.hpp"
+#include "test_scenes.hpp"
+
+namespace gds {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kPi = std::numbers::pi;
+
+// A small, lively scene: 40 grains among the obstacles (walls, obstacles: every list kind in
+// play), driven hard enough that they fly and collide (A_G/g ~ 5): any state a twin copy missed
+// would show. 9 periods, 2 of transient: measured periods 2..9; 2 twins of 4 periods start at 2
+// and 5 (p0 + round(k (9 - 4 - 2) / 1)).
+Scene lively_scene() {
+  Scene s = preset_scene("obstacles");
+  s.particles.count = 40;
+  s.drive.amplitude_m = 0.1 * 0.003;
+  s.time.periods = 9;
+  s.time.transient_periods = 2;
+  s.record.signals = {Signal::z, Signal::zdot, Signal::F, Signal::Gamma, Signal::grain_top};
+  s.record.sample_rate_Hz = 500;
+  s.twins.pairs = 2;
+  s.twins.periods = 4;
+  validate_scene(s);
+  return s;
+}
+
+void expect_same_main_run(const RunResult& a, const RunResult& b) {
+  EXPECT_EQ(a.status, b.status);
+  EXPECT_EQ(a.fundamentals.A_F, b.fundamentals.A_F);
+  EXPECT_EQ(a.fundamentals.phi_F, b.fundamentals.phi_F);
+  EXPECT_EQ(a.fundamentals.A_G, b.fundamentals.A_G);
+  EXPECT_EQ(a.fundamentals.phi_G, b.fundamentals.phi_G);
+  EXPECT_EQ(a.fundamentals.eta, b.fundamentals.eta);
+  EXPECT_EQ(a.fundamentals.mass_ratio, b.fundamentals.mass_ratio);
+  EXPECT_EQ(a.fundamentals.periods, b.fundamentals.periods);
+  EXPECT_EQ(a.energy.work_F_J, b.energy.work_F_J);
+  EXPECT_EQ(a.energy.dissipated_J, b.energy.dissipated_J);
+  EXPECT_EQ(a.energy.residual_J, b.energy.residual_J);
+  EXPECT_EQ(a.t, b.t);
+  for (int k = 0; k < kSignalCount; ++k) EXPECT_EQ(a.signals[k], b.signals[k]) << signal_name(static_cast<Signal>(k));
+  ASSERT_EQ(a.strobe.size(), b.strobe.size());
+  for (std::size_t i = 0; i < a.strobe.size(); ++i) {
+    EXPECT_EQ(a.strobe[i].t, b.strobe[i].t);
+    EXPECT_EQ(a.strobe[i].z, b.strobe[i].z);
+    EXPECT_EQ(a.strobe[i].zdot, b.strobe[i].zdot);
+  }
+  EXPECT_EQ(a.provenance.steps, b.provenance.steps);
+  EXPECT_EQ(a.provenance.rebuilds, b.provenance.rebuilds);
+  EXPECT_EQ(a.provenance.max_overlap_m, b.provenance.max_overlap_m);
+}
+
+void expect_same_twins(const TwinResults& a, const TwinResults& b) {
+  EXPECT_EQ(a.pairs, b.pairs);
+  EXPECT_EQ(a.periods, b.periods);
+  EXPECT_EQ(a.start_period, b.start_period);
+  EXPECT_EQ(a.status, b.status);
+  ASSERT_EQ(a.delta_zdot.size(), b.delta_zdot.size());
+  for (std::size_t k = 0; k < a.delta_zdot.size(); ++k) {
+    EXPECT_EQ(a.delta_zdot[k], b.delta_zdot[k]) << "pair " << k;
+    EXPECT_EQ(a.dz[k], b.dz[k]) << "pair " << k;
+    EXPECT_EQ(a.dzdot[k], b.dzdot[k]) << "pair " << k;
+  }
+}
+
+// Law: a twin is a whole copy of the System stepped by the same code, so with no kick (epsilon = 0,
+// allowed only in code: scene files refuse it) it repeats the main run bit for bit in a regime
+// where grains fly and collide, and any state the copy lacked (lists, last forces, list
+// bookkeeping, clock) or any change the kick made besides z' would grow into a difference.
+TEST(Twins, UnperturbedTwinRepeatsTheMainRunBitForBit) {
+  Scene s = lively_scene();
+  s.twins.epsilon = 0.0;
+  const RunResult r = run_scene(s);
+  ASSERT_EQ(r.status, RunStatus::completed);
+  ASSERT_GT(r.fundamentals.A_G_over_g, 2.0) << "the grains must fly for this test to mean something";
+  ASSERT_EQ(r.twins.pairs, 2);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(r.twins.status[k], "ok");
+    EXPECT_EQ(r.twins.delta_zdot[k], 0.0);
+    for (int n = 0; n <= s.twins.periods; ++n) {
+      EXPECT_EQ(r.twins.dz[k][n], 0.0) << "pair " << k << " period " << n;
+      EXPECT_EQ(r.twins.dzdot[k][n], 0.0) << "pair " << k << " period " << n;
+    }
+  }
+}
+
+// Law: the main run is the reference and never reads a twin: its fundamentals, energy account,
+// signals, stroboscopic samples and step bookkeeping are bit-identical with twins on and off. The
+// twins themselves did separate (the kicked copies are not the main run).
+TEST(Twins, MainRunIsBitIdenticalWithTwinsOnAndOff) {
+  Scene off = lively_scene();
+  off.twins.pairs = 0;
+  const Scene on = lively_scene();
+  const RunResult a = run_scene(off);
+  const RunResult b = run_scene(on);
+  ASSERT_EQ(a.status, RunStatus::completed);
+  expect_same_main_run(a, b);
+  EXPECT_EQ(a.twins.pairs, 0);
+  ASSERT_EQ(b.twins.pairs, 2);
+  EXPECT_EQ(b.twins.start_period, (std::vector<long long>{2, 5}));
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(b.twins.status[k], "ok");
+    EXPECT_GT(b.twins.delta_zdot[k], 0.0);
+    EXPECT_EQ(b.twins.dz[k][0], 0.0);
+    EXPECT_EQ(b.twins.dzdot[k][0], b.twins.delta_zdot[k]) << "row 0 is (0, delta)";
+    for (int n = 1; n <= on.twins.periods; ++n) EXPECT_NE(b.twins.dzdot[k][n], 0.0) << "pair " << k << " period " << n;
+  }
+}
+
+// delta = epsilon * rms(z' - mean z') of the period before the start. The twin's kick is checked
+// against the main run's own z' signal: recorded at every step over that period, its rms about the
+// mean times epsilon must equal the applied kick (to rounding).
+TEST(Twins, KickIsEpsilonTimesRmsOfZdotOverThePrecedingPeriod) {
+  Scene s = lively_scene();
+  s.record.signals = {Signal::zdot};
+  s.record.sample_rate_Hz = 1.0 / s.time.dt_s;  // every step
+  const RunResult r = run_scene(s);
+  ASSERT_EQ(r.status, RunStatus::completed);
+  const long long spp = steps_per_period(s);
+  const auto& zd = r.signals[static_cast<int>(Signal::zdot)];
+  ASSERT_EQ(static_cast<long long>(zd.size()), r.provenance.steps + 1);  // t = 0 and every step
+  for (int k = 0; k < 2; ++k) {
+    const long long end = r.twins.start_period[k] * spp;  // the steps of ((start-1) T, start T]
+    double mean = 0, ss = 0;
+    for (long long i = end - spp + 1; i <= end; ++i) mean += zd[i];
+    mean /= static_cast<double>(spp);
+    for (long long i = end - spp + 1; i <= end; ++i) ss += (zd[i] - mean) * (zd[i] - mean);
+    const double expected = s.twins.epsilon * std::sqrt(ss / static_cast<double>(spp));
+    EXPECT_NEAR(r.twins.delta_zdot[k], expected, 1e-9 * expected) << "pair " << k;
+  }
+}
+
+// Law: at low drive (A_G/g ~ 0.16, the grains never leave the floor) the grains move rigidly with
+// the cavity, so the twin's separation (dz, dz') obeys the homogeneous equation of the damped
+// linear oscillator with the grains as rigid mass, m_tot = M + m_p:
+//   dz(t) = v0/w_d e^{-s t} sin(w_d t),  dz'(t) = v0 e^{-s t} (cos(w_d t) - s/w_d sin(w_d t)),
+//   s = zeta w_n = C / (2 m_tot), w_n = sqrt(K / m_tot), w_d = w_n sqrt(1 - zeta^2):
+// per period the amplitude falls by exp(-s T) and the state turns by w_d T. The kick is given to
+// the primary mass alone (row 0 is (0, delta) exactly); the resting grains take their share of its
+// momentum M delta through the stiff floor contacts within a fraction of a millisecond
+// (linearised Hertz floor contact under one grain's weight: 1.5 k_n sqrt(a) ~ 1.3e6 N/m, ~6 kHz
+// with the grain's mass, damped in ~5 ms by gamma_n), so the rigid device starts from
+// (0, v0 = M delta / m_tot): an exact closed form, no fit, compared at periods 1..L. What the
+// rigid model leaves out is small: the bed's compliance lowers the rigid mode's frequency by
+// ~(m_p/m_tot)(w/w_bed)^2/2 ~ 5e-8 and its contact damping adds ~gamma_n/(1.5 k_n) m_p w^2 ~ 1e-4
+// N s/m to C (1e-5 of it). Measured: the closed form holds to 4e-4 of the envelope over 12
+// periods at dt = 1e-6 s and at 2e-6 s alike (the grain jitter of the settled bed, not the step).
+// The same data must miss both the model without the grains' mass (m = M) and the one started
+// from (0, delta) by far more: the test tells the grains' inertia apart.
+TEST(Twins, LowDriveSeparationIsTheRigidDeviceFreeOscillation) {
+  Scene s = preset_scene("flat");
+  s.particles.count = 40;  // one layer on the floor, m_p / m_tot = 1.5 %
+  s.drive.amplitude_m = 0.002 * 0.003;
+  s.time.dt_s = 2e-6;
+  s.time.periods = 13;
+  s.time.transient_periods = 1;
+  s.record.signals.clear();
+  s.twins.pairs = 1;
+  s.twins.periods = 12;
+  validate_scene(s);
+  const RunResult r = run_scene(s);
+  ASSERT_EQ(r.status, RunStatus::completed);
+  EXPECT_LT(r.fundamentals.A_G_over_g, 0.2);
+  EXPECT_NEAR(r.fundamentals.mass_ratio, 1.0, 0.01) << "grains move rigidly";
+  ASSERT_EQ(r.twins.status[0], "ok");
+  const int L = s.twins.periods;
+  const double delta = r.twins.delta_zdot[0];
+  ASSERT_GT(delta, 0.0);
+
+  const auto& p = s.primary;
+  const double m_p = s.particles.count * test::grain_mass(s), m_tot = p.mass_kg + m_p;
+  const double T = steps_per_period(s) * r.provenance.dt_s;
+  // worst error over periods 1..L, relative to the envelope, of the closed form for mass m started from (0, v0)
+  auto worst_error = [&](double m, double v0) {
+    const double sigma = p.damping_N_s_per_m / (2.0 * m), w_d = std::sqrt(p.stiffness_N_per_m / m - sigma * sigma);
+    double worst = 0;
+    for (int n = 1; n <= L; ++n) {
+      const double t = n * T, env = v0 * std::exp(-sigma * t);
+      const double x = env / w_d * std::sin(w_d * t), v = env * (std::cos(w_d * t) - sigma / w_d * std::sin(w_d * t));
+      worst = std::max(worst, std::hypot(w_d * (r.twins.dz[0][n] - x), r.twins.dzdot[0][n] - v) / env);
+    }
+    return worst;
+  };
+  const double rigid = worst_error(m_tot, p.mass_kg / m_tot * delta);
+  const double bare = worst_error(p.mass_kg, delta), unshared = worst_error(m_tot, delta);
+  // amplitude and angle of the measured state in the rigid model's normal form
+  const double sigma = p.damping_N_s_per_m / (2.0 * m_tot), w_d = std::sqrt(p.stiffness_N_per_m / m_tot - sigma * sigma);
+  auto amp = [&](int n) { return std::hypot(w_d * r.twins.dz[0][n], r.twins.dzdot[0][n] + sigma * r.twins.dz[0][n]); };
+  auto angle = [&](int n) { return std::atan2(w_d * r.twins.dz[0][n], r.twins.dzdot[0][n] + sigma * r.twins.dz[0][n]); };
+  const double decay = std::pow(amp(L) / amp(1), 1.0 / (L - 1));
+  double turn = 0;  // unwrapped, periods 1..L
+  for (int n = 2; n <= L; ++n) turn += std::remainder(angle(n) - angle(n - 1) - w_d * T, 2 * kPi) + w_d * T;
+  turn /= L - 1;
+  std::printf("low drive: delta = %.4g m/s; worst error %.3g (rigid grains) vs %.3g (m = M), %.3g (from (0, delta))\n"
+              "  amplitude per period %.7f (exp(-s T) = %.7f), turn per period %.7f rad (w_d T = %.7f), first-period share %.5f (M/m_tot = %.5f)\n",
+              delta, rigid, bare, unshared, decay, std::exp(-sigma * T), turn, w_d * T, amp(1) / (delta * std::exp(-sigma * T)), p.mass_kg / m_tot);
+  EXPECT_LT(rigid, 1e-3) << "the separation is the rigid device's free oscillation";
+  EXPECT_GT(bare, 20 * rigid) << "the grains' mass is in the frequency";
+  EXPECT_GT(unshared, 10 * rigid) << "the grains took their share of the kick's momentum";
+  EXPECT_NEAR(decay / std::exp(-sigma * T), 1.0, 1e-4);
+  EXPECT_NEAR(turn / (w_d * T), 1.0, 1e-5);
+}
+
+struct Tmp {
+  fs::path dir = fs::temp_directory_path() / ("gdsweep_twins_" + std::to_string(::getpid()));
+  Tmp() { fs::create_directories(dir); }
+  ~Tmp() { fs::remove_all(dir); }
+};
+
+// Law: everything that evolves is in the checkpoint, the twins' whole Systems too: a run
+// interrupted while a twin is active and resumed gives bit-identical twin rows and main results.
+// The run file then holds /twins as specified (attributes, shapes, units) with those numbers.
+TEST(Twins, CheckpointResumeMidTwinIsBitIdenticalAndTheRunFileHoldsTheTwins) {
+  const Scene s = lively_scene();
+  const RunResult reference = run_scene(s);
+  ASSERT_EQ(reference.status, RunStatus::completed);
+
+  const long long spp = steps_per_period(s), L = s.twins.periods;
+  const long long start = reference.twins.start_period[1];
+  Tmp tmp;
+  RunOptions o;
+  o.checkpoint_path = (tmp.dir / "run").string();
+  o.checkpoint_every_periods = 3;
+  // stop in the middle of the second twin (the run polls every 4096 steps)
+  const long long polls = ((start * spp + L * spp / 2) + 4095) / 4096;
+  int count = 0;
+  o.stop_requested = [&] { return ++count == polls; };
+  const RunResult first = run_scene(s, o);
+  ASSERT_EQ(first.status, RunStatus::interrupted);
+  ASSERT_GT(first.provenance.steps, start * spp);
+  ASSERT_LT(first.provenance.steps, (start + L) * spp) << "interrupted while the twin runs";
+  EXPECT_EQ(first.twins.status[0], "ok");
+  EXPECT_NE(first.twins.status[1].find("pending"), std::string::npos) << first.twins.status[1];
+
+  o.stop_requested = nullptr;
+  const RunResult resumed = run_scene(s, o);
+  EXPECT_EQ(resumed.provenance.resumed_from_step, first.provenance.steps);
+  expect_same_main_run(reference, resumed);
+  expect_same_twins(reference.twins, resumed.twins);
+
+  const std::string path = (tmp.dir / "run.h5").string();
+  write_run_file(resumed, path);
+  const h5::File f(path, h5::File::Mode::read);
+  const auto g = f.root().open_group("twins");
+  EXPECT_EQ(g.attr_int("pairs"), 2);
+  EXPECT_EQ(g.attr_int("periods"), L);
+  EXPECT_EQ(g.attr_double("epsilon"), s.twins.epsilon);
+  EXPECT_EQ(g.attr_string("perturbation"), "primary-mass velocity z' += epsilon * rms(z' - mean) of the preceding period");
+  const auto starts = g.read_ints("start_period");
+  EXPECT_EQ(std::vector<long long>(starts.begin(), starts.end()), reference.twins.start_period);
+  EXPECT_EQ(g.read_doubles("delta_zdot"), reference.twins.delta_zdot);
+  EXPECT_EQ(g.read_strings("status"), reference.twins.status);
+  for (const char* name : {"dz", "dzdot"}) {
+    std::size_t rows = 0, cols = 0;
+    const auto v = g.read_matrix(name, rows, cols);
+    ASSERT_EQ(rows, 2u);
+    ASSERT_EQ(cols, static_cast<std::size_t>(L + 1));
+    const auto& ref = std::string(name) == "dz" ? reference.twins.dz : reference.twins.dzdot;
+    for (std::size_t k = 0; k < rows; ++k)
+      EXPECT_EQ(std::vector<double>(v.begin() + k * cols, v.begin() + (k + 1) * cols), ref[k]) << name;
+  }
+}
+
+// Law: a twin that goes numerically unstable does not fail the main run: the main run completes
+// with the results it has without twins, the twin's rows after the failure are NaN, its status
+// says why. (A kick of 2000 times the rms speed throws the grains against the walls.)
+TEST(Twins, UnstableTwinLeavesTheMainRunAlone) {
+  Scene s = lively_scene();
+  s.twins.pairs = 1;
+  s.twins.epsilon = 2000;
+  s.time.periods = 6;
+  s.twins.periods = 3;
+  validate_scene(s);
+  const RunResult r = run_scene(s);
+  ASSERT_EQ(r.status, RunStatus::completed);
+  ASSERT_EQ(r.twins.pairs, 1);
+  EXPECT_EQ(r.twins.status[0].rfind("unstable at step", 0), 0u) << r.twins.status[0];
+  EXPECT_EQ(r.twins.dz[0][0], 0.0);
+  EXPECT_TRUE(std::isnan(r.twins.dz[0].back()));
+  EXPECT_TRUE(std::isnan(r.twins.dzdot[0].back()));
+  Scene off = s;
+  off.twins.pairs = 0;
+  expect_same_main_run(run_scene(off), r);
+}
+
+void expect_error(const std::string& toml, const std::string& key, const std::string& rule_part) {
+  try {
+    parse_scene_toml(toml);
+    ADD_FAILURE() << "accepted: " << toml;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), key) << e.what();
+    EXPECT_NE(std::string(e.what()).find(rule_part), std::string::npos) << e.what();
+  }
+}
+
+// The [twins] keys: bad values are refused naming key, value and rule; the scenes twins cannot
+// run in (prescribed drive, unaligned dt, no period before the window, a window too short) too.
+TEST(Twins, SceneKeysAreValidated) {
+  expect_error("[twins]\npairs = -1\n", "twins.pairs", "must be >= 0");
+  expect_error("[twins]\npairs = 1.5\n", "twins.pairs", "must be an integer");
+  expect_error("[twins]\npairs = 1001\n", "twins.pairs", "at most 1000");
+  expect_error("[twins]\nperiods = 0\n", "twins.periods", "must be >= 1");
+  expect_error("[twins]\nepsilon = 0\n", "twins.epsilon", "must be > 0");
+  expect_error("[twins]\nepsilon = -0.1\n", "twins.epsilon", "must be > 0");
+  expect_error("[twins]\nepsilon = nan\n", "twins.epsilon", "must be finite");
+  expect_error("[twins]\nepsilons = 0.1\n", "twins.epsilons", "did you mean twins.epsilon?");
+  expect_error("[twins]\npairs = 2\n[drive]\nmode = \"prescribed\"\n", "twins.pairs", "drive.mode = \"spring_mass\"");
+  expect_error("[twins]\npairs = 2\n[time]\nalign_dt_to_period = false\n", "twins.pairs", "time.align_dt_to_period = true");
+  expect_error("[twins]\npairs = 2\n[time]\ntransient = 0\n", "twins.pairs", "one whole drive period before");
+  // default time: 1.2 s with 0.2 s of transient at 15 Hz, measured periods 3..18 (15 periods)
+  expect_error("[twins]\npairs = 2\nperiods = 16\n", "twins.periods", "needs twins.periods <= 15");
+  EXPECT_NO_THROW(parse_scene_toml("[twins]\npairs = 2\nperiods = 15\n"));
+  // twins off: the other keys are free (no window rule)
+  EXPECT_NO_THROW(parse_scene_toml("[twins]\npairs = 0\nperiods = 500\n"));
+}
+
+// Start periods spread evenly over the window, start_k = p0 + round(k (p1 - L - p0) / max(P - 1, 1)),
+// round half up (values worked out by hand from the formula); the resolved scene keeps [twins]
+// and, when twins are off with their defaults, leaves the section out (run ids unchanged).
+TEST(Twins, StartPeriodsAndResolvedScene) {
+  Scene s = parse_scene_toml("[time]\nperiods = 30\ntransient_periods = 4\n[twins]\npairs = 4\nperiods = 12\n");
+  EXPECT_EQ(twin_start_periods(s), (std::vector<long long>{4, 9, 13, 18}));  // 14 k / 3 = 0, 4.67, 9.33, 14
+  s = parse_scene_toml("[time]\nperiods = 17\ntransient_periods = 4\n[twins]\npairs = 3\nperiods = 12\n");
+  EXPECT_EQ(twin_start_periods(s), (std::vector<long long>{4, 5, 5}));  // k / 2 = 0, 0.5, 1
+  s = parse_scene_toml("[time]\nperiods = 17\ntransient_periods = 4\n[twins]\npairs = 1\nperiods = 12\n");
+  EXPECT_EQ(twin_start_periods(s), (std::vector<long long>{4}));
+  const std::string text = scene_to_toml(s);
+  EXPECT_NE(text.find("[twins]\npairs = 1\nperiods = 12\nepsilon = 0.050000000000000003\n"), std::string::npos) << text;
+  EXPECT_EQ(scene_to_toml(parse_scene_toml(text.substr(text.find('\n') + 1))), text);
+  EXPECT_EQ(scene_to_toml(preset_scene("flat")).find("[twins]"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace gds
