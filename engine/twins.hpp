@@ -19,6 +19,18 @@
 //   the cavity, an overlap above checks.max_overlap_fraction, energy created) leaves the main run
 //   alone: its remaining rows are NaN and its status says why.
 // - The main run never reads a twin: its results are bit-identical with twins on or off.
+// - The kick goes to the primary mass alone. At low drive the resting grains take their share of
+//   its momentum within the bed's contact time (~0.1 ms), so the rigid device's free oscillation
+//   starts from (0, M delta / (M + m_p)) (tests/engine/test_twins.cpp, low drive).
+//
+// Run file (engine/run_output.cpp), group /twins, only when twins.pairs > 0:
+//   attributes  pairs (int64 P), periods (int64 L), epsilon (double), perturbation (string,
+//               kTwinPerturbation)
+//   datasets    start_period [P] int64, delta_zdot [P] double (m s-1), dz [P][L+1] double (m),
+//               dzdot [P][L+1] double (m s-1), status [P] fixed-length strings ("ok" or the reason)
+// A twin's status is "ok" when it was followed for all L periods; otherwise "unstable at step N
+// (t = ... s): <reason>" or why the main run ended before it finished ("not completed: ...",
+// "pending: the run was interrupted ...", "not run: settling failed").
 #include <memory>
 #include <string>
 #include <vector>

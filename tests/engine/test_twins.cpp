@@ -222,30 +222,33 @@ struct Tmp {
   ~Tmp() { fs::remove_all(dir); }
 };
 
-// Law: everything that evolves is in the checkpoint, the twins' whole Systems too: a run
-// interrupted while a twin is active and resumed gives bit-identical twin rows and main results.
-// The run file then holds /twins as specified (attributes, shapes, units) with those numbers.
+// Law: everything that evolves is in the checkpoint, the twins' whole Systems and the z' statistics
+// of the period under way too: a run interrupted while a twin is active, half-way through the
+// period that scales the next twin's kick, and resumed gives bit-identical twin rows and main results.
+// The run file then holds /twins as specified (attributes, shapes) with those numbers.
 TEST(Twins, CheckpointResumeMidTwinIsBitIdenticalAndTheRunFileHoldsTheTwins) {
   const Scene s = lively_scene();
   const RunResult reference = run_scene(s);
   ASSERT_EQ(reference.status, RunStatus::completed);
 
   const long long spp = steps_per_period(s), L = s.twins.periods;
-  const long long start = reference.twins.start_period[1];
+  const long long start0 = reference.twins.start_period[0], start1 = reference.twins.start_period[1];
+  ASSERT_LT(start1, start0 + L) << "the twins overlap";
   Tmp tmp;
   RunOptions o;
   o.checkpoint_path = (tmp.dir / "run").string();
   o.checkpoint_every_periods = 3;
-  // stop in the middle of the second twin (the run polls every 4096 steps)
-  const long long polls = ((start * spp + L * spp / 2) + 4095) / 4096;
+  // Stop half-way through the period before the second twin's start (the run polls every 4096
+  // steps): the first twin is running, the z' statistics for the second twin's kick are half made.
+  const long long polls = (start1 * spp - spp / 2 + 4095) / 4096;
   int count = 0;
   o.stop_requested = [&] { return ++count == polls; };
   const RunResult first = run_scene(s, o);
   ASSERT_EQ(first.status, RunStatus::interrupted);
-  ASSERT_GT(first.provenance.steps, start * spp);
-  ASSERT_LT(first.provenance.steps, (start + L) * spp) << "interrupted while the twin runs";
-  EXPECT_EQ(first.twins.status[0], "ok");
-  EXPECT_NE(first.twins.status[1].find("pending"), std::string::npos) << first.twins.status[1];
+  ASSERT_GT(first.provenance.steps, std::max(start0, start1 - 1) * spp);
+  ASSERT_LT(first.provenance.steps, start1 * spp);
+  for (int k = 0; k < 2; ++k) EXPECT_EQ(first.twins.status[k].rfind("pending", 0), 0u) << first.twins.status[k];
+  EXPECT_TRUE(std::isnan(first.twins.delta_zdot[1])) << "the second twin had not started";
 
   o.stop_requested = nullptr;
   const RunResult resumed = run_scene(s, o);
@@ -315,6 +318,7 @@ TEST(Twins, SceneKeysAreValidated) {
   expect_error("[twins]\npairs = 1.5\n", "twins.pairs", "must be an integer");
   expect_error("[twins]\npairs = 1001\n", "twins.pairs", "at most 1000");
   expect_error("[twins]\nperiods = 0\n", "twins.periods", "must be >= 1");
+  expect_error("[twins]\npairs = 1000\nperiods = 10000\n[time]\nperiods = 20000\n", "twins.periods", "must not exceed 10000000");
   expect_error("[twins]\nepsilon = 0\n", "twins.epsilon", "must be > 0");
   expect_error("[twins]\nepsilon = -0.1\n", "twins.epsilon", "must be > 0");
   expect_error("[twins]\nepsilon = nan\n", "twins.epsilon", "must be finite");
