@@ -212,7 +212,19 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
         break;
       }
       case TwinBehaviour::diffusive_growth:
-        if (k) {
+        // Twins carried diffusively up to the section's own spread: the response does not return
+        // to a cycle; it wanders irregularly at the scale of the attractor, driven by the many-body
+        // dynamics. For the designer's question (does it settle on a cycle?) that is "chaotic",
+        // with the mechanism named; only a diffusive spread well below the attractor scale is
+        // jitter on a cycle.
+        if (std::isfinite(tw->saturation) && tw->saturation >= opt.min_saturation) {
+          v.regime = Regime::chaotic;
+          e.bands = k > 1 ? k : 0;
+          v.reason_text = "twins are carried diffusively (FSLE slope " + fmt("%.2f", tw->fsle_slope) + ") to " +
+                          fmt("%.2f", tw->saturation) + " of the section's spread by period " + fmt("%.0f", tw->saturation_period) +
+                          ": the response does not settle on a cycle but wanders at the scale of the attractor, driven irregularly "
+                          "by the many-body dynamics; " + dk;
+        } else if (k) {
           v.regime = Regime::periodic;
           v.period = k;
           v.reason_text = "twins separate diffusively (FSLE slope " + fmt("%.2f", tw->fsle_slope) +

@@ -62,6 +62,9 @@ std::vector<std::string> read_strings(const h5::Group& g, const std::string& nam
       std::vector<char> buf(static_cast<std::size_t>(n) * w + 1, '\0');
       const hid_t mt = H5Tcopy(H5T_C_S1);
       H5Tset_size(mt, w);
+      // read as null-padded: a null-terminated memory type of the same size would cut the last
+      // character of a string that fills its width ("ok" in a 2-byte null-padded dataset -> "o")
+      H5Tset_strpad(mt, H5T_STR_NULLPAD);
       ok = H5Dread(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) >= 0;
       for (hssize_t i = 0; ok && i < n; ++i) {
         const char* c = buf.data() + static_cast<std::size_t>(i) * w;

@@ -173,7 +173,7 @@ struct ChecksConfig {
 // for `periods` periods beside the main run (engine/twins.hpp). 0 pairs: off, no cost.
 struct TwinsConfig {
   int pairs = 0;
-  int periods = 12;
+  int periods = 16;  // twins of a growing separation saturate within ~6-10 periods (issue 12 runs)
   double epsilon = 0.05;  // relative perturbation
 };
 
