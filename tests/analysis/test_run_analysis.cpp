@@ -428,3 +428,33 @@ TEST(RunAnalysis, InconsistentTwinsAreNamed) {
   }
   std::remove(path.c_str());
 }
+
+namespace gds::analysis {
+namespace {
+// The engine writes each pair's status with h5::Group::write_strings: null-padded, exactly as wide
+// as the longest ("ok": 2 bytes, no terminator). read_twins must read every entry whole: a
+// null-terminated read of that width cut "ok" to "o" and made every pair unusable.
+TEST(RunAnalysis, TwinStatusWrittenByTheEngineIsReadWhole) {
+  const std::string path = (std::filesystem::temp_directory_path() / ("gdsweep_twin_status_" + std::to_string(::getpid()) + ".h5")).string();
+  const std::vector<std::vector<std::string>> cases{{"ok", "ok", "ok"}, {"ok", "ok", "unstable at step 7"}};
+  {
+    h5::File f(path, h5::File::Mode::truncate);
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+      const auto g = f.root().create_group("twins" + std::to_string(c));
+      g.attr("pairs", std::int64_t{3});
+      g.attr("periods", std::int64_t{1});
+      g.write("start_period", std::vector<std::int64_t>{1, 2, 3}, "1");
+      g.write("delta_zdot", std::vector<double>{0.1, 0.1, 0.1}, "m s-1");
+      const std::vector<double> rows{0, 0, 0, 0, 0, 0};
+      g.write_matrix("dz", rows.data(), 3, 2, "m");
+      g.write_matrix("dzdot", rows.data(), 3, 2, "m s-1");
+      g.write_strings("status", cases[c]);
+    }
+  }
+  h5::File f(path, h5::File::Mode::read);
+  for (std::size_t c = 0; c < cases.size(); ++c)
+    EXPECT_EQ(read_twins(f.root().open_group("twins" + std::to_string(c))).status, cases[c]) << "case " << c;
+  std::filesystem::remove(path);
+}
+}  // namespace
+}  // namespace gds::analysis
