@@ -33,4 +33,7 @@ if h5ls "$first/signals" 2>/dev/null | grep -q '^grain_top '; then
       echo "(no $g run at U = 0.75r: no trajectory plot)"
   done
 fi
+if h5ls "$first" 2>/dev/null | grep -q '^twins '; then
+  "$bin" plot twins "$out" -o "$out/twins"          # the twin runs' separations (chaos verdict evidence)
+fi
 echo "figures: $out/maps/ $( [ -f "$out/phase.png" ] && echo "$out/phase.png $out/poincare.png") $(ls "$out"/trajectory_*.png 2>/dev/null | tr '\n' ' ')"
