@@ -235,6 +235,17 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
         }
         break;
       case TwinBehaviour::fast_growth:
+        // the same question as diffusive growth: twins at the section's own spread within a few
+        // periods mean the response does not settle, whatever the (unresolved) growth law
+        if (std::isfinite(tw->saturation) && tw->saturation >= opt.min_saturation) {
+          v.regime = Regime::chaotic;
+          e.bands = k > 1 ? k : 0;
+          v.reason_text = "twins reach " + fmt("%.2f", tw->saturation) + " of the section's spread (plateau " + fmt("%.3g", tw->plateau) +
+                          " from " + fmt("%.3g", tw->d0) + ") within " + fmt("%.0f", tw->saturation_period) +
+                          " period(s): the response does not settle on a cycle (growth too fast to tell exponential from "
+                          "diffusive; twins with a 10x smaller epsilon would resolve it); " + dk;
+          break;
+        }
         v.reason = VerdictReason::twins_inconclusive;
         v.reason_text = "twins reach their plateau " + fmt("%.3g", tw->plateau) + " from " + fmt("%.3g", tw->d0) + " in " +
                         fmt("%.0f", tw->saturation_period) +
