@@ -250,16 +250,23 @@ def plot_twins(a):
         for k in range(d.shape[0]):
             start = int(tw.start_period.values[k]) if "start_period" in tw else k
             ax.semilogy(n, np.where(d[k] > 0, d[k], np.nan), lw=0.9, marker=".", ms=3, label=f"from period {start}")
-        ax.axhline(1.0, color="0.4", lw=0.6, ls="--")
-        floor = r.analysis.get("chaos_floor", r.analysis.get("twin_floor"))
+        # references: two independent points of the section are 2 D1 apart (saturated twins); the floor
+        D1 = r.analysis.get("chaos_D1")
+        if isinstance(D1, float) and D1 > 0:
+            ax.axhline(2 * D1, color="0.35", lw=0.7, ls="--", label="2 $D_1$ (independent points)")
+        floor = r.analysis.get("chaos_floor")
         if isinstance(floor, float) and floor > 0:
-            ax.axhline(floor, color="0.6", lw=0.6, ls=":")
+            ax.axhline(2 * floor, color="0.6", lw=0.7, ls=":", label=f"2 x floor ({r.analysis.get('chaos_floor_source', '')})")
         verdict = r.analysis.get("verdict", "")
-        panel_title(ax, os.path.basename(p).removesuffix(".h5") if not r.sweep else
-                    f"{r.sweep.get('geometry', '')}, U/r = {r.scene.get('drive.amplitude_r', float('nan')):.3g}", str(verdict))
+        if verdict == "periodic" and isinstance(r.analysis.get("period"), float):
+            verdict += f" {r.analysis['period']:.0f}"
+        U_r = r.sweep.get("U_r")
+        if not isinstance(U_r, float):
+            U_r = r.scene.get("drive.amplitude", math.nan) / r.scene.get("particles.radius", math.nan)
+        panel_title(ax, f"{r.sweep.get('geometry', r.scene_toml and os.path.basename(p).removesuffix('.h5'))}, U/r = {U_r:.3g}", str(verdict))
         ax.set_xlabel("periods after the perturbation")
         ax.set_ylabel("separation / attractor size")
-        ax.legend(fontsize=6, loc="lower right")
+        ax.legend(fontsize=5.5, loc="best", framealpha=0.85)
     if a.title:
         fig.suptitle(a.title)
     save(fig, a.output or default_out("twins", a.inputs))

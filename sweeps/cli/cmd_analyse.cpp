@@ -107,7 +107,7 @@ Action add_analyse_command(CLI::App& app) {
   cmd->alias("analyze");
   cmd->add_option("runs", args->files, "Run files (HDF5, from gdsweep run or a sweep's runs/ folder)")->required();
   cmd->add_option("--min-periods", args->min_periods,
-                  "Stroboscopic points needed for a chaotic or quasi-periodic verdict (default 200; 100 gives ~99 % on Duffing)")
+                  "Stroboscopic points needed for a chaotic or quasi-periodic verdict (default 100: issue 12; fewer give undetermined, too_few_periods)")
       ->check(number_at_least(1, true, "must be a whole number >= 1"));
   cmd->add_option("--min-periods-periodic", args->min_periods_periodic, "Points needed for a periodic verdict (default 32)")
       ->check(number_at_least(1, true, "must be a whole number >= 1"));
