@@ -15,26 +15,26 @@
 
 namespace gds::analysis {
 
-ChaosVerdict analyse_strobe(const std::vector<double>& z, const std::vector<double>& zdot,
-                            double scale_z, double scale_zdot, const VerdictOptions& opt) {
+namespace {
+Section strobe_section(const std::vector<double>& z, const std::vector<double>& zdot, double scale_z, double scale_zdot) {
   if (z.size() != zdot.size()) throw std::invalid_argument("analyse_strobe: z and zdot lengths differ");
   Section s;
   s.x = z;
   s.v = zdot;
   s.scale_x = scale_z;
   s.scale_v = scale_zdot;
-  return classify_section(s, opt);
+  return s;
+}
+}  // namespace
+
+ChaosVerdict analyse_strobe(const std::vector<double>& z, const std::vector<double>& zdot,
+                            double scale_z, double scale_zdot, const VerdictOptions& opt) {
+  return classify_section(strobe_section(z, zdot, scale_z, scale_zdot), opt);
 }
 
 ChaosVerdict analyse_strobe(const std::vector<double>& z, const std::vector<double>& zdot, double scale_z,
                             double scale_zdot, const TwinData& twins, const VerdictOptions& opt) {
-  if (z.size() != zdot.size()) throw std::invalid_argument("analyse_strobe: z and zdot lengths differ");
-  Section s;
-  s.x = z;
-  s.v = zdot;
-  s.scale_x = scale_z;
-  s.scale_v = scale_zdot;
-  return classify_section(s, twins, opt);
+  return classify_section(strobe_section(z, zdot, scale_z, scale_zdot), twins, opt);
 }
 
 namespace {

@@ -161,32 +161,36 @@ void write_maps(hid_t parent, const std::vector<Map>& maps) {
       H5DSset_label(d.id, 1, "f");
       h5u::attr(d.id, "long_name", long_name);
     };
-    h5u::matrix(mg.id, "eta", mp.eta, nU, nF, "1");
-    attach("eta", "loss factor eta = tan(phi), eq. (5)");
-    h5u::matrix(mg.id, "eta_std", mp.eta_std, nU, nF, "1");
-    attach("eta_std", "standard deviation of eta over replicate seeds");
-    h5u::matrix(mg.id, "mass_ratio", mp.mass_ratio, nU, nF, "1");
-    attach("mass_ratio", "apparent mass of the grains over their mass m/m_p, eq. (6)");
-    h5u::matrix(mg.id, "mass_ratio_std", mp.mass_ratio_std, nU, nF, "1");
-    attach("mass_ratio_std", "standard deviation of m/m_p over replicate seeds");
-    h5u::matrix(mg.id, "A_G_over_g", mp.A_G_over_g, nU, nF, "1");
-    attach("A_G_over_g", "scaled acceleration A_G/g");
-    h5u::matrix(mg.id, "chaos_verdict", mp.verdict, nU, nF, "1");
-    attach("chaos_verdict", "chaos verdict of the primary-mass response (the seeds' common verdict, or mixed)");
+    // every [U][f] matrix of a map, with its description: a new map quantity is one line here
+    struct Real { const char* name; const std::vector<double>& v; const char* long_name; };
+    struct Count { const char* name; const std::vector<long long>& v; const char* long_name; };
+    const Real reals[] = {
+        {"eta", mp.eta, "loss factor eta = tan(phi), eq. (5)"},
+        {"eta_std", mp.eta_std, "standard deviation of eta over replicate seeds"},
+        {"mass_ratio", mp.mass_ratio, "apparent mass of the grains over their mass m/m_p, eq. (6)"},
+        {"mass_ratio_std", mp.mass_ratio_std, "standard deviation of m/m_p over replicate seeds"},
+        {"A_G_over_g", mp.A_G_over_g, "scaled acceleration A_G/g"},
+        {"chaos_verdict", mp.verdict, "chaos verdict of the primary-mass response (the seeds' common verdict, or mixed)"},
+    };
+    const Count counts[] = {
+        {"runs", mp.runs, "planned runs in the cell"},
+        {"failed", mp.failed, "failed runs in the cell"},
+        {"analysed_runs", mp.analysed, "runs of the cell with a chaos verdict"},
+        {"chaotic_runs", mp.chaotic, "runs of the cell whose verdict is chaotic"},
+        {"below_validated_runs", mp.below_validated, "runs of the cell shorter or coarser than the run-time/error study validated"},
+    };
+    for (const auto& q : reals) {
+      h5u::matrix(mg.id, q.name, q.v, nU, nF, "1");
+      attach(q.name, q.long_name);
+    }
+    for (const auto& q : counts) {
+      h5u::int_matrix(mg.id, q.name, q.v, nU, nF, "1");
+      attach(q.name, q.long_name);
+    }
     {
       const h5u::Obj d = h5u::open(mg.id, "chaos_verdict");
       h5u::attr(d.id, "legend", kVerdictLegend);
     }
-    h5u::int_matrix(mg.id, "runs", mp.runs, nU, nF, "1");
-    attach("runs", "planned runs in the cell");
-    h5u::int_matrix(mg.id, "failed", mp.failed, nU, nF, "1");
-    attach("failed", "failed runs in the cell");
-    h5u::int_matrix(mg.id, "analysed_runs", mp.analysed, nU, nF, "1");
-    attach("analysed_runs", "runs of the cell with a chaos verdict");
-    h5u::int_matrix(mg.id, "chaotic_runs", mp.chaotic, nU, nF, "1");
-    attach("chaotic_runs", "runs of the cell whose verdict is chaotic");
-    h5u::int_matrix(mg.id, "below_validated_runs", mp.below_validated, nU, nF, "1");
-    attach("below_validated_runs", "runs of the cell shorter or coarser than the run-time/error study validated");
   }
 }
 

@@ -9,6 +9,7 @@
 #include "engine/checkpoint.hpp"
 #include "engine/run.hpp"
 #include "engine/scene_io.hpp"
+#include "same_run.hpp"
 
 namespace gds {
 namespace {
@@ -24,26 +25,6 @@ Scene small_scene() {
   s.time.transient_s = 0.1;
   s.time.velocity_estimate = VelocityEstimate::predicted;
   return s;
-}
-
-void expect_identical(const RunResult& a, const RunResult& b) {
-  EXPECT_EQ(a.status, b.status);
-  EXPECT_EQ(a.fundamentals.A_F, b.fundamentals.A_F);
-  EXPECT_EQ(a.fundamentals.phi_F, b.fundamentals.phi_F);
-  EXPECT_EQ(a.fundamentals.A_G, b.fundamentals.A_G);
-  EXPECT_EQ(a.fundamentals.phi_G, b.fundamentals.phi_G);
-  EXPECT_EQ(a.fundamentals.eta, b.fundamentals.eta);
-  EXPECT_EQ(a.fundamentals.mass_ratio, b.fundamentals.mass_ratio);
-  EXPECT_EQ(a.energy.residual_J, b.energy.residual_J);
-  EXPECT_EQ(a.energy.dissipated_J, b.energy.dissipated_J);
-  EXPECT_EQ(a.t, b.t);
-  for (int k = 0; k < kSignalCount; ++k) EXPECT_EQ(a.signals[k], b.signals[k]) << signal_name(static_cast<Signal>(k));
-  ASSERT_EQ(a.strobe.size(), b.strobe.size());
-  for (std::size_t i = 0; i < a.strobe.size(); ++i) {
-    EXPECT_EQ(a.strobe[i].z, b.strobe[i].z);
-    EXPECT_EQ(a.strobe[i].zdot, b.strobe[i].zdot);
-  }
-  EXPECT_EQ(a.provenance.steps, b.provenance.steps);
 }
 
 struct Tmp {
@@ -71,7 +52,7 @@ TEST(Checkpoint, InterruptedAndResumedRunIsBitIdentical) {
   o.stop_requested = nullptr;
   const RunResult resumed = run_scene(s, o);
   EXPECT_EQ(resumed.provenance.resumed_from_step, first.provenance.steps) << "resumed from the interruption's checkpoint";
-  expect_identical(reference, resumed);
+  test::expect_same_run(reference, resumed);
 }
 
 TEST(Checkpoint, DamagedNewestCheckpointFallsBackAndStaysIdentical) {
@@ -93,7 +74,7 @@ TEST(Checkpoint, DamagedNewestCheckpointFallsBackAndStaysIdentical) {
   o.stop_requested = nullptr;
   const RunResult resumed = run_scene(s, o);
   EXPECT_GT(resumed.provenance.resumed_from_step, 0) << "resumed from the older, intact checkpoint";
-  expect_identical(reference, resumed);
+  test::expect_same_run(reference, resumed);
 }
 
 TEST(Checkpoint, ForeignOrGarbageCheckpointIsIgnored) {

@@ -14,6 +14,7 @@
 #include "engine/run.hpp"
 #include "engine/run_output.hpp"
 #include "engine/scene_io.hpp"
+#include "same_run.hpp"
 #include "test_scenes.hpp"
 
 namespace gds {
@@ -38,31 +39,6 @@ Scene lively_scene() {
   s.twins.periods = 4;
   validate_scene(s);
   return s;
-}
-
-void expect_same_main_run(const RunResult& a, const RunResult& b) {
-  EXPECT_EQ(a.status, b.status);
-  EXPECT_EQ(a.fundamentals.A_F, b.fundamentals.A_F);
-  EXPECT_EQ(a.fundamentals.phi_F, b.fundamentals.phi_F);
-  EXPECT_EQ(a.fundamentals.A_G, b.fundamentals.A_G);
-  EXPECT_EQ(a.fundamentals.phi_G, b.fundamentals.phi_G);
-  EXPECT_EQ(a.fundamentals.eta, b.fundamentals.eta);
-  EXPECT_EQ(a.fundamentals.mass_ratio, b.fundamentals.mass_ratio);
-  EXPECT_EQ(a.fundamentals.periods, b.fundamentals.periods);
-  EXPECT_EQ(a.energy.work_F_J, b.energy.work_F_J);
-  EXPECT_EQ(a.energy.dissipated_J, b.energy.dissipated_J);
-  EXPECT_EQ(a.energy.residual_J, b.energy.residual_J);
-  EXPECT_EQ(a.t, b.t);
-  for (int k = 0; k < kSignalCount; ++k) EXPECT_EQ(a.signals[k], b.signals[k]) << signal_name(static_cast<Signal>(k));
-  ASSERT_EQ(a.strobe.size(), b.strobe.size());
-  for (std::size_t i = 0; i < a.strobe.size(); ++i) {
-    EXPECT_EQ(a.strobe[i].t, b.strobe[i].t);
-    EXPECT_EQ(a.strobe[i].z, b.strobe[i].z);
-    EXPECT_EQ(a.strobe[i].zdot, b.strobe[i].zdot);
-  }
-  EXPECT_EQ(a.provenance.steps, b.provenance.steps);
-  EXPECT_EQ(a.provenance.rebuilds, b.provenance.rebuilds);
-  EXPECT_EQ(a.provenance.max_overlap_m, b.provenance.max_overlap_m);
 }
 
 void expect_same_twins(const TwinResults& a, const TwinResults& b) {
@@ -109,7 +85,7 @@ TEST(Twins, MainRunIsBitIdenticalWithTwinsOnAndOff) {
   const RunResult a = run_scene(off);
   const RunResult b = run_scene(on);
   ASSERT_EQ(a.status, RunStatus::completed);
-  expect_same_main_run(a, b);
+  test::expect_same_run(a, b);
   EXPECT_EQ(a.twins.pairs, 0);
   ASSERT_EQ(b.twins.pairs, 2);
   EXPECT_EQ(b.twins.start_period, (std::vector<long long>{2, 5}));
@@ -253,7 +229,7 @@ TEST(Twins, CheckpointResumeMidTwinIsBitIdenticalAndTheRunFileHoldsTheTwins) {
   o.stop_requested = nullptr;
   const RunResult resumed = run_scene(s, o);
   EXPECT_EQ(resumed.provenance.resumed_from_step, first.provenance.steps);
-  expect_same_main_run(reference, resumed);
+  test::expect_same_run(reference, resumed);
   expect_same_twins(reference.twins, resumed.twins);
 
   const std::string path = (tmp.dir / "run.h5").string();
@@ -298,7 +274,7 @@ TEST(Twins, UnstableTwinLeavesTheMainRunAlone) {
   EXPECT_TRUE(std::isnan(r.twins.dzdot[0].back()));
   Scene off = s;
   off.twins.pairs = 0;
-  expect_same_main_run(run_scene(off), r);
+  test::expect_same_run(run_scene(off), r);
 }
 
 void expect_error(const std::string& toml, const std::string& key, const std::string& rule_part) {
