@@ -39,7 +39,8 @@ int sweep_command(const SweepArgs& a) {
   } catch (const InputError& e) {
     return report_input_error(e);
   }
-  {  // say at the start when runs are shorter or coarser than the study validated
+  sweep::MpiSession mpi;
+  if (mpi.rank() == 0) {  // say at the start when runs are shorter or coarser than the study validated
     std::size_t noted = 0;
     std::string first;
     for (const auto& r : plan.runs)
@@ -47,7 +48,6 @@ int sweep_command(const SweepArgs& a) {
         if (std::string n = outside_validated_protocol(r.scene); !n.empty() && noted++ == 0) first = n;
     if (noted) std::fprintf(stderr, "gdsweep: note: %zu of %zu runs are %s\n", noted, plan.runs.size(), first.c_str());
   }
-  sweep::MpiSession mpi;
   const int threads = a.threads > 0 ? a.threads : omp_get_max_threads();
   if (a.dry_run) {
     if (mpi.rank() == 0) sweep::print_dry_run(plan, sweep::Paths{a.dir}, threads * mpi.ranks(), std::cout);

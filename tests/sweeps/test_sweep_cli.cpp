@@ -12,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "engine/h5.hpp"
 #include "sweeps/lock.hpp"
 #include "sweeps/store.hpp"
 #include "tiny.hpp"
@@ -171,6 +172,16 @@ TEST_F(SweepCli, TheEndOfASweepSaysWhereTheResultsAreAndWhichRunsFailed) {
   EXPECT_NE(line.find("U/r = 1"), std::string::npos) << line;
   EXPECT_NE(line.find("invalid: "), std::string::npos) << line;
   EXPECT_NE(line.find("time.transient"), std::string::npos) << line;
+  // the tiny runs (0.2 s, 0.05 s transient) are shorter than the run-time/error study validated:
+  // said at the start, and carried by the maps (attribute, count per cell, `gdsweep maps` output)
+  EXPECT_NE(r.err.find("note: 1 of 2 runs are below the validated run length or step: 2 measured periods (validated: >= 15)"),
+            std::string::npos) << r.err;
+  const auto m = run({"maps", dir, "--no-plot"});
+  EXPECT_EQ(m.code, 0) << m.err;
+  // (the invalid point sets time.transient: its own map slice, with no run)
+  EXPECT_NE(m.out.find("warning: map flat,time.transient=0.05: 1 of 1 runs below the validated run length"), std::string::npos) << m.out;
+  gds::h5::File store(Paths{dir}.store(), gds::h5::File::Mode::read);
+  EXPECT_NE(store.root().open_group("maps/flat,time.transient=0.05").attr_string("warning").find("a 0.05 s transient (validated: >= 0.2 s)"), std::string::npos);
 }
 
 TEST_F(SweepCli, SigintStopsCleanlyAndResumesToTheSameStore) {
