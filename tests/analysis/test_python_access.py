@@ -23,16 +23,11 @@ BIN, REPO = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
 sys.path.insert(0, os.path.join(REPO, "analysis", "python"))
 import gdsweep  # noqa: E402
 
-PLAN = """name = "quick"
-base = "flat"
-[set]
-"particles.count" = 20
-"time.dt" = 5e-7
-"time.duration" = 0.2
-"time.transient" = 0.05
-"record.signals" = ["z", "zdot", "F", "Gamma"]
-"record.sample_rate" = 500.0
-[axes]
+# the shared tiny sweep (tests/sweeps/tiny_set.toml) with z, zdot, F and Gamma stored
+with open(os.path.join(REPO, "tests", "sweeps", "tiny_set.toml")) as _fh:
+    TINY_SET = _fh.read().replace('"record.signals" = ["z", "F"]', '"record.signals" = ["z", "zdot", "F", "Gamma"]')
+assert '"zdot"' in TINY_SET
+PLAN = 'name = "quick"\n' + TINY_SET + """[axes]
 geometry = ["flat", "obstacles"]
 U_r = [0.5, 1.5]
 f = [15.0]

@@ -43,16 +43,7 @@ fail() {
   exit 1
 }
 
-cat > "$WORK/plan.toml" << 'PLAN'
-name = "diskfull"
-base = "flat"
-[set]
-"particles.count" = 20
-"time.dt" = 5e-7
-"time.duration" = 0.2
-"time.transient" = 0.05
-"record.signals" = ["z", "F"]
-"record.sample_rate" = 500.0
+{ echo 'name = "diskfull"'; cat "$HERE/tiny_set.toml"; cat << 'PLAN'
 [axes]
 geometry = ["flat", "obstacles"]
 U_r = [0.5, 1.5]
@@ -60,6 +51,7 @@ f = [12.0, 15.0]
 [checkpoint]
 every_wall_s = 0.05
 PLAN
+} > "$WORK/plan.toml"
 cat > "$WORK/scene.toml" << 'SCENE'
 preset = "flat"
 [particles]

@@ -36,16 +36,9 @@ import h5py
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sweep_files import TMP, Failure, check_folder, compare_folders, content, same  # noqa: E402
 
-PLAN = """name = "killres"
-base = "flat"
-[set]
-"particles.count" = 20
-"time.dt" = 5e-7
-"time.duration" = 0.2
-"time.transient" = 0.05
-"record.signals" = ["z", "F"]
-"record.sample_rate" = 500.0
-[axes]
+with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "tiny_set.toml")) as _fh:
+    TINY_SET = _fh.read()  # the shared tiny sweep's base and [set]
+PLAN = 'name = "killres"\n' + TINY_SET + """[axes]
 geometry = ["flat", "obstacles"]
 U_r = [0.5, 1.5]
 f = [12.0, 15.0]

@@ -7,21 +7,13 @@ WORK=$(mktemp -d /tmp/gdsweep_mpi.XXXXXX)
 trap 'rm -rf "$WORK"' EXIT
 MPIRUN=(mpirun -np 2 --oversubscribe)
 [ "$(id -u)" -eq 0 ] && MPIRUN+=(--allow-run-as-root)
-cat > "$WORK/plan.toml" <<'PLAN'
-name = "mpi"
-base = "flat"
-[set]
-"particles.count" = 20
-"time.dt" = 5e-7
-"time.duration" = 0.2
-"time.transient" = 0.05
-"record.signals" = ["z", "F"]
-"record.sample_rate" = 500.0
+{ echo 'name = "mpi"'; cat "$(dirname "$0")/tiny_set.toml"; cat <<'PLAN'
 [axes]
 geometry = ["flat", "obstacles"]
 U_r = [0.5, 1.5]
 f = [12.0, 15.0]
 PLAN
+} > "$WORK/plan.toml"
 "$BIN" sweep "$WORK/plan.toml" -o "$WORK/single" --threads 2 --progress none > "$WORK/single.log"
 "${MPIRUN[@]}" "$BIN" sweep "$WORK/plan.toml" -o "$WORK/mpi" --threads 1 --progress none > "$WORK/mpi.log" 2>&1 || { cat "$WORK/mpi.log"; exit 1; }
 grep -q "x 2 ranks" "$WORK/mpi.log" || { echo "not 2 ranks:"; cat "$WORK/mpi.log"; exit 1; }
