@@ -251,15 +251,21 @@ TEST(TwinVerdict, JitteredCycleIsPeriodOne) {
 // decay -> periodic 2. With epsilon = 0.05 the kicked twins jump to the other phase of the
 // 2-cycle: they end far further apart than the section's spread (saturation >> 1), the twins are
 // set aside with that reason and the section decides (periodic 2).
-TEST(TwinVerdict, JitteredPeriodTwo) {
+// The forced Duffing oscillator of the older tests (delta 0.3, alpha -1, beta 1, w 1.2) at forcing gamma.
+gt::DamperModel duffing(double gamma) {
   gt::DamperModel d;
   d.duffing = true;
   d.w0 = 1.0;
   d.zeta = 0.15;
   d.alpha = -1.0;
   d.beta = 1.0;
-  d.A = 0.65;
+  d.A = gamma;
   d.W = 1.2;
+  return d;
+}
+
+TEST(TwinVerdict, JitteredPeriodTwo) {
+  gt::DamperModel d = duffing(0.65);
   d.kf = 0.0005;
   d.kb = 0.2;
   auto ex = gt::twin_experiment(d, kTransient, kMeasured, kPairs, kL, 0.02);
@@ -307,14 +313,7 @@ TEST(TwinVerdict, RedNoiseIsNotChaotic) {
 // (d) Low-dimensional chaos keeps its verdict with twins: Duffing gamma = 0.5 (no bath). The
 // twins grow from the first period (no decay phase) exponentially to the attractor's spread.
 TEST(TwinVerdict, DuffingChaosWithTwins) {
-  gt::DamperModel d;
-  d.duffing = true;
-  d.w0 = 1.0;
-  d.zeta = 0.15;
-  d.alpha = -1.0;
-  d.beta = 1.0;
-  d.A = 0.5;
-  d.W = 1.2;
+  const gt::DamperModel d = duffing(0.5);
   const auto ex = gt::twin_experiment(d, kTransient, kMeasured, kPairs, kL);
   const auto v = ga::classify_section(ex.section, ex.twins);
   report("Duffing chaos gamma 0.5", v);
