@@ -178,8 +178,9 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
         if (k) {
           v.regime = Regime::periodic;
           v.period = k;
-          v.reason_text = "twins decay (multiplier " + fmt("%.3g", tw->multiplier) + "/period): stable " + std::to_string(k) +
-                          "-cycle; " + dk;
+          v.reason_text = "twins decay" +
+                          (std::isfinite(tw->multiplier) ? " (multiplier " + fmt("%.3g", tw->multiplier) + "/period)" : std::string()) +
+                          ": stable " + std::to_string(k) + "-cycle; " + dk;
           if (e.scatter_above_floor)
             v.reason_text += " is above " + fmt("%.3g", opt.floor_factor) + " x the twins' floor " + fmt("%.3g", e.floor) +
                              ": the scatter is not the dynamics' own sensitivity (an outside force, a drift or an unsettled transient)";
