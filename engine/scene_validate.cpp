@@ -146,6 +146,10 @@ void validate_scene(const Scene& s) {
                                         : "must be shorter than time.duration = " + duration_shown + " s");
   if (std::floor(duration / T + 1e-9) - std::ceil(transient / T - 1e-9) < 1)
     throw InputError(duration_key, duration_shown, "leaves no whole drive period (T = " + fmt(T) + " s) after the transient");
+  // (a frequency near 0 with time.periods, or a huge duration: the fuzzer's f = 1.5e-299 Hz)
+  if (!(duration / s.time.dt_s <= 1e12))
+    throw InputError(duration_key, duration_shown, "gives " + fmt(duration / s.time.dt_s) + " steps of " + fmt(s.time.dt_s) +
+                     " s; at most 1e12 steps (the paper's run is 1e8)");
   if (s.time.dt_s > 0.05 * T)
     throw InputError("time.dt", fmt(s.time.dt_s), "must be below T/20 = " + fmt(0.05 * T) + " s (drive period resolution)");
   if (s.particles.count > 0) {

@@ -227,7 +227,7 @@ void finish_run(PlannedRun& r) {
     r.invalid_reason = std::string("invalid scene: ") + e.what();
   }
   r.id = run_id(r.scene);
-  r.cost = expected_cost(r.scene);
+  r.cost = r.valid ? expected_cost(r.scene) : 0.0;  // an invalid run costs nothing (and may have no finite cost)
   r.settle_key = r.valid ? settle_key(r.scene) : 0;
 }
 
