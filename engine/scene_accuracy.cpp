@@ -9,9 +9,8 @@ namespace gds {
 
 std::string outside_validated_protocol(const Scene& s) {
   if (s.drive.mode != DriveMode::spring_mass || s.drive.frequency_Hz <= 0) return {};
-  const double T = 1.0 / s.drive.frequency_Hz, dt = effective_dt(s);
-  const long long measured = static_cast<long long>(std::floor(driven_time_s(s) / T + 1e-9)) -
-                             static_cast<long long>(std::ceil(transient_time_s(s) / T - 1e-9));
+  const double dt = effective_dt(s);
+  const long long measured = last_measured_period(s) - first_measured_period(s);  // as the recorder measures
   const bool predicted = s.time.velocity_estimate == VelocityEstimate::predicted;
   const double dt_max = predicted ? ValidatedProtocol::max_dt_predicted_s : ValidatedProtocol::max_dt_half_step_s;
   std::ostringstream why;
