@@ -32,7 +32,12 @@ if(GDSWEEP_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 # The contact kernels must not be reassociated: results are bit-identical across runs only
-# with IEEE semantics, so no -ffast-math anywhere.
+# with IEEE semantics, so no -ffast-math anywhere. Two flags that keep every IEEE result and only
+# drop side effects nobody reads: -fno-math-errno (sqrt of a negative number is NaN either way;
+# errno is not set) and -fno-trapping-math (no floating-point traps are enabled, so a comparison
+# or a division may be evaluated speculatively). Without them the loops over contacts keep a
+# library call and branches, and do not vectorise.
+add_compile_options(-fno-math-errno -fno-trapping-math)
 if(GDSWEEP_SANITIZE)
   add_compile_options(-fsanitize=${GDSWEEP_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${GDSWEEP_SANITIZE})

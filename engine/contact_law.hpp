@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>  // cross products
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace gds {
 
@@ -32,24 +33,40 @@ struct ContactForce {
   double dissipation_W;
 };
 
-// a: overlap (> 0), n: unit normal from j to i, v: velocity of i's contact point relative to j's.
+// The law in scalars, for the loops over many contacts (no Eigen temporaries, so the compiler
+// vectorises across contacts). a: overlap (> 0), n: unit normal from j to i, v: velocity of i's
+// contact point relative to j's.
 // F_n = k_n a^{3/2} - gamma_n v_n sqrt(a), clamped at F_n >= 0;
 // F_t = -min(gamma_t |v_t| sqrt(a), mu F_n) v_t / |v_t|.
 // Dissipation: the power the contact takes from the relative motion beyond the elastic part,
 // (k_n a^{3/2} - F_n) v_n - F_t . v_t (eq. of §6; >= 0 for every branch of the clamp).
-inline ContactForce evaluate_contact(const ContactLaw& law, double k_n, double a,
-                                     const Eigen::Vector3d& n, const Eigen::Vector3d& v) {
+struct ScalarForce {
+  double fx, fy, fz;  // force on i
+  double tx, ty, tz;  // its tangential part (for the torque)
+  double dissipation_W;
+};
+inline ScalarForce contact_law_scalar(const ContactLaw& law, double k_n, double a, double nx, double ny, double nz, double vx,
+                                      double vy, double vz) {
   const double sqrt_a = std::sqrt(a);
   const double elastic = k_n * a * sqrt_a;
-  const double v_n = v.dot(n);
+  const double v_n = vx * nx + vy * ny + vz * nz;
   const double F_n = std::max(elastic - law.gamma_n * v_n * sqrt_a, 0.0);
-  const Eigen::Vector3d v_t = v - v_n * n;
-  const double v_t_mag = std::sqrt(v_t.squaredNorm());
+  const double tx = vx - v_n * nx, ty = vy - v_n * ny, tz = vz - v_n * nz;
+  const double v_t_mag = std::sqrt(tx * tx + ty * ty + tz * tz);
   const double F_t_mag = std::min(law.gamma_t * v_t_mag * sqrt_a, law.mu * F_n);
-  // Branch-free: a contact without sliding (v_t = 0) has no tangential force.
-  const double scale = v_t_mag > 0.0 ? -F_t_mag / v_t_mag : 0.0;
-  ContactForce out{F_n * n + scale * v_t, scale * v_t, (elastic - F_n) * v_n + F_t_mag * v_t_mag};
-  return out;
+  // A contact without sliding (v_t = 0) has no tangential force. The division is done always, by
+  // a number that is v_t_mag whenever v_t_mag > 0, so a loop over contacts needs no branch.
+  const double ratio = -F_t_mag / std::max(v_t_mag, std::numeric_limits<double>::denorm_min());
+  const double scale = v_t_mag > 0.0 ? ratio : 0.0;
+  const double Tx = scale * tx, Ty = scale * ty, Tz = scale * tz;
+  return {F_n * nx + Tx, F_n * ny + Ty, F_n * nz + Tz, Tx, Ty, Tz, (elastic - F_n) * v_n + F_t_mag * v_t_mag};
+}
+
+// The same law on Eigen vectors, for the loops over single surfaces.
+inline ContactForce evaluate_contact(const ContactLaw& law, double k_n, double a, const Eigen::Vector3d& n,
+                                     const Eigen::Vector3d& v) {
+  const ScalarForce f = contact_law_scalar(law, k_n, a, n.x(), n.y(), n.z(), v.x(), v.y(), v.z());
+  return {{f.fx, f.fy, f.fz}, {f.tx, f.ty, f.tz}, f.dissipation_W};
 }
 
 // Elastic energy stored in a Hertz contact, (2/5) k_n a^{5/2} (§6).

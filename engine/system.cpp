@@ -274,48 +274,137 @@ void System::boundary_forces(const SoA3& v, const SoA3& w, double zdot) {
   if (!near_.obstacle.empty()) obstacle_forces<kEnergy>(v, w, zdot);
 }
 
-// Grain-grain contacts over the Verlet list, in two passes: the first finds the touching pairs
-// without branches (in a packed bed about half the candidates touch, so a branch per pair
-// mispredicts), the second evaluates the contact law on them only. Equal radii: R* = r/2 and
-// the torque is the same on both grains.
+namespace {
+
+// Pass 2b of the pair loop: the contact law (§3) on n touching pairs of equal grains of radius r,
+// from contiguous arrays (restrict-qualified parameters: the compiler vectorises the loop).
+// In: D = x_i - x_j, V = v_i - v_j, S = w_i + w_j. Out: F (on i), T (torque on i and on j),
+// A (overlap), P (dissipated power).
+void pair_contact_law(long n, double r, double k, const ContactLaw law, const double* __restrict Dx, const double* __restrict Dy,
+                      const double* __restrict Dz, const double* __restrict Vx, const double* __restrict Vy,
+                      const double* __restrict Vz, const double* __restrict Sx, const double* __restrict Sy,
+                      const double* __restrict Sz, double* __restrict Fx, double* __restrict Fy, double* __restrict Fz,
+                      double* __restrict Tx, double* __restrict Ty, double* __restrict Tz, double* __restrict A,
+                      double* __restrict P) {
+  for (long q = 0; q < n; ++q) {
+    const double dist = std::sqrt(Dx[q] * Dx[q] + Dy[q] * Dy[q] + Dz[q] * Dz[q]);
+    const double inv = 1.0 / dist;
+    const double nx = Dx[q] * inv, ny = Dy[q] * inv, nz = Dz[q] * inv;  // unit normal from j to i
+    const double a = 2.0 * r - dist;
+    // v = v_i - v_j - (r w_i + r w_j) x n  (contact-point velocities, rotation included)
+    const double vx = Vx[q] - r * (Sy[q] * nz - Sz[q] * ny);
+    const double vy = Vy[q] - r * (Sz[q] * nx - Sx[q] * nz);
+    const double vz = Vz[q] - r * (Sx[q] * ny - Sy[q] * nx);
+    const ScalarForce f = contact_law_scalar(law, k, a, nx, ny, nz, vx, vy, vz);
+    Fx[q] = f.fx;
+    Fy[q] = f.fy;
+    Fz[q] = f.fz;
+    // torque (-r n) x F_t
+    const double mx = -r * nx, my = -r * ny, mz = -r * nz;
+    Tx[q] = my * f.tz - mz * f.ty;
+    Ty[q] = mz * f.tx - mx * f.tz;
+    Tz[q] = mx * f.ty - my * f.tx;
+    A[q] = a;
+    P[q] = f.dissipation_W;
+  }
+}
+
+}  // namespace
+
+// Grain-grain contacts over the Verlet list, in three passes.
+// 1. Find the touching pairs without branches (in a packed bed about half the candidates touch,
+//    so a branch per pair mispredicts).
+// 2. Evaluate the contact law (§3) on each touching pair into per-contact arrays. No iteration
+//    writes to a grain, so the iterations are independent: the compiler vectorises the loop and
+//    the CPU overlaps the long chains of square roots and divisions of successive contacts. (With
+//    the forces added to the grains inside the loop, each contact waited for the one before
+//    through the shared grain's force: about 30 ns per contact in a resting packing.)
+// 3. Add the forces and torques to the grains in contact order; the order fixes the round-off,
+//    so the results do not depend on how pass 2 was scheduled.
+// Equal radii: R* = r/2, and the torque is the same on both grains.
 template <bool kEnergy>
 void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   const double r = mat_.radius_m, contact2 = 4.0 * r * r, k = mat_.k_grain;
-  const auto& X = g_.x;
   const std::size_t np = near_.pair_i.size();
-  if (touch_i_.size() < np) { touch_i_.resize(np); touch_j_.resize(np); }
+  if (touch_i_.size() < np) {
+    touch_i_.resize(np);
+    touch_j_.resize(np);
+    for (auto& c : gathered_) c.resize(np);
+    for (auto& c : contact_) c.resize(np);
+  }
+  const double* __restrict x0 = g_.x.col(0).data();
+  const double* __restrict x1 = g_.x.col(1).data();
+  const double* __restrict x2 = g_.x.col(2).data();
   const int* pi = near_.pair_i.data();
   const int* pj = near_.pair_j.data();
-  int* ti = touch_i_.data();
-  int* tj = touch_j_.data();
+  int* __restrict ti = touch_i_.data();
+  int* __restrict tj = touch_j_.data();
   std::size_t nt = 0;
   for (std::size_t q = 0; q < np; ++q) {
     const int i = pi[q], j = pj[q];
-    const double dx = X(i, 0) - X(j, 0), dy = X(i, 1) - X(j, 1), dz = X(i, 2) - X(j, 2);
+    const double dx = x0[i] - x0[j], dy = x1[i] - x1[j], dz = x2[i] - x2[j];
     ti[nt] = i;
     tj[nt] = j;
     nt += (dx * dx + dy * dy + dz * dz < contact2) ? 1 : 0;
   }
   pair_candidates_ += static_cast<long long>(np);
   pair_contacts_ += static_cast<long long>(nt);
+
+  // Pass 2a gathers what each contact needs into contiguous arrays; pass 2b streams through them.
+  const double* __restrict v0 = v.col(0).data();
+  const double* __restrict v1 = v.col(1).data();
+  const double* __restrict v2 = v.col(2).data();
+  const double* __restrict w0 = w.col(0).data();
+  const double* __restrict w1 = w.col(1).data();
+  const double* __restrict w2 = w.col(2).data();
+  double* __restrict Dx = gathered_[0].data();  // x_i - x_j
+  double* __restrict Dy = gathered_[1].data();
+  double* __restrict Dz = gathered_[2].data();
+  double* __restrict Vx = gathered_[3].data();  // v_i - v_j
+  double* __restrict Vy = gathered_[4].data();
+  double* __restrict Vz = gathered_[5].data();
+  double* __restrict Sx = gathered_[6].data();  // w_i + w_j
+  double* __restrict Sy = gathered_[7].data();
+  double* __restrict Sz = gathered_[8].data();
+  for (std::size_t q = 0; q < nt; ++q) {
+    const int i = ti[q], j = tj[q];
+    Dx[q] = x0[i] - x0[j];
+    Dy[q] = x1[i] - x1[j];
+    Dz[q] = x2[i] - x2[j];
+    Vx[q] = v0[i] - v0[j];
+    Vy[q] = v1[i] - v1[j];
+    Vz[q] = v2[i] - v2[j];
+    Sx[q] = w0[i] + w0[j];
+    Sy[q] = w1[i] + w1[j];
+    Sz[q] = w2[i] + w2[j];
+  }
+  pair_contact_law(static_cast<long>(nt), r, k, mat_.law, Dx, Dy, Dz, Vx, Vy, Vz, Sx, Sy, Sz, contact_[0].data(), contact_[1].data(),
+                   contact_[2].data(), contact_[3].data(), contact_[4].data(), contact_[5].data(), contact_[6].data(),
+                   contact_[7].data());
+  const double* Fx = contact_[0].data();
+  const double* Fy = contact_[1].data();
+  const double* Fz = contact_[2].data();
+  const double* Tx = contact_[3].data();
+  const double* Ty = contact_[4].data();
+  const double* Tz = contact_[5].data();
+  const double* A = contact_[6].data();
+  const double* P = contact_[7].data();
+
+  double* __restrict f0 = g_.f.col(0).data();
+  double* __restrict f1 = g_.f.col(1).data();
+  double* __restrict f2 = g_.f.col(2).data();
+  double* __restrict t0 = g_.tau.col(0).data();
+  double* __restrict t1 = g_.tau.col(1).data();
+  double* __restrict t2 = g_.tau.col(2).data();
   double D = 0, amax = acc_overlap_;
   for (std::size_t q = 0; q < nt; ++q) {
     const int i = ti[q], j = tj[q];
-    const Eigen::Vector3d d(X(i, 0) - X(j, 0), X(i, 1) - X(j, 1), X(i, 2) - X(j, 2));
-    const double dist = std::sqrt(d.squaredNorm());
-    const Eigen::Vector3d nrm = d * (1.0 / dist);
-    const double a = 2.0 * r - dist;
-    // v = v_i - v_j - (r w_i + r w_j) x n  (contact-point velocities, rotation included)
-    const Eigen::Vector3d wsum(w(i, 0) + w(j, 0), w(i, 1) + w(j, 1), w(i, 2) + w(j, 2));
-    const Eigen::Vector3d vrel = row3(v, i) - row3(v, j) - r * wsum.cross(nrm);
-    const ContactForce c = evaluate_contact(mat_.law, k, a, nrm, vrel);
-    add_row3(g_.f, i, c.force);
-    add_row3(g_.f, j, -c.force);
-    const Eigen::Vector3d torque = (-r * nrm).cross(c.tangential);  // same on i and j
-    add_row3(g_.tau, i, torque);
-    add_row3(g_.tau, j, torque);
-    amax = std::max(amax, a);
-    if constexpr (kEnergy) D += c.dissipation_W;
+    f0[i] += Fx[q]; f1[i] += Fy[q]; f2[i] += Fz[q];
+    f0[j] -= Fx[q]; f1[j] -= Fy[q]; f2[j] -= Fz[q];
+    t0[i] += Tx[q]; t1[i] += Ty[q]; t2[i] += Tz[q];
+    t0[j] += Tx[q]; t1[j] += Ty[q]; t2[j] += Tz[q];
+    amax = std::max(amax, A[q]);
+    if constexpr (kEnergy) D += P[q];
   }
   acc_D_ += D;
   acc_overlap_ = amax;

@@ -2,6 +2,7 @@
 // The coupled system of one run: the grains (DEM) and the primary mass (eq. 1), advanced
 // together by velocity Verlet (MODEL.md §4). System owns the state and the neighbour lists;
 // it knows nothing about recording, files or schedules.
+#include <array>
 #include <vector>
 
 #include "engine/contact_law.hpp"
@@ -162,7 +163,9 @@ class System {
   double disp_bound_ = 0, near_bound_ = 0;
   int rebuilds_ = 0;
   long long pair_candidates_ = 0, pair_contacts_ = 0;
-  std::vector<int> touch_i_, touch_j_;  // grain pairs in contact this step (phase 1 of the pair loop)
+  std::vector<int> touch_i_, touch_j_;  // grain pairs in contact this step (pass 1 of the pair loop)
+  std::array<std::vector<double>, 9> gathered_;  // per touching pair: x_i - x_j, v_i - v_j, w_i + w_j (pass 2a)
+  std::array<std::vector<double>, 8> contact_;  // per touching pair: F (3), torque (3), overlap, dissipation (pass 2)
   // accumulators of the force loops (per step)
   double acc_Fpart_ = 0, acc_D_ = 0, acc_overlap_ = 0;
 };

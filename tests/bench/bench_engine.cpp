@@ -57,6 +57,49 @@ void BM_Step(benchmark::State& state, const char* preset, double dt, bool energy
   state.counters["contacts"] = static_cast<double>(sys.near_lists().pair_count());
 }
 
+// The two regimes of the peer comparison (tests/bench/peer_lammps/side_by_side.sh): the flat
+// cavity on a prescribed sinusoid at 15 Hz and the paper's dt, from the settled bed, driven 0.05 s
+// before timing. Resting packing: Z = 0.2 mm (Gamma = Z w^2/g = 0.18); fluidised: Z = 20 mm
+// (Gamma = 18).
+System& prescribed(double Z) {
+  static std::map<double, std::unique_ptr<System>> cache;
+  auto& slot = cache[Z];
+  if (!slot) {
+    Scene s = bench_scene("flat", 8.75e-8);
+    s.drive.mode = DriveMode::prescribed;
+    s.drive.amplitude_m = Z;
+    const SettledState st = settle(s, false);
+    slot = std::make_unique<System>(s);
+    System& sys = *slot;
+    sys.set_motion(CavityMotion::prescribed);
+    sys.cavity() = sys.initial_cavity();
+    load_settled(sys, st);
+    sys.refresh();
+    const long long n = std::llround(0.05 / sys.dt());
+    for (long long k = 0; k < n; ++k) sys.step(false);
+  }
+  return *slot;
+}
+
+void BM_Regime(benchmark::State& state, double Z) {
+  System& sys = prescribed(Z);
+  for (auto _ : state) sys.step(false);
+  per_particle(state, sys);
+  state.counters["contacts"] = static_cast<double>(sys.near_lists().pair_count());
+}
+
+// The kernels one by one in the resting packing (where the contacts are).
+void BM_RestingKernel(benchmark::State& state, int which) {
+  System& sys = prescribed(2e-4);
+  for (auto _ : state) {
+    if (which == 0) sys.evaluate_pair_forces();
+    else if (which == 1) sys.evaluate_boundary_forces();
+    else sys.evaluate_forces();
+  }
+  per_particle(state, sys);
+  state.counters["contacts"] = static_cast<double>(sys.near_lists().pair_count());
+}
+
 void BM_PairForces(benchmark::State& state, const char* preset) {
   System& sys = driven(preset, 8.75e-8);
   for (auto _ : state) sys.evaluate_pair_forces();
@@ -107,6 +150,11 @@ int register_all() {
     benchmark::RegisterBenchmark((std::string("kernel/neighbor_rebuild/") + p).c_str(), BM_NeighborRebuild, p)->MinTime(0.5);
     benchmark::RegisterBenchmark((std::string("kernel/near_list_refine/") + p).c_str(), BM_NearListRefine, p)->MinTime(0.5);
   }
+  benchmark::RegisterBenchmark("regime/resting_packing/flat", BM_Regime, 2e-4)->MinTime(1.0);
+  benchmark::RegisterBenchmark("regime/fluidised/flat", BM_Regime, 2e-2)->MinTime(1.0);
+  benchmark::RegisterBenchmark("regime/resting_packing/pair_forces", BM_RestingKernel, 0)->MinTime(0.5);
+  benchmark::RegisterBenchmark("regime/resting_packing/boundary_forces", BM_RestingKernel, 1)->MinTime(0.5);
+  benchmark::RegisterBenchmark("regime/resting_packing/all_forces", BM_RestingKernel, 2)->MinTime(0.5);
   for (const char* p : kPresets)
     benchmark::RegisterBenchmark((std::string("whole_run/0.2s/") + p).c_str(), BM_WholeRun, p)->Iterations(1)->Unit(benchmark::kSecond);
   return 0;
