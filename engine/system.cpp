@@ -276,17 +276,66 @@ void System::boundary_forces(const SoA3& v, const SoA3& w, double zdot) {
 
 namespace {
 
-// Pass 2b of the pair loop: the contact law (§3) on n touching pairs of equal grains of radius r,
-// from contiguous arrays (restrict-qualified parameters: the compiler vectorises the loop).
-// In: D = x_i - x_j, V = v_i - v_j, S = w_i + w_j. Out: F (on i), T (torque on i and on j),
-// A (overlap), P (dissipated power).
-void pair_contact_law(long n, double r, double k, const ContactLaw law, const double* __restrict Dx, const double* __restrict Dy,
-                      const double* __restrict Dz, const double* __restrict Vx, const double* __restrict Vy,
-                      const double* __restrict Vz, const double* __restrict Sx, const double* __restrict Sy,
-                      const double* __restrict Sz, double* __restrict Fx, double* __restrict Fy, double* __restrict Fz,
-                      double* __restrict Tx, double* __restrict Ty, double* __restrict Tz, double* __restrict A,
-                      double* __restrict P) {
-  for (long q = 0; q < n; ++q) {
+// The contact loops' passes are free functions with restrict-qualified array parameters (GCC
+// honours restrict on parameters only), so the compiler knows the arrays do not overlap.
+// GDS_SIMD_CLONES compiles a loop twice, for AVX2 and for the baseline, and picks one at load
+// time. The results are the same bit for bit: add, multiply, divide and sqrt are correctly
+// rounded in every instruction set, and FMA (which rounds once for two operations) is not enabled.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define GDS_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define GDS_SIMD_CLONES
+#endif
+
+// Pass 1 of the pair loop: the candidate pairs (i, j) that touch, compacted without branches (in a
+// packed bed about half the candidates touch, so a branch per pair would mispredict), with their
+// separation D = x_i - x_j. Returns the number of touching pairs.
+std::size_t touching_pairs(std::size_t np, const int* __restrict pi, const int* __restrict pj, const double* __restrict x0,
+                           const double* __restrict x1, const double* __restrict x2, double contact2, int* __restrict ti,
+                           int* __restrict tj, double* __restrict Dx, double* __restrict Dy, double* __restrict Dz) {
+  std::size_t nt = 0;
+  for (std::size_t q = 0; q < np; ++q) {
+    const int i = pi[q], j = pj[q];
+    const double dx = x0[i] - x0[j], dy = x1[i] - x1[j], dz = x2[i] - x2[j];
+    ti[nt] = i;
+    tj[nt] = j;
+    Dx[nt] = dx;
+    Dy[nt] = dy;
+    Dz[nt] = dz;
+    nt += (dx * dx + dy * dy + dz * dz < contact2) ? 1 : 0;
+  }
+  return nt;
+}
+
+// Pass 2a: V = v_i - v_j and S = w_i + w_j of each touching pair, into contiguous arrays.
+void gather_pair_velocities(std::size_t nt, const int* __restrict ti, const int* __restrict tj, const double* __restrict v0,
+                            const double* __restrict v1, const double* __restrict v2, const double* __restrict w0,
+                            const double* __restrict w1, const double* __restrict w2, double* __restrict Vx,
+                            double* __restrict Vy, double* __restrict Vz, double* __restrict Sx, double* __restrict Sy,
+                            double* __restrict Sz) {
+  for (std::size_t q = 0; q < nt; ++q) {
+    const int i = ti[q], j = tj[q];
+    Vx[q] = v0[i] - v0[j];
+    Vy[q] = v1[i] - v1[j];
+    Vz[q] = v2[i] - v2[j];
+    Sx[q] = w0[i] + w0[j];
+    Sy[q] = w1[i] + w1[j];
+    Sz[q] = w2[i] + w2[j];
+  }
+}
+
+// Pass 2b: the contact law (§3) on n touching pairs of equal grains of radius r, streaming
+// through contiguous arrays; no iteration depends on another, so the loop vectorises and the CPU
+// overlaps the square roots and divisions of successive contacts. Out: F (on i), T (torque, the
+// same on i and on j), A (overlap), P (dissipated power).
+GDS_SIMD_CLONES
+void pair_contact_law(std::size_t n, double r, double k, const ContactLaw law, const double* __restrict Dx,
+                      const double* __restrict Dy, const double* __restrict Dz, const double* __restrict Vx,
+                      const double* __restrict Vy, const double* __restrict Vz, const double* __restrict Sx,
+                      const double* __restrict Sy, const double* __restrict Sz, double* __restrict Fx, double* __restrict Fy,
+                      double* __restrict Fz, double* __restrict Tx, double* __restrict Ty, double* __restrict Tz,
+                      double* __restrict A, double* __restrict P) {
+  for (std::size_t q = 0; q < n; ++q) {
     const double dist = std::sqrt(Dx[q] * Dx[q] + Dy[q] * Dy[q] + Dz[q] * Dz[q]);
     const double inv = 1.0 / dist;
     const double nx = Dx[q] * inv, ny = Dy[q] * inv, nz = Dz[q] * inv;  // unit normal from j to i
@@ -309,22 +358,42 @@ void pair_contact_law(long n, double r, double k, const ContactLaw law, const do
   }
 }
 
+// Pass 3: adds the contacts' forces and torques to the grains in contact order (the order fixes
+// the round-off). The pairs come sorted by i, with j > i: grain i's sums stay in registers over
+// its run of contacts, which does the same additions in the same order as adding to memory.
+template <bool kEnergy>
+void scatter_pair_forces(std::size_t nt, const int* __restrict ti, const int* __restrict tj, const double* __restrict Fx,
+                         const double* __restrict Fy, const double* __restrict Fz, const double* __restrict Tx,
+                         const double* __restrict Ty, const double* __restrict Tz, const double* __restrict A,
+                         const double* __restrict P, double* __restrict f0, double* __restrict f1, double* __restrict f2,
+                         double* __restrict t0, double* __restrict t1, double* __restrict t2, double& D, double& amax) {
+  std::size_t q = 0;
+  while (q < nt) {
+    const int i = ti[q];
+    double fx = f0[i], fy = f1[i], fz = f2[i], tx = t0[i], ty = t1[i], tz = t2[i];
+    do {
+      const int j = tj[q];
+      fx += Fx[q]; fy += Fy[q]; fz += Fz[q];
+      tx += Tx[q]; ty += Ty[q]; tz += Tz[q];
+      f0[j] -= Fx[q]; f1[j] -= Fy[q]; f2[j] -= Fz[q];
+      t0[j] += Tx[q]; t1[j] += Ty[q]; t2[j] += Tz[q];
+      amax = std::max(amax, A[q]);
+      if constexpr (kEnergy) D += P[q];
+    } while (++q < nt && ti[q] == i);
+    f0[i] = fx; f1[i] = fy; f2[i] = fz;
+    t0[i] = tx; t1[i] = ty; t2[i] = tz;
+  }
+}
+
 }  // namespace
 
-// Grain-grain contacts over the Verlet list, in three passes.
-// 1. Find the touching pairs without branches (in a packed bed about half the candidates touch,
-//    so a branch per pair mispredicts).
-// 2. Evaluate the contact law (§3) on each touching pair into per-contact arrays. No iteration
-//    writes to a grain, so the iterations are independent: the compiler vectorises the loop and
-//    the CPU overlaps the long chains of square roots and divisions of successive contacts. (With
-//    the forces added to the grains inside the loop, each contact waited for the one before
-//    through the shared grain's force: about 30 ns per contact in a resting packing.)
-// 3. Add the forces and torques to the grains in contact order; the order fixes the round-off,
-//    so the results do not depend on how pass 2 was scheduled.
-// Equal radii: R* = r/2, and the torque is the same on both grains.
+// Grain-grain contacts over the near list, in the passes above: find the touching pairs, gather
+// their velocities, evaluate the law, add the forces to the grains. (Evaluating the law and adding
+// its force inside one loop made each contact wait for the one before through the shared grain's
+// force: about 30 ns per contact in a resting packing; the passes take about a third of that.)
 template <bool kEnergy>
 void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
-  const double r = mat_.radius_m, contact2 = 4.0 * r * r, k = mat_.k_grain;
+  const double r = mat_.radius_m, contact2 = 4.0 * r * r;
   const std::size_t np = near_.pair_i.size();
   if (touch_i_.size() < np) {
     touch_i_.resize(np);
@@ -332,80 +401,23 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
     for (auto& c : gathered_) c.resize(np);
     for (auto& c : contact_) c.resize(np);
   }
-  const double* __restrict x0 = g_.x.col(0).data();
-  const double* __restrict x1 = g_.x.col(1).data();
-  const double* __restrict x2 = g_.x.col(2).data();
-  const int* pi = near_.pair_i.data();
-  const int* pj = near_.pair_j.data();
-  int* __restrict ti = touch_i_.data();
-  int* __restrict tj = touch_j_.data();
-  std::size_t nt = 0;
-  for (std::size_t q = 0; q < np; ++q) {
-    const int i = pi[q], j = pj[q];
-    const double dx = x0[i] - x0[j], dy = x1[i] - x1[j], dz = x2[i] - x2[j];
-    ti[nt] = i;
-    tj[nt] = j;
-    nt += (dx * dx + dy * dy + dz * dz < contact2) ? 1 : 0;
-  }
+  auto& G = gathered_;  // D = x_i - x_j (0-2), V = v_i - v_j (3-5), S = w_i + w_j (6-8)
+  auto& C = contact_;   // F (0-2), T (3-5), A (6), P (7)
+  const std::size_t nt = touching_pairs(np, near_.pair_i.data(), near_.pair_j.data(), g_.x.col(0).data(), g_.x.col(1).data(),
+                                        g_.x.col(2).data(), contact2, touch_i_.data(), touch_j_.data(), G[0].data(),
+                                        G[1].data(), G[2].data());
   pair_candidates_ += static_cast<long long>(np);
   pair_contacts_ += static_cast<long long>(nt);
-
-  // Pass 2a gathers what each contact needs into contiguous arrays; pass 2b streams through them.
-  const double* __restrict v0 = v.col(0).data();
-  const double* __restrict v1 = v.col(1).data();
-  const double* __restrict v2 = v.col(2).data();
-  const double* __restrict w0 = w.col(0).data();
-  const double* __restrict w1 = w.col(1).data();
-  const double* __restrict w2 = w.col(2).data();
-  double* __restrict Dx = gathered_[0].data();  // x_i - x_j
-  double* __restrict Dy = gathered_[1].data();
-  double* __restrict Dz = gathered_[2].data();
-  double* __restrict Vx = gathered_[3].data();  // v_i - v_j
-  double* __restrict Vy = gathered_[4].data();
-  double* __restrict Vz = gathered_[5].data();
-  double* __restrict Sx = gathered_[6].data();  // w_i + w_j
-  double* __restrict Sy = gathered_[7].data();
-  double* __restrict Sz = gathered_[8].data();
-  for (std::size_t q = 0; q < nt; ++q) {
-    const int i = ti[q], j = tj[q];
-    Dx[q] = x0[i] - x0[j];
-    Dy[q] = x1[i] - x1[j];
-    Dz[q] = x2[i] - x2[j];
-    Vx[q] = v0[i] - v0[j];
-    Vy[q] = v1[i] - v1[j];
-    Vz[q] = v2[i] - v2[j];
-    Sx[q] = w0[i] + w0[j];
-    Sy[q] = w1[i] + w1[j];
-    Sz[q] = w2[i] + w2[j];
-  }
-  pair_contact_law(static_cast<long>(nt), r, k, mat_.law, Dx, Dy, Dz, Vx, Vy, Vz, Sx, Sy, Sz, contact_[0].data(), contact_[1].data(),
-                   contact_[2].data(), contact_[3].data(), contact_[4].data(), contact_[5].data(), contact_[6].data(),
-                   contact_[7].data());
-  const double* Fx = contact_[0].data();
-  const double* Fy = contact_[1].data();
-  const double* Fz = contact_[2].data();
-  const double* Tx = contact_[3].data();
-  const double* Ty = contact_[4].data();
-  const double* Tz = contact_[5].data();
-  const double* A = contact_[6].data();
-  const double* P = contact_[7].data();
-
-  double* __restrict f0 = g_.f.col(0).data();
-  double* __restrict f1 = g_.f.col(1).data();
-  double* __restrict f2 = g_.f.col(2).data();
-  double* __restrict t0 = g_.tau.col(0).data();
-  double* __restrict t1 = g_.tau.col(1).data();
-  double* __restrict t2 = g_.tau.col(2).data();
+  gather_pair_velocities(nt, touch_i_.data(), touch_j_.data(), v.col(0).data(), v.col(1).data(), v.col(2).data(), w.col(0).data(),
+                         w.col(1).data(), w.col(2).data(), G[3].data(), G[4].data(), G[5].data(), G[6].data(), G[7].data(),
+                         G[8].data());
+  pair_contact_law(nt, r, mat_.k_grain, mat_.law, G[0].data(), G[1].data(), G[2].data(), G[3].data(), G[4].data(), G[5].data(),
+                   G[6].data(), G[7].data(), G[8].data(), C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(),
+                   C[5].data(), C[6].data(), C[7].data());
   double D = 0, amax = acc_overlap_;
-  for (std::size_t q = 0; q < nt; ++q) {
-    const int i = ti[q], j = tj[q];
-    f0[i] += Fx[q]; f1[i] += Fy[q]; f2[i] += Fz[q];
-    f0[j] -= Fx[q]; f1[j] -= Fy[q]; f2[j] -= Fz[q];
-    t0[i] += Tx[q]; t1[i] += Ty[q]; t2[i] += Tz[q];
-    t0[j] += Tx[q]; t1[j] += Ty[q]; t2[j] += Tz[q];
-    amax = std::max(amax, A[q]);
-    if constexpr (kEnergy) D += P[q];
-  }
+  scatter_pair_forces<kEnergy>(nt, touch_i_.data(), touch_j_.data(), C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(),
+                               C[5].data(), C[6].data(), C[7].data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(),
+                               g_.tau.col(0).data(), g_.tau.col(1).data(), g_.tau.col(2).data(), D, amax);
   acc_D_ += D;
   acc_overlap_ = amax;
 }

@@ -382,7 +382,10 @@ struct Hasher {
 };
 
 bool excluded(const std::string& name) {
-  static const std::set<std::string> ex = {"provenance", "wall_time_s", "created_utc", "settle_wall_time_s", "ns_per_particle_step"};
+  // git_commit: the analysis records the build it ran with; a new build with the same results
+  // must give the same digest (that is what a refactor is checked with).
+  static const std::set<std::string> ex = {"provenance",         "wall_time_s", "created_utc", "settle_wall_time_s",
+                                           "ns_per_particle_step", "git_commit"};
   return ex.count(name) > 0;
 }
 

@@ -82,8 +82,9 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
 void remove_stale_temporaries(const Paths& p);
 
 // A digest of the store's result content: every dataset and attribute of store.h5 and of the
-// linked run files, in name order, except wall-clock quantities (any `provenance` group,
-// `wall_time_s`, `created_utc`). Equal digests mean bit-identical results.
+// linked run files, in name order, except wall-clock and build quantities (any `provenance`
+// group, `wall_time_s`, `created_utc`, the analysis's `git_commit`). Equal digests mean
+// bit-identical results, whichever build made them.
 std::string store_digest(const std::string& store_path);
 
 }  // namespace gds::sweep
