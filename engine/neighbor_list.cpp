@@ -84,27 +84,23 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
   for (int i = 0; i < n; ++i) classify_obstacles(x, z_cav, i, radius_ + skin_, out);
 }
 
+// A grain is listed for a surface when a sphere of radius `reach` at its centre overlaps it.
 void NeighborBuilder::classify_walls(const SoA3& x, double z_cav, int i, double reach, NeighborLists& out) const {
-  const double hs = geo_.half_side_m, zr = x(i, 2) - z_cav;
-  if (zr < reach) out.wall[kFloor].push_back(i);
-  if (geo_.ceiling_m - zr < reach) out.wall[kCeiling].push_back(i);
-  if (x(i, 0) + hs < reach) out.wall[kWallXMinus].push_back(i);
-  if (hs - x(i, 0) < reach) out.wall[kWallXPlus].push_back(i);
-  if (x(i, 1) + hs < reach) out.wall[kWallYMinus].push_back(i);
-  if (hs - x(i, 1) < reach) out.wall[kWallYPlus].push_back(i);
-  if (geo_.has_cone && zr < geo_.cone.z_top + reach) {
-    Eigen::Vector2d dir;
-    if (cone_distance(geo_.cone, std::hypot(x(i, 0), x(i, 1)), zr, dir) < reach) out.cone.push_back(i);
+  const double zr = x(i, 2) - z_cav;
+  const auto planes = box_planes(geo_);
+  for (int w = 0; w < kWallCount; ++w)
+    if (planes[w].overlap(x(i, 0), x(i, 1), zr, reach) > 0) out.wall[w].push_back(i);
+  if (geo_.has_cone) {
+    const ConeSurface cone{geo_.cone};
+    Eigen::Vector3d n;
+    if (cone.may_reach(zr, reach) && cone.overlap(x(i, 0), x(i, 1), zr, reach, n) > 0) out.cone.push_back(i);
   }
 }
 
 void NeighborBuilder::classify_obstacles(const SoA3& x, double z_cav, int i, double reach, NeighborLists& out) const {
-  for (std::size_t k = 0; k < geo_.obstacles.size(); ++k) {
-    const auto& o = geo_.obstacles[k];
-    const double dx = x(i, 0) - o.centre_m[0], dy = x(i, 1) - o.centre_m[1], dz = x(i, 2) - z_cav - o.centre_m[2];
-    const double lim = reach + o.radius_m;
-    if (dx * dx + dy * dy + dz * dz < lim * lim) out.obstacle.emplace_back(i, static_cast<int>(k));
-  }
+  for (std::size_t k = 0; k < geo_.obstacles.size(); ++k)
+    if (SphereSurface{geo_.obstacles[k]}.overlap(x(i, 0), x(i, 1), x(i, 2) - z_cav, reach) > 0)
+      out.obstacle.emplace_back(i, static_cast<int>(k));
 }
 
 void NeighborBuilder::refine(const SoA3& x, double z_cav, const NeighborLists& outer, double inner_skin, NeighborLists& near) const {
@@ -130,12 +126,8 @@ void NeighborBuilder::refine(const SoA3& x, double z_cav, const NeighborLists& o
   std::sort(seen.begin(), seen.end());
   seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
   for (const int i : seen) classify_walls(x, z_cav, i, reach, near);
-  for (const auto& [i, k] : outer.obstacle) {
-    const auto& o = geo_.obstacles[k];
-    const double dx = x(i, 0) - o.centre_m[0], dy = x(i, 1) - o.centre_m[1], dz = x(i, 2) - z_cav - o.centre_m[2];
-    const double lim = reach + o.radius_m;
-    if (dx * dx + dy * dy + dz * dz < lim * lim) near.obstacle.emplace_back(i, k);
-  }
+  for (const auto& [i, k] : outer.obstacle)
+    if (SphereSurface{geo_.obstacles[k]}.overlap(x(i, 0), x(i, 1), x(i, 2) - z_cav, reach) > 0) near.obstacle.emplace_back(i, k);
 }
 
 }  // namespace gds

@@ -13,10 +13,9 @@
 
 #include "engine/geometry.hpp"
 #include "engine/particles.hpp"
+#include "engine/surfaces.hpp"
 
 namespace gds {
-
-enum Wall : int { kFloor = 0, kCeiling, kWallXMinus, kWallXPlus, kWallYMinus, kWallYPlus, kWallCount };
 
 struct NeighborLists {
   std::vector<int> pair_i, pair_j;  // candidate grain pairs, i < j, sorted by (i, j)

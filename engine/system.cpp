@@ -260,20 +260,6 @@ void System::evaluate_boundary_forces() {
   boundary_forces<true>(g_.v, g_.w, cav_.zdot);
 }
 
-// Walls, cone, obstacles: features a scene lacks have empty lists and cost nothing.
-template <bool kEnergy>
-void System::boundary_forces(const SoA3& v, const SoA3& w, double zdot) {
-  const double hs = geo_.half_side_m;
-  plane_forces<kEnergy, 2, +1>(near_.wall[kFloor], 0.0, v, w, zdot);
-  plane_forces<kEnergy, 2, -1>(near_.wall[kCeiling], geo_.ceiling_m, v, w, zdot);
-  plane_forces<kEnergy, 0, +1>(near_.wall[kWallXMinus], -hs, v, w, zdot);
-  plane_forces<kEnergy, 0, -1>(near_.wall[kWallXPlus], hs, v, w, zdot);
-  plane_forces<kEnergy, 1, +1>(near_.wall[kWallYMinus], -hs, v, w, zdot);
-  plane_forces<kEnergy, 1, -1>(near_.wall[kWallYPlus], hs, v, w, zdot);
-  if (!near_.cone.empty()) cone_forces<kEnergy>(v, w, zdot);
-  if (!near_.obstacle.empty()) obstacle_forces<kEnergy>(v, w, zdot);
-}
-
 namespace {
 
 // The contact loops' passes are free functions with restrict-qualified array parameters (GCC
@@ -422,80 +408,131 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   acc_overlap_ = amax;
 }
 
-// One grain against a surface fixed to the cavity (wall, cone, obstacle): the contact point of
-// the surface moves at (0, 0, zdot) and does not rotate; the reaction goes into F_part.
-template <bool kEnergy>
-void System::cavity_contact(int i, const Eigen::Vector3d& nrm, double a, double k, const SoA3& v, const SoA3& w, double zdot,
-                            CavityAccum& acc) {
-  const double r = mat_.radius_m;
-  Eigen::Vector3d vrel = row3(v, i) - r * row3(w, i).cross(nrm);
-  vrel.z() -= zdot;
-  const ContactForce c = evaluate_contact(mat_.law, k, a, nrm, vrel);
-  add_row3(g_.f, i, c.force);
-  add_row3(g_.tau, i, (-r * nrm).cross(c.tangential));
-  acc.Fz -= c.force.z();
-  acc.amax = std::max(acc.amax, a);
-  if constexpr (kEnergy) acc.D += c.dissipation_W;
-}
-
-void System::flush(const CavityAccum& acc) {
-  acc_Fpart_ += acc.Fz;
-  acc_D_ += acc.D;
-  acc_overlap_ = acc.amax;
-}
-
-// A plane wall of the box: normal along +-axis kAxis, at `pos` in the cavity frame, moving with
-// the cavity at (0, 0, zdot).
-template <bool kEnergy, int kAxis, int kSign>
-void System::plane_forces(const std::vector<int>& list, double pos, const SoA3& v, const SoA3& w, double zdot) {
-  const double r = mat_.radius_m, k = mat_.k_wall, z_cav = cav_.z;
-  Eigen::Vector3d nrm = Eigen::Vector3d::Zero();
-  nrm[kAxis] = kSign;
-  CavityAccum acc{0, 0, acc_overlap_};
-  for (const int i : list) {
-    const double coord = kAxis == 2 ? g_.x(i, 2) - z_cav : g_.x(i, kAxis);
-    const double a = r - kSign * (coord - pos);
-    if (a <= 0) continue;
-    cavity_contact<kEnergy>(i, nrm, a, k, v, w, zdot, acc);
-  }
-  flush(acc);
-}
-
-// The cone surface, locally plane (R_j = inf) at the closest point of its profile.
-template <bool kEnergy>
-void System::cone_forces(const SoA3& v, const SoA3& w, double zdot) {
-  const double r = mat_.radius_m, k = mat_.k_wall, z_cav = cav_.z;
-  CavityAccum acc{0, 0, acc_overlap_};
-  for (const int i : near_.cone) {
-    const double x = g_.x(i, 0), y = g_.x(i, 1), zr = g_.x(i, 2) - z_cav;
-    const double rho = std::hypot(x, y);
-    Eigen::Vector2d dir;
-    const double dist = cone_distance(geo_.cone, rho, zr, dir);
-    const double a = r - dist;
-    if (a <= 0) continue;
-    const double ex = rho > 0 ? x / rho : 1.0, ey = rho > 0 ? y / rho : 0.0;  // axis: any e_rho
-    const Eigen::Vector3d nrm(dir.x() * ex, dir.x() * ey, dir.y());
-    cavity_contact<kEnergy>(i, nrm, a, k, v, w, zdot, acc);
-  }
-  flush(acc);
-}
-
-// Fixed spherical obstacles (their own radius in R*), moving with the cavity, not rotating.
-template <bool kEnergy>
-void System::obstacle_forces(const SoA3& v, const SoA3& w, double zdot) {
+// The contacts of the grains with the cavity's surfaces (walls, cone, obstacles), in three
+// passes like the pairs: collect the touching (grain, surface) contacts with their overlap,
+// normal and stiffness (engine/surfaces.hpp has each surface's formula), evaluate the law on all
+// of them in one loop, add the forces to the grains. A surface moves with the cavity at
+// (0, 0, zdot) and does not rotate; the reaction goes into F_part. Features a scene lacks have
+// empty lists and cost nothing.
+void System::collect_cavity_contacts() {
   const double r = mat_.radius_m, z_cav = cav_.z;
-  CavityAccum acc{0, 0, acc_overlap_};
-  for (const auto& [i, o] : near_.obstacle) {
-    const Obstacle& ob = geo_.obstacles[o];
-    const Eigen::Vector3d d(g_.x(i, 0) - ob.centre_m[0], g_.x(i, 1) - ob.centre_m[1], g_.x(i, 2) - z_cav - ob.centre_m[2]);
-    const double reach = r + ob.radius_m, d2 = d.squaredNorm();
-    if (d2 >= reach * reach) continue;
-    const double dist = std::sqrt(d2);
-    const Eigen::Vector3d nrm = d / dist;
-    const double a = reach - dist;
-    cavity_contact<kEnergy>(i, nrm, a, mat_.k_obstacle[o], v, w, zdot, acc);
+  std::size_t cap = near_.cone.size() + near_.obstacle.size();
+  for (const auto& l : near_.wall) cap += l.size();
+  CavityContacts& c = cavity_;
+  if (c.grain.size() < cap) {
+    c.grain.resize(cap);
+    for (auto& col : c.col) col.resize(cap);
   }
-  flush(acc);
+  int* __restrict idx = c.grain.data();
+  double* __restrict nx = c.col[CavityContacts::kNx].data();
+  double* __restrict ny = c.col[CavityContacts::kNy].data();
+  double* __restrict nz = c.col[CavityContacts::kNz].data();
+  double* __restrict A = c.col[CavityContacts::kA].data();
+  double* __restrict K = c.col[CavityContacts::kK].data();
+  const double* x0 = g_.x.col(0).data();
+  const double* x1 = g_.x.col(1).data();
+  const double* x2 = g_.x.col(2).data();
+  std::size_t m = 0, seg = 0;
+  // Branch-free compaction: every candidate is written, the count advances when it touches
+  // (!(a <= 0), so that a NaN position reaches the forces and the watchdogs).
+  auto keep = [&](int i, double a, double ux, double uy, double uz, double k) {
+    idx[m] = i; A[m] = a; nx[m] = ux; ny[m] = uy; nz[m] = uz; K[m] = k;
+    m += !(a <= 0) ? 1 : 0;
+  };
+  const auto planes = box_planes(geo_);
+  for (int wall = 0; wall < kWallCount; ++wall) {
+    const PlaneSurface& pl = planes[wall];
+    double u[3] = {0.0, 0.0, 0.0};
+    u[pl.axis] = pl.sign;
+    for (const int i : near_.wall[wall]) keep(i, pl.overlap(x0[i], x1[i], x2[i] - z_cav, r), u[0], u[1], u[2], mat_.k_wall);
+    c.segment_end[seg++] = m;
+  }
+  const ConeSurface cone{geo_.cone};
+  for (const int i : near_.cone) {
+    Eigen::Vector3d n;
+    const double a = cone.overlap(x0[i], x1[i], x2[i] - z_cav, r, n);
+    keep(i, a, n.x(), n.y(), n.z(), mat_.k_wall);
+  }
+  c.segment_end[seg++] = m;
+  for (const auto& [i, o] : near_.obstacle) {
+    Eigen::Vector3d n;
+    const double a = SphereSurface{geo_.obstacles[o]}.overlap(x0[i], x1[i], x2[i] - z_cav, r, n);
+    keep(i, a, n.x(), n.y(), n.z(), mat_.k_obstacle[o]);
+  }
+  c.segment_end[seg++] = m;
+}
+
+namespace {
+
+// The law on n cavity contacts (§3): grain of radius r at velocity V, spin W, against a surface
+// moving at (0, 0, zdot). In: normal N, overlap A, stiffness K. Out: F (on the grain), T
+// (torque), P (dissipated power). Independent iterations, like pair_contact_law.
+GDS_SIMD_CLONES
+void cavity_contact_law(std::size_t n, double r, double zdot, const ContactLaw law, const double* __restrict Nx,
+                        const double* __restrict Ny, const double* __restrict Nz, const double* __restrict A,
+                        const double* __restrict K, const double* __restrict Vx, const double* __restrict Vy,
+                        const double* __restrict Vz, const double* __restrict Wx, const double* __restrict Wy,
+                        const double* __restrict Wz, double* __restrict Fx, double* __restrict Fy, double* __restrict Fz,
+                        double* __restrict Tx, double* __restrict Ty, double* __restrict Tz, double* __restrict P) {
+  for (std::size_t q = 0; q < n; ++q) {
+    const double nx = Nx[q], ny = Ny[q], nz = Nz[q];
+    // v = v_i - r w_i x n - (0, 0, zdot)
+    const double vx = Vx[q] - r * (Wy[q] * nz - Wz[q] * ny);
+    const double vy = Vy[q] - r * (Wz[q] * nx - Wx[q] * nz);
+    const double vz = (Vz[q] - r * (Wx[q] * ny - Wy[q] * nx)) - zdot;
+    const ScalarForce f = contact_law_scalar(law, K[q], A[q], nx, ny, nz, vx, vy, vz);
+    Fx[q] = f.fx;
+    Fy[q] = f.fy;
+    Fz[q] = f.fz;
+    const double mx = -r * nx, my = -r * ny, mz = -r * nz;  // torque (-r n) x F_t
+    Tx[q] = my * f.tz - mz * f.ty;
+    Ty[q] = mz * f.tx - mx * f.tz;
+    Tz[q] = mx * f.ty - my * f.tx;
+    P[q] = f.dissipation_W;
+  }
+}
+
+}  // namespace
+
+template <bool kEnergy>
+void System::boundary_forces(const SoA3& v, const SoA3& w, double zdot) {
+  collect_cavity_contacts();
+  CavityContacts& c = cavity_;
+  using C = CavityContacts;
+  const std::size_t n = c.segment_end.back();
+  const int* idx = c.grain.data();
+  double* Vx = c.col[C::kVx].data(); double* Vy = c.col[C::kVy].data(); double* Vz = c.col[C::kVz].data();
+  double* Wx = c.col[C::kWx].data(); double* Wy = c.col[C::kWy].data(); double* Wz = c.col[C::kWz].data();
+  for (std::size_t q = 0; q < n; ++q) {
+    const int i = idx[q];
+    Vx[q] = v(i, 0); Vy[q] = v(i, 1); Vz[q] = v(i, 2);
+    Wx[q] = w(i, 0); Wy[q] = w(i, 1); Wz[q] = w(i, 2);
+  }
+  const double* Fx = c.col[C::kFx].data(); const double* Fy = c.col[C::kFy].data(); const double* Fz = c.col[C::kFz].data();
+  const double* Tx = c.col[C::kTx].data(); const double* Ty = c.col[C::kTy].data(); const double* Tz = c.col[C::kTz].data();
+  const double* P = c.col[C::kP].data();
+  const double* A = c.col[C::kA].data();
+  cavity_contact_law(n, mat_.radius_m, zdot, mat_.law, c.col[C::kNx].data(), c.col[C::kNy].data(), c.col[C::kNz].data(), A,
+                     c.col[C::kK].data(), Vx, Vy, Vz, Wx, Wy, Wz, c.col[C::kFx].data(), c.col[C::kFy].data(),
+                     c.col[C::kFz].data(), c.col[C::kTx].data(), c.col[C::kTy].data(), c.col[C::kTz].data(),
+                     c.col[C::kP].data());
+  // In contact order; F_part and D summed per surface (per obstacle set), then added.
+  double amax = acc_overlap_;
+  std::size_t q = 0;
+  for (const std::size_t end : c.segment_end) {
+    double Fpart = 0, D = 0;
+    for (; q < end; ++q) {
+      const int i = idx[q];
+      g_.f(i, 0) += Fx[q]; g_.f(i, 1) += Fy[q]; g_.f(i, 2) += Fz[q];
+      g_.tau(i, 0) += Tx[q]; g_.tau(i, 1) += Ty[q]; g_.tau(i, 2) += Tz[q];
+      Fpart -= Fz[q];
+      amax = std::max(amax, A[q]);
+      if constexpr (kEnergy) D += P[q];
+    }
+    acc_Fpart_ += Fpart;
+    acc_D_ += D;
+  }
+  acc_overlap_ = amax;
 }
 
 double System::kinetic_energy_grains() const {
@@ -503,33 +540,26 @@ double System::kinetic_energy_grains() const {
 }
 
 double System::elastic_energy() const {
-  const double r = mat_.radius_m, z_cav = cav_.z, hs = geo_.half_side_m;
+  const double r = mat_.radius_m, z_cav = cav_.z;
   double U = 0;
   for (std::size_t q = 0; q < near_.pair_i.size(); ++q) {
     const double a = 2.0 * r - (row3(g_.x, near_.pair_i[q]) - row3(g_.x, near_.pair_j[q])).norm();
     if (a > 0) U += hertz_elastic_energy(mat_.k_grain, a);
   }
-  auto plane = [&](const std::vector<int>& list, auto gap) {
-    for (const int i : list) {
-      const double a = r - gap(i);
+  const auto planes = box_planes(geo_);
+  for (int wall = 0; wall < kWallCount; ++wall)
+    for (const int i : near_.wall[wall]) {
+      const double a = planes[wall].overlap(g_.x(i, 0), g_.x(i, 1), g_.x(i, 2) - z_cav, r);
       if (a > 0) U += hertz_elastic_energy(mat_.k_wall, a);
     }
-  };
-  plane(near_.wall[kFloor], [&](int i) { return g_.x(i, 2) - z_cav; });
-  plane(near_.wall[kCeiling], [&](int i) { return geo_.ceiling_m - (g_.x(i, 2) - z_cav); });
-  plane(near_.wall[kWallXMinus], [&](int i) { return g_.x(i, 0) + hs; });
-  plane(near_.wall[kWallXPlus], [&](int i) { return hs - g_.x(i, 0); });
-  plane(near_.wall[kWallYMinus], [&](int i) { return g_.x(i, 1) + hs; });
-  plane(near_.wall[kWallYPlus], [&](int i) { return hs - g_.x(i, 1); });
+  const ConeSurface cone{geo_.cone};
   for (const int i : near_.cone) {
-    Eigen::Vector2d dir;
-    const double a = r - cone_distance(geo_.cone, std::hypot(g_.x(i, 0), g_.x(i, 1)), g_.x(i, 2) - z_cav, dir);
+    Eigen::Vector3d n;
+    const double a = cone.overlap(g_.x(i, 0), g_.x(i, 1), g_.x(i, 2) - z_cav, r, n);
     if (a > 0) U += hertz_elastic_energy(mat_.k_wall, a);
   }
   for (const auto& [i, o] : near_.obstacle) {
-    const auto& ob = geo_.obstacles[o];
-    const Eigen::Vector3d d(g_.x(i, 0) - ob.centre_m[0], g_.x(i, 1) - ob.centre_m[1], g_.x(i, 2) - z_cav - ob.centre_m[2]);
-    const double a = r + ob.radius_m - d.norm();
+    const double a = SphereSurface{geo_.obstacles[o]}.overlap(g_.x(i, 0), g_.x(i, 1), g_.x(i, 2) - z_cav, r);
     if (a > 0) U += hertz_elastic_energy(mat_.k_obstacle[o], a);
   }
   return U;

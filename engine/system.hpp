@@ -135,13 +135,7 @@ class System {
   template <bool kEnergy> void compute_forces(const SoA3& v, const SoA3& w, double zdot);
   template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);
   template <bool kEnergy> void boundary_forces(const SoA3& v, const SoA3& w, double zdot);
-  template <bool kEnergy, int kAxis, int kSign> void plane_forces(const std::vector<int>& list, double pos, const SoA3& v, const SoA3& w, double zdot);
-  struct CavityAccum { double Fz, D, amax; };  // per-loop sums of the cavity contacts
-  template <bool kEnergy>
-  void cavity_contact(int i, const Eigen::Vector3d& nrm, double a, double k, const SoA3& v, const SoA3& w, double zdot, CavityAccum& acc);
-  void flush(const CavityAccum& acc);
-  template <bool kEnergy> void cone_forces(const SoA3& v, const SoA3& w, double zdot);
-  template <bool kEnergy> void obstacle_forces(const SoA3& v, const SoA3& w, double zdot);
+  void collect_cavity_contacts();
   void prescribe_cavity(double t);
   double kick_drift(double h, double inv_m, double inv_I, double g, double zdot_drift);
   void kick(double h, double inv_m, double inv_I, double g);
@@ -164,6 +158,14 @@ class System {
   int rebuilds_ = 0;
   long long pair_candidates_ = 0, pair_contacts_ = 0;
   std::vector<int> touch_i_, touch_j_;  // grain pairs in contact this step (pass 1 of the pair loop)
+  // The touching grain-surface contacts of this step, per surface in a fixed order: the six
+  // walls, the cone, the obstacles (segment_end: where each one's contacts end).
+  struct CavityContacts {
+    enum Col { kNx, kNy, kNz, kA, kK, kVx, kVy, kVz, kWx, kWy, kWz, kFx, kFy, kFz, kTx, kTy, kTz, kP, kCols };
+    std::vector<int> grain;
+    std::array<std::vector<double>, kCols> col;
+    std::array<std::size_t, kWallCount + 2> segment_end{};
+  } cavity_;
   std::array<std::vector<double>, 9> gathered_;  // per touching pair: x_i - x_j, v_i - v_j, w_i + w_j (pass 2a)
   std::array<std::vector<double>, 8> contact_;  // per touching pair: F (3), torque (3), overlap, dissipation (pass 2)
   // accumulators of the force loops (per step)

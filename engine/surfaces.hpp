@@ -1,0 +1,67 @@
+#pragma once
+// The cavity's surfaces (MODEL.md §2): the six box walls, the cone and the spherical obstacles,
+// all fixed to the primary mass. Each kind has one formula for the one question everything asks
+// of a surface: how far does a sphere of a given radius, centred at p (cavity frame), overlap it,
+// and along which unit normal (from the surface toward the centre)? An overlap > 0 means they
+// touch. The neighbour lists ask it with radius r + skin, the forces and the elastic energy with
+// r, placement and validation with r plus a margin. A new kind of surface is a struct here with
+// `overlap`, a list in neighbor_list.hpp and a loop over that list in System::cavity_contacts
+// (and its stiffness in derive_material when its curvature enters R*).
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+
+#include "engine/geometry.hpp"
+
+namespace gds {
+
+enum Wall : int { kFloor = 0, kCeiling, kWallXMinus, kWallXPlus, kWallYMinus, kWallYPlus, kWallCount };
+
+// A plane wall of the box, normal along +-axis: the free side is where sign (p[axis] - pos) > 0.
+struct PlaneSurface {
+  int axis;
+  double sign;
+  double pos;
+  double overlap(double x, double y, double zr, double radius) const {
+    const double coord = axis == 0 ? x : (axis == 1 ? y : zr);
+    return radius - sign * (coord - pos);
+  }
+};
+
+// The six walls in the order of enum Wall: floor z = 0, ceiling, x = -+half side, y = -+half side.
+inline std::array<PlaneSurface, kWallCount> box_planes(const CavityGeometry& g) {
+  const double hs = g.half_side_m;
+  return {{{2, +1.0, 0.0}, {2, -1.0, g.ceiling_m}, {0, +1.0, -hs}, {0, -1.0, hs}, {1, +1.0, -hs}, {1, -1.0, hs}}};
+}
+
+// The cone, an axisymmetric profile; locally a plane (R = infinity in R*) at the closest point.
+struct ConeSurface {
+  const ConeProfile& profile;
+  // Cheap reject before the profile search: no cone material above z_top.
+  bool may_reach(double zr, double radius) const { return zr < profile.z_top + radius; }
+  double overlap(double x, double y, double zr, double radius, Eigen::Vector3d& n) const {
+    const double rho = std::hypot(x, y);
+    Eigen::Vector2d dir;
+    const double a = radius - cone_distance(profile, rho, zr, dir);
+    const double ex = rho > 0 ? x / rho : 1.0, ey = rho > 0 ? y / rho : 0.0;  // on the axis: any e_rho
+    n = Eigen::Vector3d(dir.x() * ex, dir.x() * ey, dir.y());
+    return a;
+  }
+};
+
+// A fixed spherical obstacle of its own radius.
+struct SphereSurface {
+  const Obstacle& o;
+  double overlap(double x, double y, double zr, double radius, Eigen::Vector3d& n) const {
+    const Eigen::Vector3d d(x - o.centre_m[0], y - o.centre_m[1], zr - o.centre_m[2]);
+    const double dist = std::sqrt(d.squaredNorm());
+    n = d / dist;
+    return (radius + o.radius_m) - dist;
+  }
+  double overlap(double x, double y, double zr, double radius) const {
+    Eigen::Vector3d n;
+    return overlap(x, y, zr, radius, n);
+  }
+};
+
+}  // namespace gds
