@@ -273,63 +273,50 @@ namespace {
 #define GDS_SIMD_CLONES
 #endif
 
-// Pass 1 of the pair loop: the candidate pairs (i, j) that touch, compacted without branches (in a
-// packed bed about half the candidates touch, so a branch per pair would mispredict), with their
-// separation D = x_i - x_j. Returns the number of touching pairs.
+// Pass 1 (when few candidates touch): the candidate pairs that touch, compacted without
+// branches (a branch per pair would mispredict when about half of them touch).
 std::size_t touching_pairs(std::size_t np, const int* __restrict pi, const int* __restrict pj, const double* __restrict x0,
                            const double* __restrict x1, const double* __restrict x2, double contact2, int* __restrict ti,
-                           int* __restrict tj, double* __restrict Dx, double* __restrict Dy, double* __restrict Dz) {
+                           int* __restrict tj) {
   std::size_t nt = 0;
   for (std::size_t q = 0; q < np; ++q) {
     const int i = pi[q], j = pj[q];
     const double dx = x0[i] - x0[j], dy = x1[i] - x1[j], dz = x2[i] - x2[j];
     ti[nt] = i;
     tj[nt] = j;
-    Dx[nt] = dx;
-    Dy[nt] = dy;
-    Dz[nt] = dz;
     nt += (dx * dx + dy * dy + dz * dz < contact2) ? 1 : 0;
   }
   return nt;
 }
 
-// Pass 2a: V = v_i - v_j and S = w_i + w_j of each touching pair, into contiguous arrays.
-void gather_pair_velocities(std::size_t nt, const int* __restrict ti, const int* __restrict tj, const double* __restrict v0,
-                            const double* __restrict v1, const double* __restrict v2, const double* __restrict w0,
-                            const double* __restrict w1, const double* __restrict w2, double* __restrict Vx,
-                            double* __restrict Vy, double* __restrict Vz, double* __restrict Sx, double* __restrict Sy,
-                            double* __restrict Sz) {
-  for (std::size_t q = 0; q < nt; ++q) {
-    const int i = ti[q], j = tj[q];
-    Vx[q] = v0[i] - v0[j];
-    Vy[q] = v1[i] - v1[j];
-    Vz[q] = v2[i] - v2[j];
-    Sx[q] = w0[i] + w0[j];
-    Sy[q] = w1[i] + w1[j];
-    Sz[q] = w2[i] + w2[j];
-  }
-}
-
-// Pass 2b: the contact law (§3) on n touching pairs of equal grains of radius r, streaming
-// through contiguous arrays; no iteration depends on another, so the loop vectorises and the CPU
-// overlaps the square roots and divisions of successive contacts. Out: F (on i), T (torque, the
-// same on i and on j), A (overlap), P (dissipated power).
+// Pass 2: the contact law (§3) on n pairs (the near list, or its touching pairs) of equal grains of radius r, reading
+// the grains' state through the pair indices. A pair that does not touch (|x_i - x_j|^2 >= 4 r^2,
+// the test of the force loop) gets overlap 0, and the law then gives exactly zero force, torque
+// and power, which pass 3 adds without changing any sum. No iteration depends on another and
+// there is no branch, so the loop vectorises (AVX2 gathers) and the CPU overlaps the square roots
+// and divisions of successive contacts. Out: F (on i), T (torque, the same on i and on j), A
+// (overlap, 0 if not touching), P (dissipated power).
 GDS_SIMD_CLONES
-void pair_contact_law(std::size_t n, double r, double k, const ContactLaw law, const double* __restrict Dx,
-                      const double* __restrict Dy, const double* __restrict Dz, const double* __restrict Vx,
-                      const double* __restrict Vy, const double* __restrict Vz, const double* __restrict Sx,
-                      const double* __restrict Sy, const double* __restrict Sz, double* __restrict Fx, double* __restrict Fy,
-                      double* __restrict Fz, double* __restrict Tx, double* __restrict Ty, double* __restrict Tz,
-                      double* __restrict A, double* __restrict P) {
+void pair_contact_law(std::size_t n, double r, double k, const ContactLaw law, const int* __restrict pi, const int* __restrict pj,
+                      const double* __restrict x0, const double* __restrict x1, const double* __restrict x2,
+                      const double* __restrict v0, const double* __restrict v1, const double* __restrict v2,
+                      const double* __restrict w0, const double* __restrict w1, const double* __restrict w2,
+                      double* __restrict Fx, double* __restrict Fy, double* __restrict Fz, double* __restrict Tx,
+                      double* __restrict Ty, double* __restrict Tz, double* __restrict A, double* __restrict P) {
+  const double contact2 = 4.0 * r * r;
   for (std::size_t q = 0; q < n; ++q) {
-    const double dist = std::sqrt(Dx[q] * Dx[q] + Dy[q] * Dy[q] + Dz[q] * Dz[q]);
+    const int i = pi[q], j = pj[q];
+    const double dx = x0[i] - x0[j], dy = x1[i] - x1[j], dz = x2[i] - x2[j];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double dist = std::sqrt(d2);
     const double inv = 1.0 / dist;
-    const double nx = Dx[q] * inv, ny = Dy[q] * inv, nz = Dz[q] * inv;  // unit normal from j to i
-    const double a = 2.0 * r - dist;
+    const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // unit normal from j to i
+    const double a = d2 < contact2 ? 2.0 * r - dist : 0.0;
     // v = v_i - v_j - (r w_i + r w_j) x n  (contact-point velocities, rotation included)
-    const double vx = Vx[q] - r * (Sy[q] * nz - Sz[q] * ny);
-    const double vy = Vy[q] - r * (Sz[q] * nx - Sx[q] * nz);
-    const double vz = Vz[q] - r * (Sx[q] * ny - Sy[q] * nx);
+    const double sx = w0[i] + w0[j], sy = w1[i] + w1[j], sz = w2[i] + w2[j];
+    const double vx = (v0[i] - v0[j]) - r * (sy * nz - sz * ny);
+    const double vy = (v1[i] - v1[j]) - r * (sz * nx - sx * nz);
+    const double vz = (v2[i] - v2[j]) - r * (sx * ny - sy * nx);
     const ScalarForce f = contact_law_scalar(law, k, a, nx, ny, nz, vx, vy, vz);
     Fx[q] = f.fx;
     Fy[q] = f.fy;
@@ -352,7 +339,8 @@ void scatter_pair_forces(std::size_t nt, const int* __restrict ti, const int* __
                          const double* __restrict Fy, const double* __restrict Fz, const double* __restrict Tx,
                          const double* __restrict Ty, const double* __restrict Tz, const double* __restrict A,
                          const double* __restrict P, double* __restrict f0, double* __restrict f1, double* __restrict f2,
-                         double* __restrict t0, double* __restrict t1, double* __restrict t2, double& D, double& amax) {
+                         double* __restrict t0, double* __restrict t1, double* __restrict t2, double& D, double& amax,
+                         std::size_t& touching) {
   std::size_t q = 0;
   while (q < nt) {
     const int i = ti[q];
@@ -364,6 +352,7 @@ void scatter_pair_forces(std::size_t nt, const int* __restrict ti, const int* __
       f0[j] -= Fx[q]; f1[j] -= Fy[q]; f2[j] -= Fz[q];
       t0[j] += Tx[q]; t1[j] += Ty[q]; t2[j] += Tz[q];
       amax = std::max(amax, A[q]);
+      touching += A[q] > 0.0 ? 1 : 0;
       if constexpr (kEnergy) D += P[q];
     } while (++q < nt && ti[q] == i);
     f0[i] = fx; f1[i] = fy; f2[i] = fz;
@@ -379,31 +368,38 @@ void scatter_pair_forces(std::size_t nt, const int* __restrict ti, const int* __
 // force: about 30 ns per contact in a resting packing; the passes take about a third of that.)
 template <bool kEnergy>
 void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
-  const double r = mat_.radius_m, contact2 = 4.0 * r * r;
+  const double r = mat_.radius_m;
   const std::size_t np = near_.pair_i.size();
-  if (touch_i_.size() < np) {
+  if (contact_[0].size() < np) {
     touch_i_.resize(np);
     touch_j_.resize(np);
-    for (auto& c : gathered_) c.resize(np);
     for (auto& c : contact_) c.resize(np);
   }
-  auto& G = gathered_;  // D = x_i - x_j (0-2), V = v_i - v_j (3-5), S = w_i + w_j (6-8)
-  auto& C = contact_;   // F (0-2), T (3-5), A (6), P (7)
-  const std::size_t nt = touching_pairs(np, near_.pair_i.data(), near_.pair_j.data(), g_.x.col(0).data(), g_.x.col(1).data(),
-                                        g_.x.col(2).data(), contact2, touch_i_.data(), touch_j_.data(), G[0].data(),
-                                        G[1].data(), G[2].data());
-  pair_candidates_ += static_cast<long long>(np);
-  pair_contacts_ += static_cast<long long>(nt);
-  gather_pair_velocities(nt, touch_i_.data(), touch_j_.data(), v.col(0).data(), v.col(1).data(), v.col(2).data(), w.col(0).data(),
-                         w.col(1).data(), w.col(2).data(), G[3].data(), G[4].data(), G[5].data(), G[6].data(), G[7].data(),
-                         G[8].data());
-  pair_contact_law(nt, r, mat_.k_grain, mat_.law, G[0].data(), G[1].data(), G[2].data(), G[3].data(), G[4].data(), G[5].data(),
-                   G[6].data(), G[7].data(), G[8].data(), C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(),
-                   C[5].data(), C[6].data(), C[7].data());
+  // In a resting packing nearly every near pair touches, and the law on all of them costs less
+  // than finding the touching ones first; in a fluidised bed most do not, and compacting pays.
+  // Either way the sums are the same bit for bit (pass 2), so the choice follows the last step.
+  const int* pi = near_.pair_i.data();
+  const int* pj = near_.pair_j.data();
+  std::size_t n = np;
+  const bool compact = pair_pass_ == PairPass::touching_only || (pair_pass_ == PairPass::adaptive && 4 * last_touching_ < 3 * np);
+  if (compact) {
+    n = touching_pairs(np, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), 4.0 * r * r, touch_i_.data(),
+                       touch_j_.data());
+    pi = touch_i_.data();
+    pj = touch_j_.data();
+  }
+  auto& C = contact_;  // F (0-2), T (3-5), A (6), P (7)
+  pair_contact_law(n, r, mat_.k_grain, mat_.law, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(),
+                   v.col(0).data(), v.col(1).data(), v.col(2).data(), w.col(0).data(), w.col(1).data(), w.col(2).data(),
+                   C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data());
   double D = 0, amax = acc_overlap_;
-  scatter_pair_forces<kEnergy>(nt, touch_i_.data(), touch_j_.data(), C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(),
-                               C[5].data(), C[6].data(), C[7].data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(),
-                               g_.tau.col(0).data(), g_.tau.col(1).data(), g_.tau.col(2).data(), D, amax);
+  std::size_t touching = 0;
+  scatter_pair_forces<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
+                               C[6].data(), C[7].data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(),
+                               g_.tau.col(0).data(), g_.tau.col(1).data(), g_.tau.col(2).data(), D, amax, touching);
+  last_touching_ = touching;
+  pair_candidates_ += static_cast<long long>(np);
+  pair_contacts_ += static_cast<long long>(touching);
   acc_D_ += D;
   acc_overlap_ = amax;
 }

@@ -78,6 +78,11 @@ class System {
   long long pair_candidates() const { return pair_candidates_; }
   long long pair_contacts() const { return pair_contacts_; }
 
+  // Which pairs the contact law visits (same results bit for bit; benchmarks compare them):
+  // adaptive picks from the last step's share of touching pairs.
+  enum class PairPass { adaptive, all_near, touching_only };
+  void set_pair_pass(PairPass p) { pair_pass_ = p; }
+
   void set_motion(CavityMotion m) { motion_ = m; }
   CavityMotion motion() const { return motion_; }
   // Puts the clock at drive time t (and step index), for the start of the drive and for restore.
@@ -158,6 +163,8 @@ class System {
   int rebuilds_ = 0;
   long long pair_candidates_ = 0, pair_contacts_ = 0;
   std::vector<int> touch_i_, touch_j_;  // grain pairs in contact this step (pass 1 of the pair loop)
+  std::size_t last_touching_ = 0;       // touching grain pairs of the last evaluation
+  PairPass pair_pass_ = PairPass::adaptive;
   // The touching grain-surface contacts of this step, per surface in a fixed order: the six
   // walls, the cone, the obstacles (segment_end: where each one's contacts end).
   struct CavityContacts {
@@ -166,8 +173,7 @@ class System {
     std::array<std::vector<double>, kCols> col;
     std::array<std::size_t, kWallCount + 2> segment_end{};
   } cavity_;
-  std::array<std::vector<double>, 9> gathered_;  // per touching pair: x_i - x_j, v_i - v_j, w_i + w_j (pass 2a)
-  std::array<std::vector<double>, 8> contact_;  // per touching pair: F (3), torque (3), overlap, dissipation (pass 2)
+  std::array<std::vector<double>, 8> contact_;  // per pair: F (3), torque (3), overlap, dissipation (pass 2)
   // accumulators of the force loops (per step)
   double acc_Fpart_ = 0, acc_D_ = 0, acc_overlap_ = 0;
 };

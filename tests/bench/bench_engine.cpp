@@ -81,9 +81,11 @@ System& prescribed(double Z) {
   return *slot;
 }
 
-void BM_Regime(benchmark::State& state, double Z) {
+void BM_Regime(benchmark::State& state, double Z, System::PairPass pass) {
   System& sys = prescribed(Z);
+  sys.set_pair_pass(pass);
   for (auto _ : state) sys.step(false);
+  sys.set_pair_pass(System::PairPass::adaptive);
   per_particle(state, sys);
   state.counters["contacts"] = static_cast<double>(sys.near_lists().pair_count());
 }
@@ -150,8 +152,13 @@ int register_all() {
     benchmark::RegisterBenchmark((std::string("kernel/neighbor_rebuild/") + p).c_str(), BM_NeighborRebuild, p)->MinTime(0.5);
     benchmark::RegisterBenchmark((std::string("kernel/near_list_refine/") + p).c_str(), BM_NearListRefine, p)->MinTime(0.5);
   }
-  benchmark::RegisterBenchmark("regime/resting_packing/flat", BM_Regime, 2e-4)->MinTime(1.0);
-  benchmark::RegisterBenchmark("regime/fluidised/flat", BM_Regime, 2e-2)->MinTime(1.0);
+  using PP = System::PairPass;
+  for (const auto& [name, Z] : {std::pair{"resting_packing", 2e-4}, std::pair{"fluidised", 2e-2}}) {
+    const std::string b = std::string("regime/") + name + "/flat";
+    benchmark::RegisterBenchmark(b.c_str(), BM_Regime, Z, PP::adaptive)->MinTime(1.0);
+    benchmark::RegisterBenchmark((b + "/law_on_all_near_pairs").c_str(), BM_Regime, Z, PP::all_near)->MinTime(0.5);
+    benchmark::RegisterBenchmark((b + "/law_on_touching_pairs").c_str(), BM_Regime, Z, PP::touching_only)->MinTime(0.5);
+  }
   benchmark::RegisterBenchmark("regime/resting_packing/pair_forces", BM_RestingKernel, 0)->MinTime(0.5);
   benchmark::RegisterBenchmark("regime/resting_packing/boundary_forces", BM_RestingKernel, 1)->MinTime(0.5);
   benchmark::RegisterBenchmark("regime/resting_packing/all_forces", BM_RestingKernel, 2)->MinTime(0.5);
