@@ -3,6 +3,20 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+// The loops over grains and contacts are free functions with restrict-qualified array parameters
+// (GCC honours restrict on parameters only), so the compiler knows the arrays do not overlap.
+// GDS_SIMD_CLONES compiles a loop twice, for AVX2 and for the baseline, and picks one at load
+// time. The results are the same bit for bit: add, multiply, divide and sqrt are correctly
+// rounded in every instruction set, and FMA (which rounds once for two operations) is not enabled.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define GDS_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define GDS_SIMD_CLONES
+#endif
 
 namespace gds {
 
@@ -203,6 +217,7 @@ namespace {
 
 // The integration loops over one Cartesian component: plain arrays with restrict-qualified
 // parameters, so the compiler vectorises them.
+GDS_SIMD_CLONES
 void kick_component(long n, double* __restrict v, double* __restrict w, const double* __restrict f, const double* __restrict tau,
                     double kv, double kw, double dv) {
   for (long i = 0; i < n; ++i) {
@@ -211,13 +226,37 @@ void kick_component(long n, double* __restrict v, double* __restrict w, const do
   }
 }
 
+GDS_SIMD_CLONES
 void drift_component(long n, double* __restrict x, const double* __restrict v, double dt) {
   for (long i = 0; i < n; ++i) x[i] += dt * v[i];
 }
 
+// max |v - zdot e_z|^2, each term s = (vx^2 + vy^2) + (vz - zdot)^2, folded as m = s > m ? s : m
+// (a NaN speed is skipped). Written so, the scalar loop carries its maximum from one grain to the
+// next through a compare and a move between register files, ~10 cycles a grain, the largest
+// single cost of a step in a fluidised bed; _mm_max_pd(s, m) is that same expression per lane,
+// with two lanes in each of two independent accumulators. The maximum does not depend on the
+// order, so the result is the same.
 double max_speed2(long n, const double* __restrict vx, const double* __restrict vy, const double* __restrict vz, double zdot) {
   double m = 0;
-  for (long i = 0; i < n; ++i) {
+  long i = 0;
+#if defined(__SSE2__)
+  __m128d m0 = _mm_setzero_pd(), m1 = _mm_setzero_pd();
+  const __m128d zd = _mm_set1_pd(zdot);
+  auto s2 = [&](long k) {
+    const __m128d x = _mm_loadu_pd(vx + k), y = _mm_loadu_pd(vy + k), rz = _mm_sub_pd(_mm_loadu_pd(vz + k), zd);
+    return _mm_add_pd(_mm_add_pd(_mm_mul_pd(x, x), _mm_mul_pd(y, y)), _mm_mul_pd(rz, rz));
+  };
+  for (; i + 4 <= n; i += 4) {
+    m0 = _mm_max_pd(s2(i), m0);
+    m1 = _mm_max_pd(s2(i + 2), m1);
+  }
+  alignas(16) double lanes[4];
+  _mm_store_pd(lanes, m0);
+  _mm_store_pd(lanes + 2, m1);
+  for (const double l : lanes) m = l > m ? l : m;
+#endif
+  for (; i < n; ++i) {
     const double rz = vz[i] - zdot;
     const double s = vx[i] * vx[i] + vy[i] * vy[i] + rz * rz;
     m = s > m ? s : m;
@@ -262,16 +301,6 @@ void System::evaluate_boundary_forces() {
 
 namespace {
 
-// The contact loops' passes are free functions with restrict-qualified array parameters (GCC
-// honours restrict on parameters only), so the compiler knows the arrays do not overlap.
-// GDS_SIMD_CLONES compiles a loop twice, for AVX2 and for the baseline, and picks one at load
-// time. The results are the same bit for bit: add, multiply, divide and sqrt are correctly
-// rounded in every instruction set, and FMA (which rounds once for two operations) is not enabled.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-#define GDS_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define GDS_SIMD_CLONES
-#endif
 
 // Pass 1 (when few candidates touch): the candidate pairs that touch, compacted without
 // branches (a branch per pair would mispredict when about half of them touch).

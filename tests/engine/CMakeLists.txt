@@ -9,6 +9,7 @@ gdsweep_add_test(test_engine
   test_scene_io.cpp
   test_checkpoint.cpp
   test_twins.cpp
+  test_force_passes.cpp
 )
 target_link_libraries(test_engine PRIVATE gdsweep_engine)
 

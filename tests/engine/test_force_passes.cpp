@@ -1,0 +1,155 @@
+// The force loops of System (engine/system.cpp) are written for speed: the contact law runs in
+// passes over arrays, on all near pairs or on the compacted touching ones. What they compute is
+// fixed by MODEL.md §3 and by the order of the sums: each touching pair and each grain-surface
+// contact evaluated with the law (evaluate_contact), the forces added grain by grain in list
+// order. This checks, bit for bit, that both pair passes give exactly what a plain loop over the
+// lists with evaluate_contact gives, in a dense, randomly moving packing that touches every kind
+// of surface (walls, cone, obstacles).
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+
+#include "engine/contact_law.hpp"
+#include "engine/scene_io.hpp"
+#include "engine/surfaces.hpp"
+#include "engine/system.hpp"
+
+namespace gds {
+namespace {
+
+// The reference: one contact at a time, in the order of the near lists, with Eigen vectors.
+struct Reference {
+  SoA3 f, tau;
+  double F_part = 0, D = 0, amax = 0;
+  long long touching = 0;
+};
+
+Reference reference_forces(const System& sys) {
+  const auto& g = sys.grains();
+  const auto& L = sys.near_lists();
+  const Material& m = sys.material();
+  const double r = m.radius_m, zc = sys.cavity().z, zdot = sys.cavity().zdot;
+  Reference out;
+  out.f.setZero(g.size(), 3);
+  out.tau.setZero(g.size(), 3);
+  for (std::size_t q = 0; q < L.pair_count(); ++q) {
+    const int i = L.pair_i[q], j = L.pair_j[q];
+    const Eigen::Vector3d d = row3(g.x, i) - row3(g.x, j);
+    if (!(d.squaredNorm() < 4 * r * r)) continue;
+    ++out.touching;
+    const double dist = std::sqrt(d.squaredNorm());
+    const Eigen::Vector3d n = d * (1.0 / dist);
+    const Eigen::Vector3d v = row3(g.v, i) - row3(g.v, j) - r * (row3(g.w, i) + row3(g.w, j)).cross(n);
+    const ContactForce c = evaluate_contact(m.law, m.k_grain, 2 * r - dist, n, v);
+    add_row3(out.f, i, c.force);
+    add_row3(out.f, j, -c.force);
+    const Eigen::Vector3d t = (-r * n).cross(c.tangential);
+    add_row3(out.tau, i, t);
+    add_row3(out.tau, j, t);
+    out.D += c.dissipation_W;
+    out.amax = std::max(out.amax, 2 * r - dist);
+  }
+  auto surface = [&](int i, double a, const Eigen::Vector3d& n, double k, double& Fz, double& D) {
+    if (a <= 0) return;
+    Eigen::Vector3d v = row3(g.v, i) - r * row3(g.w, i).cross(n);
+    v.z() -= zdot;
+    const ContactForce c = evaluate_contact(m.law, k, a, n, v);
+    add_row3(out.f, i, c.force);
+    add_row3(out.tau, i, (-r * n).cross(c.tangential));
+    Fz -= c.force.z();
+    D += c.dissipation_W;
+    out.amax = std::max(out.amax, a);
+  };
+  const auto planes = box_planes(sys.geometry());
+  for (int w = 0; w < kWallCount; ++w) {
+    double Fz = 0, D = 0;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    n[planes[w].axis] = planes[w].sign;
+    for (const int i : L.wall[w]) surface(i, planes[w].overlap(g.x(i, 0), g.x(i, 1), g.x(i, 2) - zc, r), n, m.k_wall, Fz, D);
+    out.F_part += Fz;
+    out.D += D;
+  }
+  double Fz = 0, D = 0;
+  for (const int i : L.cone) {
+    Eigen::Vector3d n;
+    const double a = ConeSurface{sys.geometry().cone}.overlap(g.x(i, 0), g.x(i, 1), g.x(i, 2) - zc, r, n);
+    surface(i, a, n, m.k_wall, Fz, D);
+  }
+  out.F_part += Fz;
+  out.D += D;
+  Fz = D = 0;
+  for (const auto& [i, o] : L.obstacle) {
+    Eigen::Vector3d n;
+    const double a = SphereSurface{sys.geometry().obstacles[o]}.overlap(g.x(i, 0), g.x(i, 1), g.x(i, 2) - zc, r, n);
+    surface(i, a, n, m.k_obstacle[o], Fz, D);
+  }
+  out.F_part += Fz;
+  out.D += D;
+  return out;
+}
+
+bool same_bits(const SoA3& a, const SoA3& b) {
+  return a.rows() == b.rows() && std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
+}
+
+// A packing squeezed to overlaps of up to ~1e-3 r, with random velocities and spins, in a cavity
+// with a cone and two obstacles: every kind of contact, most pairs touching.
+System dense_system(std::uint64_t seed) {
+  Scene s = preset_scene("flat");
+  s.particles.count = 120;
+  s.cone.enabled = true;
+  s.cone.height_m = 2 * s.particles.radius_m;
+  s.cone.diameter_m = 4 * s.particles.radius_m;
+  s.obstacles.layout = ObstacleLayout::list;
+  s.obstacles.radius_m = 0.5 * s.particles.radius_m;
+  const double r0 = s.particles.radius_m, pitch = 1.9995 * r0;
+  s.box.side_m = 4 * pitch + 2 * 0.9999 * r0;  // five grains per row, pressed against both walls
+  const double hs = 0.5 * s.box.side_m;
+  s.obstacles.list = {{{hs - 1.5 * s.particles.radius_m, 0.0, 8 * s.particles.radius_m}, 0.0},
+                      {{0.0, -hs + 1.5 * s.particles.radius_m, 10 * s.particles.radius_m}, 0.0}};
+  System sys(s);
+  const double r = r0;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> jitter(-2e-4 * r, 2e-4 * r), vel(-0.3, 0.3), spin(-200.0, 200.0);
+  auto& g = sys.grains();
+  // a 5 x 5 lattice per layer, touching the side walls, from the floor up (the lowest layer
+  // sits on the cone, two layers overlap the obstacles)
+  int k = 0;
+  for (int layer = 0; k < g.size(); ++layer)
+    for (int a = 0; a < 5 && k < g.size(); ++a)
+      for (int b = 0; b < 5 && k < g.size(); ++b, ++k) {
+        g.x(k, 0) = -hs + 0.9999 * r + a * pitch + jitter(rng);
+        g.x(k, 1) = -hs + 0.9999 * r + b * pitch + jitter(rng);
+        g.x(k, 2) = 0.9999 * r + layer * pitch + jitter(rng);
+        for (int c = 0; c < 3; ++c) {
+          g.v(k, c) = vel(rng);
+          g.w(k, c) = spin(rng);
+        }
+      }
+  sys.set_motion(CavityMotion::prescribed);
+  sys.refresh();
+  return sys;
+}
+
+TEST(ForcePasses, BothPairPassesEqualThePlainLoopBitForBit) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    System sys = dense_system(seed);
+    const Reference ref = reference_forces(sys);
+    ASSERT_GT(ref.touching, 100) << "the packing must be dense for the check to mean anything";
+    ASSERT_FALSE(sys.near_lists().cone.empty());
+    ASSERT_FALSE(sys.near_lists().obstacle.empty());
+    for (const auto pass : {System::PairPass::all_near, System::PairPass::touching_only, System::PairPass::adaptive}) {
+      sys.set_pair_pass(pass);
+      sys.evaluate_forces();
+      EXPECT_TRUE(same_bits(sys.grains().f, ref.f)) << "seed " << seed << ", pass " << static_cast<int>(pass);
+      EXPECT_TRUE(same_bits(sys.grains().tau, ref.tau)) << "seed " << seed << ", pass " << static_cast<int>(pass);
+      EXPECT_EQ(sys.forces().F_part, ref.F_part);
+      EXPECT_EQ(sys.forces().dissipation_W, ref.D);
+      EXPECT_EQ(sys.forces().max_overlap_m, ref.amax);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace gds
