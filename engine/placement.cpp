@@ -11,6 +11,7 @@
 #include "engine/input_error.hpp"
 #include "engine/rng.hpp"
 #include "engine/scene_io.hpp"
+#include "engine/surfaces.hpp"
 
 namespace gds {
 
@@ -67,13 +68,12 @@ void place_grains(const Scene& s, const CavityGeometry& geo, SoA3& x) {
     for (int j = 0; j < nxy; ++j)
       for (int i = 0; i < nxy; ++i) {
         const Site p{lo + i * pitch, lo + j * pitch, z};
+        // free: a sphere of radius r + gap at the site overlaps no surface (the box walls are
+        // kept clear by the lattice's extent)
         bool free = true;
-        if (geo.has_cone) {
-          Eigen::Vector2d dir;
-          free = cone_distance(geo.cone, std::hypot(p.x, p.y), p.z, dir) > r + gap;
-        }
-        for (const auto& o : geo.obstacles)
-          free = free && std::hypot(p.x - o.centre_m[0], p.y - o.centre_m[1], p.z - o.centre_m[2]) > r + o.radius_m + gap;
+        Eigen::Vector3d normal;
+        if (geo.has_cone) free = ConeSurface{geo.cone}.overlap(p.x, p.y, p.z, r + gap, normal) < 0;
+        for (const auto& o : geo.obstacles) free = free && SphereSurface{o}.overlap(p.x, p.y, p.z, r + gap) < 0;
         if (free) sites.push_back(p);
       }
   if (static_cast<int>(sites.size()) < n)

@@ -9,6 +9,7 @@
 #include "engine/geometry.hpp"
 #include "engine/input_error.hpp"
 #include "engine/scene_io.hpp"
+#include "engine/surfaces.hpp"
 
 namespace gds {
 
@@ -96,7 +97,7 @@ void validate_scene(const Scene& s) {
   if (s.obstacles.layout == ObstacleLayout::list && s.obstacles.list.size() > kMaxObstacles)
     throw InputError("obstacles.positions", std::to_string(s.obstacles.list.size()) + " obstacles", "at most " + std::to_string(kMaxObstacles) + " obstacles");
   const CavityGeometry geo = build_geometry(s);
-  const double hs = geo.half_side_m, H = geo.ceiling_m;
+  const double H = geo.ceiling_m;
   if (s.box.side_m < 2.0 * r) throw InputError("box.side", fmt(s.box.side_m), "must be at least one grain diameter (" + fmt(2 * r) + " m)");
   if (s.box.height_m < 2.0 * r) throw InputError("box.height", fmt(s.box.height_m), "must be at least one grain diameter (" + fmt(2 * r) + " m)");
   if (s.drive.mode == DriveMode::spring_mass && !(s.primary.stiffness_N_per_m > 0))
@@ -114,18 +115,14 @@ void validate_scene(const Scene& s) {
     const std::string key = s.obstacles.layout == ObstacleLayout::list ? "obstacles.positions[" + std::to_string(i) + "]" : "obstacles (layered, obstacle " + std::to_string(i) + ")";
     const std::string shown = "[" + fmt(o.centre_m[0]) + ", " + fmt(o.centre_m[1]) + ", " + fmt(o.centre_m[2]) + "]";
     const double R = o.radius_m;
-    if (std::abs(o.centre_m[0]) + R > hs || std::abs(o.centre_m[1]) + R > hs || o.centre_m[2] - R < 0 || o.centre_m[2] + R > H)
+    const auto& c = o.centre_m;
+    const auto planes = box_planes(geo);
+    if (std::any_of(planes.begin(), planes.end(), [&](const PlaneSurface& pl) { return pl.overlap(c[0], c[1], c[2], R) > 0; }))
       throw InputError(key, shown, "the obstacle (radius " + fmt(R) + " m) must lie inside the cavity without touching its walls");
-    for (std::size_t j = 0; j < i; ++j) {
-      const auto& q = geo.obstacles[j];
-      const double d = std::hypot(o.centre_m[0] - q.centre_m[0], o.centre_m[1] - q.centre_m[1], o.centre_m[2] - q.centre_m[2]);
-      if (d < R + q.radius_m) throw InputError(key, shown, "overlaps obstacle " + std::to_string(j));
-    }
-    if (geo.has_cone) {
-      Eigen::Vector2d dir;
-      if (cone_distance(geo.cone, std::hypot(o.centre_m[0], o.centre_m[1]), o.centre_m[2], dir) < R)
-        throw InputError(key, shown, "overlaps the cone");
-    }
+    for (std::size_t j = 0; j < i; ++j)
+      if (SphereSurface{geo.obstacles[j]}.overlap(c[0], c[1], c[2], R) > 0) throw InputError(key, shown, "overlaps obstacle " + std::to_string(j));
+    Eigen::Vector3d n;
+    if (geo.has_cone && ConeSurface{geo.cone}.overlap(c[0], c[1], c[2], R, n) > 0) throw InputError(key, shown, "overlaps the cone");
   }
 
   // Grains must fit: their volume at most 50 % of the free volume (random loose packing is
