@@ -10,7 +10,8 @@ add_library(gdsweep_analysis STATIC
   bootstrap.cpp
   twins.cpp
   chaos_verdict.cpp
-  run_analysis.cpp)
+  run_analysis.cpp
+  hysteresis.cpp)
 # Users write #include "analysis/spectrum.hpp". The public headers include neither FFTW nor Eigen.
 target_include_directories(gdsweep_analysis PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gdsweep_analysis

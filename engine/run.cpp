@@ -66,6 +66,41 @@ class Progress {
 
 }  // namespace
 
+namespace {
+
+// Whether two scenes give the same forces for the same state (they may differ in their time
+// protocol, records, checks and twins).
+bool same_forces(const Scene& a, const Scene& b) {
+  Scene x = a;
+  x.name = b.name;
+  x.time = b.time;
+  x.record = b.record;
+  x.stop = b.stop;
+  x.checks = b.checks;
+  x.twins = b.twins;
+  return scene_to_toml(x) == scene_to_toml(b);
+}
+
+}  // namespace
+
+void continue_from(System& sys, const System& from) {
+  const long long spp = steps_per_period(from.scene());
+  if (spp <= 0 || from.step_index() % spp != 0)
+    throw std::runtime_error("the predecessor's final state is not on a whole drive period (step " + std::to_string(from.step_index()) +
+                             ", " + std::to_string(spp) + " steps per period): a continued run cannot start at drive phase 0");
+  if (from.grains().size() != sys.scene().particles.count)
+    throw std::runtime_error("the predecessor holds " + std::to_string(from.grains().size()) + " grains, this run " +
+                             std::to_string(sys.scene().particles.count));
+  sys.grains() = from.grains();
+  sys.cavity() = from.cavity();
+  sys.restore_internals(from.lists(), from.near_lists(), from.forces(), from.displacement_bound(), from.near_displacement_bound(),
+                        from.rebuild_count());
+  const bool same_clock = sys.dt() == from.dt() && sys.scene().drive.frequency_Hz == from.scene().drive.frequency_Hz;
+  sys.set_clock(same_clock ? from.time() : 0.0, 0);
+  if (!same_forces(sys.scene(), from.scene())) sys.refresh();
+  sys.reset_energy_account();
+}
+
 RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   RunResult res;
   res.scene = scene;
@@ -88,7 +123,13 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
       twins = make_twins();
     }
   }
-  if (!resumed) {
+  if (!resumed && opt.start) {
+    if (opt.settled) res.settled = *opt.settled;  // the packing the path started from (recorded)
+    loop.settled_reused = true;
+    sys->set_motion(scene.drive.mode == DriveMode::spring_mass ? CavityMotion::spring_mass : CavityMotion::prescribed);
+    continue_from(*sys, *opt.start);
+    rec->after_step(*sys);  // first sample and stroboscopic point at drive phase 0
+  } else if (!resumed) {
     const auto t_settle = Clock::now();
     if (opt.settled) {
       if (opt.settled->key != settle_key(scene))
@@ -211,6 +252,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     else twins->finish("not completed: the main run ended" + at);
     res.twins = twins->results();
   }
+  if (opt.keep_final_state && !interrupted && failure.empty()) res.final_state = std::make_shared<const System>(*sys);
   res.t = rec->time();
   res.recorded = scene.record.signals;
   res.signals = rec->all_signals();

@@ -3,6 +3,7 @@
 // the transient and the measurement, watch for numerical blow-up, report progress.
 #include <array>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -63,6 +64,9 @@ struct RunResult {
   Provenance provenance;
   SettledState settled;
   TwinResults twins;  // twins.pairs > 0: the twin runs (engine/twins.hpp); else empty
+  // RunOptions::keep_final_state and the run ended normally: its whole state at the end (a
+  // continued run starts from it; the sweep stores it as /final_state).
+  std::shared_ptr<const System> final_state;
 };
 
 struct RunOptions {
@@ -81,7 +85,22 @@ struct RunOptions {
   // Polled every few thousand steps; when it returns true the run writes a checkpoint and
   // returns with status `interrupted` (SIGINT/SIGTERM, --max-walltime).
   std::function<bool()> stop_requested;
+
+  // Continuation (sweeps/README.md "Continuation paths"): start from the final state of another
+  // run (its scene may differ in the swept parameter) instead of a settled packing; `settled` is
+  // then only recorded. A resumable checkpoint of this run takes precedence.
+  std::shared_ptr<const System> start;
+  bool keep_final_state = false;
 };
+
+// Puts `from`'s whole state (grains with their last forces, primary mass, neighbour lists, list
+// bookkeeping) into `sys`, whose scene may differ from `from`'s in its parameters but not in its
+// grains, and starts the drive clock at drive phase 0 where `from` ended (on a whole period):
+// at `from`'s drive time when the drive frequency and dt are unchanged (the run then continues
+// exactly as one longer run would), else at 0. When a parameter that enters the forces changed,
+// the forces are evaluated anew under the new parameters. The energy account is reset.
+// Throws std::runtime_error if `from` did not end on a whole drive period or holds other grains.
+void continue_from(System& sys, const System& from);
 
 RunResult run_scene(const Scene& scene, const RunOptions& options = {});
 

@@ -6,6 +6,8 @@ add_library(gdsweep_sweeps STATIC
   lock.cpp
   maps.cpp
   mpi.cpp
+  continuation.cpp
+  hysteresis.cpp
   plan.cpp
   progress.cpp
   scheduler.cpp

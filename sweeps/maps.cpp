@@ -56,11 +56,12 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
   std::vector<int> extra_num;
   for (std::size_t c = 0; c < m.numeric_columns.size(); ++c) {
     const auto& k = m.numeric_columns[c];
-    if (k != "U" && k != "U_r" && k != "f" && k != "seed") extra_num.push_back(static_cast<int>(c));
+    if (k != "U" && k != "U_r" && k != "f" && k != "seed" && k != "path_order") extra_num.push_back(static_cast<int>(c));
   }
+  // a continuation plan: one map per branch (the paths of the seeds are averaged as seeds are)
   std::vector<int> extra_text;
   for (std::size_t c = 0; c < m.text_columns.size(); ++c)
-    if (m.text_columns[c] != "geometry") extra_text.push_back(static_cast<int>(c));
+    if (m.text_columns[c] != "geometry" && m.text_columns[c] != "path" && m.text_columns[c] != "predecessor") extra_text.push_back(static_cast<int>(c));
 
   std::vector<Map> maps;
   std::map<std::string, std::size_t> index;

@@ -28,6 +28,13 @@ std::string hex64(std::uint64_t v) {
 
 std::string run_id(const Scene& scene) { return hex64(fnv1a(scene_to_toml(scene))); }
 
+std::string continued_run_id(const Scene& scene, const std::string& predecessor_id) {
+  // the predecessor's id carries its own predecessor's, and so on: a point is reused only when
+  // its whole path up to it is unchanged
+  const std::string from = predecessor_id.empty() ? "settled packing" : predecessor_id;
+  return hex64(fnv1a(scene_to_toml(scene) + "\n[continuation]\nfrom = \"" + from + "\"\n"));
+}
+
 double expected_cost(const Scene& s) {
   const double steps = driven_time_s(s) / s.time.dt_s;
   double factor = 1.0;
@@ -231,6 +238,22 @@ void finish_run(PlannedRun& r) {
   r.settle_key = r.valid ? settle_key(r.scene) : 0;
 }
 
+// A continued point starts at drive phase 0, where its predecessor ended: every run of a path
+// must end on a whole drive period (dt aligned to the period, a whole number of periods driven).
+void check_whole_periods(const PlannedRun& r) {
+  if (!r.valid) return;  // recorded as invalid; it ends its path
+  const Scene& s = r.scene;
+  const double periods = driven_time_s(s) * s.drive.frequency_Hz;
+  char at[160];
+  std::snprintf(at, sizeof at, "the run %s at f = %.17g Hz", r.id.c_str(), s.drive.frequency_Hz);
+  if (!s.time.align_dt_to_period)
+    throw InputError("time.align_dt_to_period", "false", std::string("a continuation path needs dt aligned to the drive period (") + at + ")");
+  if (std::abs(periods - std::round(periods)) > 1e-9 * std::max(1.0, periods))
+    throw InputError("time.duration", number_text(driven_time_s(s)) + " s",
+                     std::string("a continuation path needs runs of a whole number of drive periods (") + at + " drives " + number_text(periods) +
+                         " periods); set time.periods instead");
+}
+
 std::map<std::string, std::string> toml_lines(const std::string& text) {
   std::map<std::string, std::string> out;
   std::istringstream in(text);
@@ -243,6 +266,118 @@ std::map<std::string, std::string> toml_lines(const std::string& text) {
     out[(section.empty() ? "" : section + ".") + line.substr(0, eq)] = line.substr(eq + 3);
   }
   return out;
+}
+
+// [continuation]: axis, direction, transient_periods; every error names its key.
+ContinuationSettings parse_continuation(const toml::node* node, const std::vector<Axis>& axes) {
+  const auto* t = node->as_table();
+  if (!t) throw InputError("continuation", value_text(*node), "must be a table: axis = \"U_r\", direction = \"up\" | \"down\" | \"both\"");
+  ContinuationSettings c;
+  c.direction = "both";
+  for (const auto& [k, v] : *t) {
+    const std::string key = "continuation." + std::string(k.str());
+    if (k.str() == "axis") {
+      if (!v.is_string()) throw InputError(key, value_text(v), "must be the name of an axis of [axes] (a string)");
+      c.axis = v.as_string()->get();
+    } else if (k.str() == "direction") {
+      const std::string d = v.value_or(std::string());
+      if (d != "up" && d != "down" && d != "both") throw InputError(key, value_text(v), "must be \"up\", \"down\" or \"both\"");
+      c.direction = d;
+    } else if (k.str() == "transient_periods") {
+      const auto* i = v.as_integer();
+      if (!i || i->get() < 0 || i->get() > 100000) throw InputError(key, value_text(v), "must be a whole number of periods, 0 to 100000");
+      c.transient_periods = static_cast<int>(i->get());
+    } else {
+      throw InputError(key, value_text(v), "unknown key; valid: axis, direction, transient_periods");
+    }
+  }
+  if (c.axis.empty()) throw InputError("continuation.axis", "(missing)", "name the axis of [axes] to continue along, e.g. axis = \"U_r\"");
+  std::string names;
+  const Axis* found = nullptr;
+  for (const auto& a : axes) {
+    names += (names.empty() ? "" : ", ") + a.key;
+    if (a.key == c.axis || a.scene_key == alias(c.axis)) found = &a;
+  }
+  const std::string shown = "\"" + c.axis + "\"";
+  if (!found) throw InputError("continuation.axis", shown, "is not an axis of [axes]" + (names.empty() ? std::string(" (the plan has none)") : " (axes: " + names + ")"));
+  // a path carries its grains from point to point: what replaces or re-creates them cannot vary along it
+  static const std::set<std::string> fixed = {"geometry", "seed", "particles.count", "particles.radius"};
+  if (fixed.count(found->scene_key))
+    throw InputError("continuation.axis", shown, "cannot be a continuation path: the grains are carried from point to point, so " + found->key + " must not change along it");
+  c.axis = found->key;
+  return c;
+}
+
+// Turns the grid runs (the first `grid_runs` of plan.runs) into continuation paths: one per
+// combination of the other axes and per branch, ordered by the path axis. A path's first point is
+// an independent start; every other point starts from its predecessor's final state, with
+// `transient_periods` discarded and as many measured periods as an independent start.
+void build_paths(Plan& plan, std::size_t grid_runs, std::set<std::string>& seen) {
+  const auto& c = plan.continuation;
+  std::size_t ax = 0;
+  while (plan.axes[ax].key != c.axis) ++ax;
+  std::vector<PlannedRun> grid(std::make_move_iterator(plan.runs.begin()), std::make_move_iterator(plan.runs.begin() + static_cast<long>(grid_runs)));
+  plan.runs.erase(plan.runs.begin(), plan.runs.begin() + static_cast<long>(grid_runs));
+  std::vector<PlannedRun> rest = std::move(plan.runs);
+  plan.runs.clear();
+  seen.clear();
+  // groups of the other axes' values, in grid order
+  std::vector<std::string> keys;
+  std::map<std::string, std::vector<std::size_t>> groups;
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    if (!grid[i].coords[ax].numeric)
+      throw InputError("axes." + c.axis, "\"" + grid[i].coords[ax].text + "\"", "a continuation axis needs numbers");
+    std::string key = grid[i].geometry;
+    for (std::size_t a = 0; a < grid[i].coords.size(); ++a)
+      if (a != ax && plan.axes[a].scene_key != "geometry") key += "," + grid[i].coords[a].key + "=" + grid[i].coords[a].text;
+    if (!groups.count(key)) keys.push_back(key);
+    groups[key].push_back(i);
+  }
+  std::vector<std::string> branches;
+  if (c.direction != "down") branches.push_back("up");
+  if (c.direction != "up") branches.push_back("down");
+  for (const auto& key : keys) {
+    auto members = groups[key];
+    std::stable_sort(members.begin(), members.end(), [&](std::size_t a, std::size_t b) { return grid[a].coords[ax].number < grid[b].coords[ax].number; });
+    for (const auto& branch : branches) {
+      Path path;
+      path.label = key + "," + branch;
+      path.branch = branch;
+      if (branch == "down") std::reverse(members.begin(), members.end());
+      for (std::size_t k = 0; k < members.size(); ++k) {
+        PlannedRun r = grid[members[k]];
+        check_whole_periods(r);
+        if (k > 0 && c.transient_periods >= 0) {
+          const long long measured = last_measured_period(r.scene) - first_measured_period(r.scene);
+          r.scene.time.transient_periods = c.transient_periods;
+          if (c.transient_periods == 0) r.scene.time.transient_s = 0;
+          r.scene.time.periods = static_cast<int>(c.transient_periods + measured);
+          finish_run(r);
+        }
+        r.path = static_cast<int>(plan.paths.size());
+        r.branch = branch;
+        r.order = static_cast<int>(k);
+        r.predecessor = k == 0 ? -1 : static_cast<long long>(path.runs.back());
+        r.predecessor_id = k == 0 ? "" : plan.runs[path.runs.back()].id;
+        r.id = continued_run_id(r.scene, r.predecessor_id);
+        path.cost += r.cost;
+        if (seen.insert(r.id).second) {
+          path.runs.push_back(plan.runs.size());
+          plan.runs.push_back(std::move(r));
+        } else {  // a path of one point, in both directions: one run
+          ++plan.duplicates;
+          for (std::size_t j = 0; j < plan.runs.size(); ++j)
+            if (plan.runs[j].id == r.id) path.runs.push_back(j);
+        }
+      }
+      if (branch == "down") std::reverse(members.begin(), members.end());
+      plan.paths.push_back(std::move(path));
+    }
+  }
+  for (auto& r : rest) {
+    seen.insert(r.id);
+    plan.runs.push_back(std::move(r));
+  }
 }
 
 }  // namespace
@@ -262,13 +397,13 @@ std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
 
 Plan parse_plan(const std::string& text, const std::string& origin, const std::string& base_dir, std::size_t max_runs) {
   const toml::table tbl = parse_toml(text, origin);
-  static const std::set<std::string> top = {"name", "base", "set", "axes", "points", "checkpoint"};
+  static const std::set<std::string> top = {"name", "base", "set", "axes", "points", "checkpoint", "continuation"};
   for (const auto& [k, v] : tbl)
     if (!top.count(std::string(k.str()))) {
       const std::string near = nearest_name(std::string(k.str()), {top.begin(), top.end()}, 3);
       throw InputError(std::string(k.str()), v.is_table() ? "{...}" : value_text(v),
                        "unknown plan key" + (near.empty() ? std::string() : " (did you mean " + near + "?)") +
-                           "; a plan has: name, base, [set], [axes], [[points]], [checkpoint]");
+                           "; a plan has: name, base, [set], [axes], [[points]], [checkpoint], [continuation]");
     }
 
   Plan plan;
@@ -383,6 +518,12 @@ Plan parse_plan(const std::string& text, const std::string& origin, const std::s
       }
       if (d == axes.size() + 1) break;
     }
+  }
+
+  const std::size_t grid_runs = plan.runs.size();
+  if (auto c = tbl["continuation"]) {
+    plan.continuation = parse_continuation(c.node(), plan.axes);
+    build_paths(plan, grid_runs, seen);
   }
 
   if (auto p = tbl["points"]) {

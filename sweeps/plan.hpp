@@ -28,6 +28,28 @@ struct PlannedRun {
   std::string invalid_reason;
   double cost = 0;           // expected cost in grain-steps (longest first; dry-run estimate)
   std::uint64_t settle_key = 0;
+  // On a continuation path ([continuation]): the path, the branch ("up" or "down"), the place on
+  // it (0: the independent start) and the index in Plan::runs of the predecessor (-1: none).
+  int path = -1;
+  std::string branch;
+  int order = 0;
+  long long predecessor = -1;
+  std::string predecessor_id;
+};
+
+// [continuation]: one axis swept as paths, each point starting from its predecessor's final state.
+struct ContinuationSettings {
+  std::string axis;           // as written in [axes] ("" : no continuation)
+  std::string direction;      // up, down or both
+  int transient_periods = -1; // discarded periods of a continued point (-1: as an independent start)
+};
+
+// One continuation path: runs (indices into Plan::runs) in path order.
+struct Path {
+  std::string label;   // the other axes' values and the branch, e.g. "flat,seed=1,up"
+  std::string branch;  // up or down
+  std::vector<std::size_t> runs;
+  double cost = 0;     // sum of its runs' costs
 };
 
 struct Axis {
@@ -54,6 +76,9 @@ struct Plan {
   std::vector<PlannedRun> runs;  // grid (last axis fastest), then points; duplicates removed
   std::size_t duplicates = 0;    // points that resolved to an already listed scene
   CheckpointSettings checkpoint;
+  ContinuationSettings continuation;
+  std::vector<Path> paths;       // empty without [continuation]
+  bool continued() const { return !continuation.axis.empty(); }
 };
 
 // The most runs a plan may expand to (grid + points). A larger plan is refused before anything
@@ -68,6 +93,9 @@ Plan load_plan(const std::string& path);
 
 // The run identity of a resolved scene.
 std::string run_id(const Scene& scene);
+// The identity of a point on a continuation path: its scene and where it starts, the settled
+// packing (predecessor "") or the final state of the run `predecessor_id`.
+std::string continued_run_id(const Scene& scene, const std::string& predecessor_id);
 std::string hex64(std::uint64_t v);
 
 // Expected cost of a run in grain-steps (driven steps x max(grains, 1) x a geometry factor).

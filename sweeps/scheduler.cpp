@@ -66,7 +66,7 @@ namespace {
 
 // The writer thread, the worker threads, and the error handling shared by both schedules;
 // `loop(body)` runs body(k) for the tasks of this process.
-std::size_t schedule(const std::vector<std::size_t>& order, const std::function<Outcome(std::size_t)>& work,
+std::size_t schedule(const std::vector<std::size_t>& order, const MultiWork& work,
                      const std::function<void(Outcome&&)>& sink, const ScheduleHooks& hooks,
                      const std::function<void(const std::function<void(long long)>&)>& loop) {
   Channel ch;
@@ -105,7 +105,7 @@ std::size_t schedule(const std::vector<std::size_t>& order, const std::function<
       return;
     }
     try {
-      ch.push(work(order[static_cast<std::size_t>(k)]));
+      work(order[static_cast<std::size_t>(k)], [&](Outcome&& o) { ch.push(std::move(o)); });
     } catch (...) {
       std::lock_guard<std::mutex> l(err_m);
       if (!work_error) work_error = std::current_exception();
@@ -121,27 +121,40 @@ std::size_t schedule(const std::vector<std::size_t>& order, const std::function<
 
 }  // namespace
 
-std::size_t run_parallel(const std::vector<std::size_t>& order, int threads, const std::function<Outcome(std::size_t)>& work,
-                         const std::function<void(Outcome&&)>& sink, const ScheduleHooks& hooks) {
-  const long long n = static_cast<long long>(order.size());
+std::size_t run_tasks(const std::vector<std::size_t>& order, int threads, const MultiWork& work, const std::function<void(Outcome&&)>& sink,
+                      const ScheduleHooks& hooks, const std::function<std::size_t()>& next_task) {
   const int nt = std::max(1, threads);
+  if (next_task) {
+    const std::size_t n = order.size();
+    return schedule(order, work, sink, hooks, [&](const std::function<void(long long)>& body) {
+#pragma omp parallel num_threads(nt)
+      {
+        for (std::size_t k = next_task(); k < n; k = next_task()) body(static_cast<long long>(k));
+      }
+    });
+  }
+  const long long n = static_cast<long long>(order.size());
   return schedule(order, work, sink, hooks, [&](const std::function<void(long long)>& body) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
     for (long long k = 0; k < n; ++k) body(k);
   });
 }
 
+namespace {
+MultiWork single(const std::function<Outcome(std::size_t)>& work) {
+  return [&work](std::size_t i, const Emit& emit) { emit(work(i)); };
+}
+}  // namespace
+
+std::size_t run_parallel(const std::vector<std::size_t>& order, int threads, const std::function<Outcome(std::size_t)>& work,
+                         const std::function<void(Outcome&&)>& sink, const ScheduleHooks& hooks) {
+  return run_tasks(order, threads, single(work), sink, hooks);
+}
+
 std::size_t run_parallel_global(const std::vector<std::size_t>& order, int threads, const std::function<Outcome(std::size_t)>& work,
                                 const std::function<void(Outcome&&)>& sink, const ScheduleHooks& hooks,
                                 const std::function<std::size_t()>& next_task) {
-  const std::size_t n = order.size();
-  const int nt = std::max(1, threads);
-  return schedule(order, work, sink, hooks, [&](const std::function<void(long long)>& body) {
-#pragma omp parallel num_threads(nt)
-    {
-      for (std::size_t k = next_task(); k < n; k = next_task()) body(static_cast<long long>(k));
-    }
-  });
+  return run_tasks(order, threads, single(work), sink, hooks, next_task);
 }
 
 void SettledCache::preload(const SettledState& st) {

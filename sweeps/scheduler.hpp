@@ -44,6 +44,13 @@ struct ScheduleHooks {
 std::size_t run_parallel(const std::vector<std::size_t>& order, int threads, const std::function<Outcome(std::size_t)>& work,
                          const std::function<void(Outcome&&)>& sink, const ScheduleHooks& hooks = {});
 
+// A task that hands on several outcomes (a continuation path: one per point, as each finishes).
+using Emit = std::function<void(Outcome&&)>;
+using MultiWork = std::function<void(std::size_t, const Emit&)>;
+// run_parallel for such tasks; with `next_task` (MPI), tasks are taken from it as below.
+std::size_t run_tasks(const std::vector<std::size_t>& order, int threads, const MultiWork& work, const std::function<void(Outcome&&)>& sink,
+                      const ScheduleHooks& hooks, const std::function<std::size_t()>& next_task = {});
+
 // The same with tasks taken from `next_task()` (a counter shared by several processes, MPI):
 // each thread takes k = next_task() and runs order[k] until k >= order.size().
 std::size_t run_parallel_global(const std::vector<std::size_t>& order, int threads, const std::function<Outcome(std::size_t)>& work,

@@ -16,6 +16,7 @@
 
 #include "analysis/run_analysis.hpp"
 #include "engine/atomic_file.hpp"
+#include "engine/checkpoint.hpp"
 #include "engine/h5.hpp"
 #include "engine/input_error.hpp"
 #include "engine/run_output.hpp"
@@ -35,7 +36,7 @@ int Manifest::column(const std::string& col) const {
 }
 
 bool status_is_done(const std::string& s) {
-  return s == "completed" || s == "converged_early" || s == "unstable" || s == "invalid" || s == "error";
+  return s == "completed" || s == "converged_early" || s == "unstable" || s == "invalid" || s == "error" || s == "path_ended";
 }
 
 namespace {
@@ -104,6 +105,7 @@ Manifest make_manifest(const Plan& plan) {
   m.name = plan.name;
   m.base_hash = hex64(plan.base_hash);
   for (const auto& a : plan.axes) m.axes.push_back(a.key);
+  m.continuation_axis = plan.continuation.axis;
   m.numeric_columns = {"U", "U_r", "f", "seed"};
   m.numeric_units = {"m", "1", "Hz", "1"};
   m.text_columns = {"geometry"};
@@ -115,6 +117,12 @@ Manifest make_manifest(const Plan& plan) {
     for (const auto& c : r.coords) keys.push_back(c.key);
   std::vector<std::string> extra_num, extra_text;
   std::set<std::string> seen;
+  if (plan.continued()) {  // continuation: the path, its branch, the place on it, the predecessor
+    m.text_columns.insert(m.text_columns.end(), {"path", "branch", "predecessor"});
+    m.numeric_columns.push_back("path_order");
+    m.numeric_units.push_back("1");
+    seen.insert({"path", "branch", "predecessor", "path_order"});
+  }
   for (const auto& k : keys) {
     if (builtin.count(k) || !seen.insert(k).second) continue;
     double v;
@@ -137,11 +145,16 @@ Manifest make_manifest(const Plan& plan) {
     for (const auto& col : m.numeric_columns) {
       double v = NAN;
       std::string unit;
-      if (!resolved_number(r.scene, entries, col, v, unit)) v = NAN;
+      if (col == "path_order") v = r.path >= 0 ? r.order : NAN;
+      else if (!resolved_number(r.scene, entries, col, v, unit)) v = NAN;
       mr.numbers.push_back(v);
     }
     for (const auto& col : m.text_columns) {
       if (col == "geometry") { mr.texts.push_back(r.geometry); continue; }
+      if (plan.continued() && (col == "path" || col == "branch" || col == "predecessor")) {
+        mr.texts.push_back(r.path < 0 ? "" : col == "path" ? plan.paths[static_cast<std::size_t>(r.path)].label : col == "branch" ? r.branch : r.predecessor_id);
+        continue;
+      }
       std::string t;
       for (const auto& c : r.coords)
         if (c.key == col) t = c.text;
@@ -159,6 +172,7 @@ void write_manifest(const Paths& p, const Manifest& m) {
   os << "name = " << quote(m.name) << "\nbase_hash = " << quote(m.base_hash) << "\n";
   os << "axes = " << list(m.axes) << "\nnumeric_columns = " << list(m.numeric_columns) << "\n";
   os << "numeric_units = " << list(m.numeric_units) << "\ntext_columns = " << list(m.text_columns) << "\n";
+  if (!m.continuation_axis.empty()) os << "continuation_axis = " << quote(m.continuation_axis) << "\n";
   for (const auto& r : m.runs) {
     std::vector<std::string> nums;
     for (double v : r.numbers) nums.push_back(num_text(v));
@@ -185,6 +199,7 @@ std::optional<Manifest> read_manifest(const Paths& p) {
   m.numeric_columns = read_list(t["numeric_columns"].node());
   m.numeric_units = read_list(t["numeric_units"].node());
   m.text_columns = read_list(t["text_columns"].node());
+  m.continuation_axis = t["continuation_axis"].value_or(std::string());
   if (const auto* runs = t["runs"].as_array())
     for (const auto& n : *runs) {
       const auto* rt = n.as_table();
@@ -217,6 +232,12 @@ void write_sweep_attrs(const h5::Group& root, const PlannedRun& run) {
     if (c.numeric) sw.attr(c.key, c.number);
     else sw.attr(c.key, c.text);
   }
+  if (run.path >= 0) {  // continuation: where on which path, started from what
+    sw.attr("path", static_cast<std::int64_t>(run.path));
+    sw.attr("branch", run.branch);
+    sw.attr("path_order", static_cast<std::int64_t>(run.order));
+    sw.attr("predecessor", run.predecessor_id);
+  }
 }
 
 }  // namespace
@@ -226,6 +247,7 @@ void write_run_record(const Paths& p, const PlannedRun& run, const RunResult& re
     const h5::File f(tmp, h5::File::Mode::in_memory);
     write_run(result, f.root());
     write_sweep_attrs(f.root(), run);
+    if (result.final_state) write_system_state(f.root().create_group("final_state"), *result.final_state);
     // the chaos indicators of the primary-mass response (analysis/run_analysis.md), when the run
     // has what they need
     if (result.status != RunStatus::unstable) {
@@ -255,6 +277,14 @@ void write_failed_record(const Paths& p, const PlannedRun& run, const std::strin
     write_sweep_attrs(root, run);
     f.save();
   });
+}
+
+std::shared_ptr<const System> read_final_state(const std::string& run_file, const Scene& scene) {
+  const h5::File f(run_file, h5::File::Mode::read);
+  if (!f.root().exists("final_state")) throw h5::Error(run_file + " holds no final state");
+  auto sys = std::make_shared<System>(scene);
+  read_system_state(f.root().open_group("final_state"), *sys);
+  return sys;
 }
 
 std::optional<RunRow> read_run_row(const std::string& path) {

@@ -10,6 +10,7 @@
 // Every function that touches HDF5 must be called from one thread at a time.
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -51,6 +52,7 @@ struct Manifest {
   std::string name;
   std::string base_hash;                     // hex64 of the resolved base scene
   std::vector<std::string> axes;             // plan axis keys, in file order
+  std::string continuation_axis;             // [continuation] axis ("": none)
   std::vector<std::string> numeric_columns;  // U, U_r, f, seed, then numeric axis keys
   std::vector<std::string> numeric_units;
   std::vector<std::string> text_columns;     // geometry, then text axis keys
@@ -68,6 +70,9 @@ bool status_is_done(const std::string& status);
 // Atomic writes of one run file (temporary file + rename). Writer thread only.
 void write_run_record(const Paths& p, const PlannedRun& run, const RunResult& result);
 void write_failed_record(const Paths& p, const PlannedRun& run, const std::string& status, const std::string& reason);
+// The final state a run on a continuation path stored (/final_state), as a System of `scene`
+// (the run's scene). Throws h5::Error if the file has none or it is damaged.
+std::shared_ptr<const System> read_final_state(const std::string& run_file, const Scene& scene);
 // Reads the result columns; nullopt if the file is missing or not a complete run file.
 std::optional<RunRow> read_run_row(const std::string& path);
 

@@ -18,6 +18,7 @@
 #include "engine/h5.hpp"
 #include "engine/input_error.hpp"
 #include "engine/scene_io.hpp"
+#include "sweeps/continuation.hpp"
 #include "sweeps/progress.hpp"
 #include "sweeps/scheduler.hpp"
 
@@ -150,6 +151,84 @@ long long plan_grains(const Plan& plan, std::uint64_t key) {
   return -1;
 }
 
+// The points of a DEM continuation path (sweeps/continuation.hpp): a point's state is its final
+// System, handed on in memory, or read back from its run file's /final_state when the point was
+// stored by an earlier session (bit-identical: the file holds every double of the state).
+class DemPath : public PathPoints {
+ public:
+  using RunOne = std::function<Outcome(std::size_t, const std::shared_ptr<const System>&)>;
+  DemPath(const Plan& plan, const Paths& paths, const std::map<std::string, RunRow>& done, RunOne run_one, Emit emit,
+          std::function<bool()> stop)
+      : plan_(plan), paths_(paths), done_(done), run_one_(std::move(run_one)), emit_(std::move(emit)), stop_(std::move(stop)) {}
+
+  std::optional<PointEnd> stored(std::size_t i) override {
+    const auto it = done_.find(plan_.runs[i].id);
+    if (it == done_.end()) return std::nullopt;
+    PointEnd e;
+    if (it->second.failed()) {
+      e.kind = PointEnd::Kind::failed;
+      e.reason = it->second.status + ": " + it->second.reason;
+    }
+    return e;
+  }
+  std::shared_ptr<const void> load_state(std::size_t i) override {
+    try {
+      return read_final_state(paths_.run_file(plan_.runs[i].id), plan_.runs[i].scene);
+    } catch (const std::exception& e) {
+      load_error_ = "the final state of its predecessor " + plan_.runs[i].id + " cannot be read: " + e.what();
+      return nullptr;
+    }
+  }
+  PointEnd run(std::size_t i, const std::shared_ptr<const void>& start) override {
+    PointEnd e;
+    Outcome o;
+    if (plan_.runs[i].predecessor >= 0 && !start) {
+      o.index = i;
+      o.kind = Outcome::Kind::failed;
+      o.status = "error";
+      o.reason = load_error_.empty() ? "no final state of its predecessor" : load_error_;
+    } else {
+      o = run_one_(i, std::static_pointer_cast<const System>(start));
+    }
+    if (o.kind == Outcome::Kind::interrupted) e.kind = PointEnd::Kind::interrupted;
+    else if (o.kind == Outcome::Kind::failed || o.result.status == RunStatus::unstable || !o.result.final_state) {
+      e.kind = PointEnd::Kind::failed;
+      e.reason = o.kind == Outcome::Kind::failed ? o.status + ": " + o.reason : std::string("unstable: ") + o.result.failure.reason;
+    } else {
+      e.state = o.result.final_state;
+    }
+    emit_(std::move(o));
+    return e;
+  }
+  void path_ended(std::size_t i, const std::string& reason) override {
+    Outcome o;
+    o.index = i;
+    o.kind = Outcome::Kind::failed;
+    o.status = "path_ended";
+    o.reason = reason;
+    emit_(std::move(o));
+  }
+  bool stop() override { return stop_(); }
+  std::string name(std::size_t i) override {
+    const auto& r = plan_.runs[i];
+    return r.id + " (" + plan_.continuation.axis + " = " + r.coords[axis_index()].text + ")";
+  }
+
+ private:
+  std::size_t axis_index() const {
+    std::size_t a = 0;
+    while (a + 1 < plan_.axes.size() && plan_.axes[a].key != plan_.continuation.axis) ++a;
+    return a;
+  }
+  const Plan& plan_;
+  const Paths& paths_;
+  const std::map<std::string, RunRow>& done_;
+  RunOne run_one_;
+  Emit emit_;
+  std::function<bool()> stop_;
+  std::string load_error_;
+};
+
 }  // namespace
 
 SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
@@ -198,8 +277,38 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
     cost.push_back(plan.runs[i].cost);
     cost_todo += plan.runs[i].cost;
   }
-  std::vector<std::size_t> order;
-  for (std::size_t k : longest_first(cost)) order.push_back(todo[k]);
+  // Tasks: a run each, or, on a continuation plan, a whole path each (never split between
+  // threads or MPI ranks), the longest expected first.
+  const std::map<std::string, RunRow> done_before = rows;  // read by the path tasks (the writer updates `rows`)
+  std::vector<std::vector<std::size_t>> tasks;
+  std::vector<bool> is_path;
+  if (plan.continued()) {
+    std::set<std::size_t> todo_set(todo.begin(), todo.end()), on_path;
+    cost.clear();
+    for (const auto& path : plan.paths) {
+      double c = 0;
+      for (std::size_t i : path.runs) {
+        on_path.insert(i);
+        if (todo_set.count(i)) c += plan.runs[i].cost;
+      }
+      if (c == 0 && std::none_of(path.runs.begin(), path.runs.end(), [&](std::size_t i) { return todo_set.count(i) > 0; })) continue;
+      tasks.push_back(path.runs);
+      is_path.push_back(true);
+      cost.push_back(c);
+    }
+    for (std::size_t i : todo)
+      if (!on_path.count(i)) {
+        tasks.push_back({i});
+        is_path.push_back(false);
+        cost.push_back(plan.runs[i].cost);
+      }
+  } else {
+    for (std::size_t i : todo) {
+      tasks.push_back({i});
+      is_path.push_back(false);
+    }
+  }
+  const std::vector<std::size_t> order = longest_first(cost);
 
   // settled packings already in the folder
   SettledCache cache;
@@ -235,7 +344,7 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
   counts.failed = rep.failed;
   auto last_rebuild = std::chrono::steady_clock::now();
 
-  auto work = [&](std::size_t i) {
+  auto run_one = [&](std::size_t i, const std::shared_ptr<const System>& start) {
     const PlannedRun& r = plan.runs[i];
     Outcome o;
     o.index = i;
@@ -265,6 +374,8 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
     ro.checkpoint_every_periods = plan.checkpoint.every_periods;
     ro.checkpoint_every_wall_s = plan.checkpoint.every_wall_s;
     ro.stop_requested = stop_now;
+    ro.start = start;
+    ro.keep_final_state = r.path >= 0;
     try {
       o.result = run_scene(r.scene, ro);
       o.kind = o.result.status == RunStatus::interrupted ? Outcome::Kind::interrupted : Outcome::Kind::result;
@@ -283,6 +394,14 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
       o.reason = e.what();
     }
     return o;
+  };
+  auto work = [&](std::size_t task, const Emit& emit) {
+    if (!is_path[task]) {
+      emit(run_one(tasks[task][0], nullptr));
+      return;
+    }
+    DemPath dem(plan, paths, done_before, run_one, emit, stop_now);
+    run_path(tasks[task], dem);
   };
 
   auto store_outcome = [&](Outcome&& o) {
@@ -348,12 +467,8 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
     counts.running = running.load();
     progress.update(counts);
   };
-  if (opt.next_task) {
-    // MPI: tasks are taken from a global counter over the same order on every rank
-    rep.skipped = run_parallel_global(order, threads, work, sink, hooks, opt.next_task);
-  } else {
-    rep.skipped = run_parallel(order, threads, work, sink, hooks);
-  }
+  // MPI: tasks are taken from a global counter over the same order on every rank
+  rep.skipped = run_tasks(order, threads, work, sink, hooks, opt.next_task);
   counts.running = 0;
   progress.finish(counts);
   if (opt.barrier) opt.barrier();

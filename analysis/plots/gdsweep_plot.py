@@ -3,7 +3,7 @@
 
     gdsweep_plot.py KIND INPUT... [-o OUT] [options]
 
-KIND: trajectory, phase, poincare, spectrum, response, maps (``KIND --help`` for each). OUT is a
+KIND: trajectory, phase, poincare, spectrum, response, maps, hysteresis (``KIND --help`` for each). OUT is a
 path without extension; OUT.png (300 dpi) and OUT.pdf (vector) are both written. Missing data
 (file, dataset, column) gives exit code 2 and a message naming it. See analysis/plots/README.md.
 """
@@ -382,6 +382,78 @@ def plot_response(a):
     save(fig, a.output or default_out("response", a.inputs))
 
 
+BRANCH_STYLE = {"up": ("#1f77b4", ">", "up"), "down": ("#ff7f0e", "<", "down")}
+
+
+def read_hysteresis_csv(path):
+    import csv
+    if not os.path.isfile(path):
+        raise DataError(f"{path} not found (`gdsweep hysteresis DIR` or `gdsweep maps DIR` writes it)")
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise DataError(f"{path} has no rows")
+    return rows
+
+
+def branch_line(ax, x, y, branch):
+    """One branch with markers pointing the sweep direction and arrows between its points."""
+    color, marker, label = BRANCH_STYLE[branch]
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    if branch == "down":
+        x, y = x[::-1], y[::-1]
+    ax.plot(x, y, color=color, marker=marker, ms=4, lw=1.0, label=label, mec="white", mew=0.3)
+    for i in range(len(x) - 1):  # direction of the sweep, one arrow per step
+        ax.annotate("", xy=(0.55 * x[i + 1] + 0.45 * x[i], 0.55 * y[i + 1] + 0.45 * y[i]), xytext=(x[i], y[i]),
+                    arrowprops=dict(arrowstyle="->", color=color, lw=0.7, shrinkA=0, shrinkB=0))
+
+
+def plot_hysteresis(a):
+    """Up and down branches of eta, m/m_p and A_G/g along the continuation axis, a column per
+    pair, the bistable intervals shaded and the jumps marked; the last row m/m_p vs A_G/g."""
+    src = a.inputs[0]
+    path = os.path.join(src, "maps", "hysteresis.csv") if os.path.isdir(src) else src
+    rows = read_hysteresis_csv(path)
+    axis = [k for k in rows[0].keys() if k not in ("pair",) and not k.startswith(("up_", "down_", "separation_", "bistable", "interval_"))][0]
+    pairs = list(dict.fromkeys(r["pair"] for r in rows))
+    metrics = [("eta", "loss factor $\\eta$"), ("mass_ratio", "$m/m_p$"), ("A_G_over_g", "$A_\\Gamma/g$")]
+    fig, axs = plt.subplots(4, len(pairs), figsize=(max(COL1, 2.4 * len(pairs)), 7.2), squeeze=False, constrained_layout=True)
+    num = lambda rr, k: np.array([float(r[k]) for r in rr])
+    for j, name in enumerate(pairs):
+        rr = [r for r in rows if r["pair"] == name]
+        x = num(rr, axis)
+        intervals = sorted({(float(r["interval_lo"]), float(r["interval_hi"]), r["up_jump_to"], r["down_jump_to"])
+                            for r in rr if r["bistable"] == "1"})
+        for i, (m, label) in enumerate(metrics):
+            ax = axs[i][j]
+            for b in ("up", "down"):
+                y, sd = num(rr, f"{b}_{m}"), num(rr, f"{b}_{m}_std")
+                branch_line(ax, x, y, b)
+                if np.any(sd > 0):
+                    ax.fill_between(x, y - sd, y + sd, color=BRANCH_STYLE[b][0], alpha=0.15, lw=0)
+            for lo, hi, up_to, down_to in intervals:
+                ax.axvspan(lo, hi, color="0.85", zorder=0)
+                for t, c in ((up_to, BRANCH_STYLE["up"][0]), (down_to, BRANCH_STYLE["down"][0])):
+                    if t != "nan":
+                        ax.axvline(float(t), color=c, lw=0.7, ls="--")
+            if j == 0:
+                ax.set_ylabel(label)
+            if i == 0:
+                ax.set_title(name.split(",")[0] + ("" if "," not in name else "\n" + ",".join(name.split(",")[1:])), loc="left")
+            ax.set_xlabel(axis)
+        ax = axs[3][j]
+        for b in ("up", "down"):
+            branch_line(ax, num(rr, f"{b}_A_G_over_g"), num(rr, f"{b}_mass_ratio"), b)
+        ax.set_xlabel("$A_\\Gamma/g$")
+        if j == 0:
+            ax.set_ylabel("$m/m_p$")
+    axs[0][0].legend(loc="best", title="branch", title_fontsize=7)
+    if a.title:
+        fig.suptitle(a.title)
+    save(fig, a.output or default_out("hysteresis", a.inputs))
+
+
 VERDICT_CLASSES = [  # code, label, colour
     (0, "period 1", "#3b75af"),
     (1, "period $k>1$", "#8fbbd9"),
@@ -603,6 +675,10 @@ def build_parser():
     common(sp, "a sweep folder (its store.h5 maps, else its runs/), run files, or CSV files")
     sp.add_argument("--from-runs", action="store_true", help="build the maps from the run files even if store.h5 has maps")
     sp.set_defaults(func=plot_maps)
+
+    sp = sub.add_parser("hysteresis", help="up and down branches of a continuation sweep, bistable intervals and jumps")
+    common(sp, "a sweep folder (its maps/hysteresis.csv) or a hysteresis.csv")
+    sp.set_defaults(func=plot_hysteresis)
     return p
 
 

@@ -94,7 +94,7 @@ Action add_plot_command(CLI::App& app) {
   auto args = std::make_shared<std::vector<std::string>>();
   CLI::App* cmd = app.add_subcommand(
       "plot",
-      "Figures as PNG and PDF: plot KIND INPUT... [-o OUT], KIND = trajectory, phase, poincare, spectrum, response, maps "
+      "Figures as PNG and PDF: plot KIND INPUT... [-o OUT], KIND = trajectory, phase, poincare, spectrum, response, maps, hysteresis "
       "(gdsweep plot --help for the script's help)");
   // Everything after `plot` belongs to the script, including -h/--help.
   cmd->prefix_command();

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -14,6 +15,7 @@
 #include "engine/input_error.hpp"
 #include "engine/scene_accuracy.hpp"
 #include "sweeps/cli/commands.hpp"
+#include "sweeps/hysteresis.hpp"
 #include "sweeps/maps.hpp"
 #include "sweeps/mpi.hpp"
 #include "sweeps/progress.hpp"
@@ -24,6 +26,8 @@ namespace gds::cli {
 namespace {
 
 namespace fs = std::filesystem;
+using sweep::RunRow;
+constexpr double kHysteresisK = 3.0;  // branches differ beyond 3 seed standard deviations
 
 struct SweepArgs {
   std::string plan, dir, progress = "auto";
@@ -103,6 +107,17 @@ std::string read_text(const std::string& path) {
   return ss.str();
 }
 
+// The hysteresis report of a continuation sweep: printed, and kept as maps/hysteresis.txt and .csv.
+void write_hysteresis(const sweep::Paths& p, const sweep::Manifest& m, const std::map<std::string, RunRow>& rows, double k, bool print) {
+  const auto pairs = sweep::hysteresis_report(m, rows, k);
+  std::ostringstream os;
+  sweep::print_hysteresis(os, m, pairs, k);
+  const std::string csv = sweep::write_hysteresis_csv(p.maps_dir(), m, pairs);
+  replace_file(p.maps_dir() + "/hysteresis.txt", os.str());
+  if (print) std::cout << os.str();
+  std::printf("hysteresis report: %s/hysteresis.txt, %s\n", p.maps_dir().c_str(), csv.c_str());
+}
+
 int maps_command(const std::string& dir, bool plot) {
   const sweep::Paths p{dir};
   try {
@@ -117,6 +132,7 @@ int maps_command(const std::string& dir, bool plot) {
     for (const auto& f : files) std::printf("  %s\n", f.c_str());
     for (const auto& mp : maps)
       if (!mp.warning.empty()) std::printf("warning: map %s: %s\n", mp.name.c_str(), mp.warning.c_str());
+    if (!m->continuation_axis.empty()) write_hysteresis(p, *m, rows, kHysteresisK, false);
     if (rows.size() < m->runs.size()) std::printf("note: %zu of %zu runs are not stored yet; their cells are NaN\n", m->runs.size() - rows.size(), m->runs.size());
   } catch (const sweep::FolderBusy& e) {
     std::cerr << "gdsweep: error: " << e.what() << "\n";
@@ -136,6 +152,8 @@ int maps_command(const std::string& dir, bool plot) {
     if (const int c = m->column("f"); c >= 0)
       for (const auto& r : m->runs) freqs.insert(r.numbers[static_cast<std::size_t>(c)]);
     std::vector<std::string> cmds = {"'" + self + "' plot maps '" + dir + "' -o '" + p.maps_dir() + "/maps'"};
+    if (!m->continuation_axis.empty())
+      cmds.push_back("'" + self + "' plot hysteresis '" + dir + "' -o '" + p.maps_dir() + "/hysteresis'");
     for (double f : freqs) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%g", f);
@@ -162,6 +180,29 @@ int maps_command(const std::string& dir, bool plot) {
 }
 
 }  // namespace
+
+Action add_hysteresis_command(CLI::App& app) {
+  auto dir = std::make_shared<std::string>();
+  auto k = std::make_shared<double>(kHysteresisK);
+  auto* cmd = app.add_subcommand("hysteresis", "Continuation sweeps: bistable intervals, jump points and sizes of the up and down branches");
+  cmd->add_option("dir", *dir, "Sweep folder of a plan with [continuation]")->required();
+  cmd->add_option("--k", *k, "Branches differ beyond k pooled seed standard deviations (default 3)")
+      ->check(number_at_least(0, false, "must be a number >= 0"));
+  return [dir, k] {
+    const sweep::Paths p{*dir};
+    try {
+      const auto m = sweep::read_manifest(p);
+      if (!m) throw InputError("DIR", "\"" + *dir + "\"", "is not a gdsweep sweep folder (no sweep.toml)");
+      write_hysteresis(p, *m, sweep::load_rows(p, *m), *k, true);
+    } catch (const InputError& e) {
+      return report_input_error(e);
+    } catch (const std::exception& e) {
+      std::cerr << "gdsweep: hysteresis failed: " << e.what() << "\n";
+      return kExitIoError;
+    }
+    return 0;
+  };
+}
 
 Action add_sweep_command(CLI::App& app) {
   auto a = std::make_shared<SweepArgs>();

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   actions.push_back(gds::cli::add_sweep_command(app));
   actions.push_back(gds::cli::add_status_command(app));
   actions.push_back(gds::cli::add_maps_command(app));
+  actions.push_back(gds::cli::add_hysteresis_command(app));
   actions.push_back(gds::cli::add_analyse_command(app));
   actions.push_back(gds::cli::add_plot_command(app));
   try {

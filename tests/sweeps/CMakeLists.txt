@@ -1,5 +1,5 @@
 # Tests of the sweep layer: plans, scheduler, store, resume, maps, the sweep commands.
-gdsweep_add_test(test_sweeps test_plan.cpp test_sweep.cpp)
+gdsweep_add_test(test_sweeps test_plan.cpp test_sweep.cpp test_continuation.cpp)
 target_link_libraries(test_sweeps PRIVATE gdsweep_sweeps)
 
 gdsweep_add_test(test_sweep_cli test_sweep_cli.cpp)
