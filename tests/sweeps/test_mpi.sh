@@ -28,3 +28,22 @@ echo "single process: $D1   2 ranks: $D2"
 "${MPIRUN[@]}" "$BIN" sweep "$WORK/plan.toml" -o "$WORK/mpi" --threads 1 --progress none > "$WORK/mpi2.log" 2>&1
 grep -q "8 reused, 0 run now" "$WORK/mpi2.log" || { cat "$WORK/mpi2.log"; exit 1; }
 echo "MPI: identical results, resume skips stored runs"
+
+# continuation paths are whole tasks: each path runs on one rank, the store equals the single process's
+{ echo 'name = "mpi-paths"'; cat "$(dirname "$0")/tiny_set.toml"; cat <<'PLAN'
+[axes]
+geometry = ["flat", "obstacles"]
+U_r = [0.5, 1.0, 1.5]
+f = [15.0]
+[continuation]
+axis = "U_r"
+direction = "both"
+transient_periods = 1
+PLAN
+} > "$WORK/paths.toml"
+"$BIN" sweep "$WORK/paths.toml" -o "$WORK/paths_single" --threads 2 --progress none > "$WORK/ps.log"
+"${MPIRUN[@]}" "$BIN" sweep "$WORK/paths.toml" -o "$WORK/paths_mpi" --threads 1 --progress none > "$WORK/pm.log" 2>&1 || { cat "$WORK/pm.log"; exit 1; }
+P1=$("$BIN" status "$WORK/paths_single" --digest | sed -n 's/^result digest: //p')
+P2=$("$BIN" status "$WORK/paths_mpi" --digest | sed -n 's/^result digest: //p')
+echo "continuation paths: single process: $P1   2 ranks: $P2"
+[ -n "$P1" ] && [ "$P1" = "$P2" ] || { echo "FAILED: the 2-rank continuation store differs from the single-process one"; exit 1; }
