@@ -187,9 +187,7 @@ void System::step(bool track_energy) {
   const SoA3* v = &g_.v;
   const SoA3* w = &g_.w;
   if (predicted) {
-    v_est_ = g_.v + (h * inv_m) * g_.f;
-    v_est_.col(2) -= h * g;
-    w_est_ = g_.w + (h * inv_I) * g_.tau;
+    predict_velocities(h, inv_m, inv_I, g);
     v = &v_est_;
     w = &w_est_;
     if (motion_ == CavityMotion::spring_mass) zdot_est += h * cav_.zacc;
@@ -223,6 +221,16 @@ void kick_component(long n, double* __restrict v, double* __restrict w, const do
   for (long i = 0; i < n; ++i) {
     v[i] += kv * f[i] - dv;
     w[i] += kw * tau[i];
+  }
+}
+
+// ve = (v + kv f) - dv, we = w + kw tau (x - 0.0 is x, so the horizontal components are exact too).
+GDS_SIMD_CLONES
+void predict_component(long n, double* __restrict ve, double* __restrict we, const double* __restrict v, const double* __restrict w,
+                       const double* __restrict f, const double* __restrict tau, double kv, double kw, double dv) {
+  for (long i = 0; i < n; ++i) {
+    ve[i] = (v[i] + kv * f[i]) - dv;
+    we[i] = w[i] + kw * tau[i];
   }
 }
 
@@ -274,6 +282,14 @@ double System::kick_drift(double h, double inv_m, double inv_I, double g, double
   return max_speed2(n, g_.v.col(0).data(), g_.v.col(1).data(), g_.v.col(2).data(), zdot);
 }
 
+// The end-of-step estimates v + h f/m - h g e_z and w + h tau/I (VelocityEstimate::predicted).
+void System::predict_velocities(double h, double inv_m, double inv_I, double g) {
+  const long n = g_.size();
+  for (int c = 0; c < 3; ++c)
+    predict_component(n, v_est_.col(c).data(), w_est_.col(c).data(), g_.v.col(c).data(), g_.w.col(c).data(), g_.f.col(c).data(),
+                      g_.tau.col(c).data(), h * inv_m, h * inv_I, c == 2 ? h * g : 0.0);
+}
+
 void System::kick(double h, double inv_m, double inv_I, double g) {
   const long n = g_.size();
   for (int c = 0; c < 3; ++c)
@@ -291,6 +307,14 @@ void System::compute_forces(const SoA3& v, const SoA3& w, double zdot) {
   last_.F_part = acc_Fpart_;
   last_.dissipation_W = kEnergy ? acc_D_ : 0.0;
   last_.max_overlap_m = acc_overlap_;
+}
+
+void System::evaluate_forces() { compute_forces<true>(g_.v, g_.w, cav_.zdot); }
+
+void System::evaluate_pair_forces() {
+  g_.f.setZero();
+  g_.tau.setZero();
+  grain_pair_forces<true>(g_.v, g_.w);
 }
 
 void System::evaluate_boundary_forces() {

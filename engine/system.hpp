@@ -120,8 +120,8 @@ class System {
 
   // The kernels one at a time, at the current state (benchmarks): all forces, grain pairs only,
   // walls/cone/obstacles only, and the near-list refresh.
-  void evaluate_forces() { compute_forces<true>(g_.v, g_.w, cav_.zdot); }
-  void evaluate_pair_forces() { g_.f.setZero(); g_.tau.setZero(); grain_pair_forces<true>(g_.v, g_.w); }
+  void evaluate_forces();
+  void evaluate_pair_forces();
   void evaluate_boundary_forces();
   void refine_near_lists() { builder_.refine(g_.x, cav_.z, lists_, scene_.neighbor.inner_skin_m, near_); }
 
@@ -144,6 +144,7 @@ class System {
   void prescribe_cavity(double t);
   double kick_drift(double h, double inv_m, double inv_I, double g, double zdot_drift);
   void kick(double h, double inv_m, double inv_I, double g);
+  void predict_velocities(double h, double inv_m, double inv_I, double g);
   double cavity_force(double zdot_estimate) const;
 
   Scene scene_;
