@@ -41,10 +41,10 @@ HysteresisResult find_hysteresis(const std::vector<double>& x, const BranchSampl
   for (std::size_t m = 0; m < nm; ++m)
     for (std::size_t i = 0; i < np; ++i) {
       const auto &a = up.values[m][i], &b = down.values[m][i];
-      r.min_replicates = std::min({r.min_replicates, a.size(), b.size()});
       mean_std(a, r.up_mean[m][i], r.up_std[m][i]);
       mean_std(b, r.down_mean[m][i], r.down_std[m][i]);
-      if (a.empty() || b.empty()) continue;
+      if (a.empty() || b.empty()) continue;  // not compared (no result, or a path's start left out)
+      r.min_replicates = std::min({r.min_replicates, a.size(), b.size()});
       const double s = std::sqrt(0.5 * (r.up_std[m][i] * r.up_std[m][i] + r.down_std[m][i] * r.down_std[m][i]));
       const double allowance = st.k * s + (m < st.floor.size() ? st.floor[m] : 0.0);
       const double d = std::abs(r.up_mean[m][i] - r.down_mean[m][i]);
@@ -53,6 +53,7 @@ HysteresisResult find_hysteresis(const std::vector<double>& x, const BranchSampl
       r.max_separation = std::max(r.max_separation, r.separation[m][i]);
       if (r.separation[m][i] > 1) r.bistable[i] = true;
     }
+  if (r.min_replicates == static_cast<std::size_t>(-1)) r.min_replicates = 0;  // no point compared
   for (std::size_t i = 0; i < np;) {
     if (!r.bistable[i]) { ++i; continue; }
     Interval iv;

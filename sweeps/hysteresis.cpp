@@ -62,6 +62,7 @@ std::vector<BranchPair> hysteresis_report(const Manifest& m, const std::map<std:
     a.x.insert(r.numbers[static_cast<std::size_t>(ax)]);
     a.runs.emplace_back(branch, &r);
   }
+  const int po = m.column("path_order");
   std::vector<BranchPair> out;
   for (const auto& name : order) {
     const auto& a = acc[name];
@@ -69,10 +70,16 @@ std::vector<BranchPair> hysteresis_report(const Manifest& m, const std::map<std:
     analysis::BranchSamples up, down;
     up.values.assign(kMetrics, std::vector<std::vector<double>>(x.size()));
     down.values = up.values;
+    BranchPair pair{name, {}, {}, {}};
     for (const auto& [branch, r] : a.runs) {
+      const double xv = r->numbers[static_cast<std::size_t>(ax)];
+      if (po >= 0 && r->numbers[static_cast<std::size_t>(po)] == 0) {
+        (branch == "up" ? pair.up_starts : pair.down_starts).insert(xv);
+        continue;
+      }
       const auto it = rows.find(r->id);
       if (it == rows.end() || it->second.failed()) continue;
-      const auto i = static_cast<std::size_t>(std::lower_bound(x.begin(), x.end(), r->numbers[static_cast<std::size_t>(ax)]) - x.begin());
+      const auto i = static_cast<std::size_t>(std::lower_bound(x.begin(), x.end(), xv) - x.begin());
       for (std::size_t q = 0; q < kMetrics; ++q) {
         const double v = it->second.num(kHysteresisMetrics[q]);
         if (std::isfinite(v)) (branch == "up" ? up : down).values[q][i].push_back(v);
@@ -80,7 +87,8 @@ std::vector<BranchPair> hysteresis_report(const Manifest& m, const std::map<std:
     }
     analysis::HysteresisSettings st;
     st.k = k;
-    out.push_back({name, analysis::find_hysteresis(x, up, down, st)});
+    pair.result = analysis::find_hysteresis(x, up, down, st);
+    out.push_back(std::move(pair));
   }
   return out;
 }
@@ -88,7 +96,10 @@ std::vector<BranchPair> hysteresis_report(const Manifest& m, const std::map<std:
 void print_hysteresis(std::ostream& out, const Manifest& m, const std::vector<BranchPair>& pairs, double k) {
   const std::string& a = m.continuation_axis;
   out << "hysteresis along " << a << ": up and down branches differ where |mean up - mean down| > " << g4(k)
-      << " s (s: the replicate seeds' pooled standard deviation) in eta, m/m_p or A_G/g\n";
+      << " s (s: the replicate seeds' pooled standard deviation) in eta, m/m_p or A_G/g\n"
+      << "(a difference is also what a continued point shows while it still lags behind a changed response: an\n"
+      << " interval is bistable when it stays with a longer [continuation] transient_periods; paths' first points\n"
+      << " are independent starts and are not compared)\n";
   auto sizes = [](const analysis::Jump& j) {
     std::string t;
     for (std::size_t q = 0; q < j.size.size(); ++q) t += (q ? ", " : "") + std::string(kShown[q]) + " " + (j.size[q] >= 0 ? "+" : "") + g4(j.size[q]);
@@ -98,6 +109,14 @@ void print_hysteresis(std::ostream& out, const Manifest& m, const std::vector<Br
     const auto& r = p.result;
     out << p.name << " (" << r.x.size() << " points, at least " << r.min_replicates << " seed(s) per point and branch):\n";
     if (r.min_replicates < 2) out << "  note: fewer than 2 seeds somewhere: no scatter there, so no difference can be told from it\n";
+    auto values = [](const std::set<double>& v) {
+      std::string t;
+      for (const double x : v) t += (t.empty() ? "" : ", ") + g4(x);
+      return t;
+    };
+    if (!p.up_starts.empty() || !p.down_starts.empty())
+      out << "  not compared (a path's independent start): " << a << " = " << values(p.up_starts) << " (up), " << values(p.down_starts)
+          << " (down)\n";
     if (r.intervals.empty()) {
       std::size_t at = 0, metric = 0;
       for (std::size_t q = 0; q < r.separation.size(); ++q)

@@ -5,6 +5,7 @@
 // they differ beyond the seed scatter, and the jumps (analysis/hysteresis.hpp).
 #include <iosfwd>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,9 @@ inline constexpr const char* kHysteresisMetrics[] = {"eta", "mass_ratio", "A_G_o
 struct BranchPair {
   std::string name;  // geometry, then ",key=value" for the other axes held fixed (seeds pooled)
   analysis::HysteresisResult result;
+  // Axis values where a branch's run is its path's first point: an independent start from the
+  // settled packing, not a continued state, so it is left out of the comparison there.
+  std::set<double> up_starts, down_starts;
 };
 
 // Throws InputError when the sweep has no continuation paths.
