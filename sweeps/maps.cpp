@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <stdexcept>
 
 #include "engine/h5.hpp"
 #include "sweeps/h5util.hpp"
@@ -50,8 +51,31 @@ double verdict_code(const std::string& v, double period) {
   return 4;
 }
 
-std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRow>& rows) {
-  const int iU = m.column("U"), iUr = m.column("U_r"), iF = m.column("f");
+const std::vector<double>& Map::mean(std::string_view column) const {
+  for (const auto& q : quantities)
+    if (column == kRunColumns[q.column].name) return q.mean;
+  throw std::out_of_range("no map of " + std::string(column));
+}
+
+namespace {
+
+// The run columns with a map, in table order.
+std::vector<std::size_t> mapped_columns() {
+  std::vector<std::size_t> cols;
+  for (std::size_t c = 0; c < kRunColumnCount; ++c)
+    if (kRunColumns[c].map) cols.push_back(c);
+  return cols;
+}
+
+std::string std_name(const RunColumn& col) { return std::string(col.name) + "_std"; }
+
+// The runs of each map: one map per geometry and value combination of the other axes.
+struct Grouping {
+  std::vector<Map> maps;
+  std::vector<std::vector<const ManifestRun*>> members;
+};
+
+Grouping group_runs(const Manifest& m) {
   // every column besides U, U_r, f, seed and geometry is held fixed within a map
   std::vector<int> extra_num;
   for (std::size_t c = 0; c < m.numeric_columns.size(); ++c) {
@@ -63,79 +87,86 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
   for (std::size_t c = 0; c < m.text_columns.size(); ++c)
     if (m.text_columns[c] != "geometry" && m.text_columns[c] != "path" && m.text_columns[c] != "predecessor") extra_text.push_back(static_cast<int>(c));
 
-  std::vector<Map> maps;
+  Grouping g;
   std::map<std::string, std::size_t> index;
-  std::vector<std::vector<const ManifestRun*>> members;
   for (const auto& r : m.runs) {
     std::string name = r.geometry;
     std::vector<std::pair<std::string, std::string>> fixed;
     for (int c : extra_num) fixed.emplace_back(m.numeric_columns[c], num_text(r.numbers[c]));
     for (int c : extra_text) fixed.emplace_back(m.text_columns[c], r.texts[c]);
     for (const auto& [k, v] : fixed) name += "," + k + "=" + v;
-    auto [it, fresh] = index.emplace(name, maps.size());
+    auto [it, fresh] = index.emplace(name, g.maps.size());
     if (fresh) {
       Map mp;
       mp.name = name;
       mp.geometry = r.geometry;
       mp.fixed = fixed;
-      maps.push_back(std::move(mp));
-      members.emplace_back();
+      g.maps.push_back(std::move(mp));
+      g.members.emplace_back();
     }
-    members[it->second].push_back(&r);
+    g.members[it->second].push_back(&r);
   }
+  return g;
+}
 
-  for (std::size_t k = 0; k < maps.size(); ++k) {
-    Map& mp = maps[k];
-    std::map<double, double> u_r;
-    std::set<double> fs_;
-    for (const auto* r : members[k]) {
-      u_r.emplace(r->numbers[iU], r->numbers[iUr]);
-      fs_.insert(r->numbers[iF]);
-    }
-    for (const auto& [u, ur] : u_r) { mp.U.push_back(u); mp.U_r.push_back(ur); }
-    mp.f.assign(fs_.begin(), fs_.end());
-    const std::size_t nU = mp.U.size(), nF = mp.f.size();
-    std::vector<Acc> eta(nU * nF), mr(nU * nF), ag(nU * nF);
-    mp.runs.assign(nU * nF, 0);
-    mp.failed.assign(nU * nF, 0);
-    mp.verdict.assign(nU * nF, NAN);
-    mp.analysed.assign(nU * nF, 0);
-    mp.below_validated.assign(nU * nF, 0);
-    std::size_t noted = 0, with_result = 0;
-    mp.chaotic.assign(nU * nF, 0);
-    for (const auto* r : members[k]) {
-      const std::size_t a = static_cast<std::size_t>(std::lower_bound(mp.U.begin(), mp.U.end(), r->numbers[iU]) - mp.U.begin());
-      const std::size_t b = static_cast<std::size_t>(std::lower_bound(mp.f.begin(), mp.f.end(), r->numbers[iF]) - mp.f.begin());
-      const std::size_t cell = a * nF + b;
-      ++mp.runs[cell];
-      auto it = rows.find(r->id);
-      if (it == rows.end()) continue;
-      if (it->second.failed()) { ++mp.failed[cell]; continue; }
-      ++with_result;
-      if (const std::string& note = it->second.text("accuracy_note"); !note.empty()) {
-        ++mp.below_validated[cell];
-        if (noted++ == 0) mp.warning = note;
-      }
-      const double code = verdict_code(it->second.text("chaos_verdict"), it->second.num("chaos_period"));
-      if (!std::isnan(code)) {
-        mp.verdict[cell] = mp.analysed[cell] == 0 || mp.verdict[cell] == code ? code : kVerdictMixed;
-        ++mp.analysed[cell];
-        mp.chaotic[cell] += it->second.text("chaos_verdict") == "chaotic" ? 1 : 0;
-      }
-      eta[cell].add(it->second.num("eta"));
-      mr[cell].add(it->second.num("mass_ratio"));
-      ag[cell].add(it->second.num("A_G_over_g"));
-    }
-    if (noted) mp.warning = std::to_string(noted) + " of " + std::to_string(with_result) + " runs " + mp.warning;
-    for (std::size_t c = 0; c < nU * nF; ++c) {
-      mp.eta.push_back(eta[c].mean());
-      mp.eta_std.push_back(eta[c].stddev());
-      mp.mass_ratio.push_back(mr[c].mean());
-      mp.mass_ratio_std.push_back(mr[c].stddev());
-      mp.A_G_over_g.push_back(ag[c].mean());
-    }
+// A successful run's verdict and accuracy note into its cell.
+void add_verdict_and_note(Map& mp, std::size_t cell, const RunRow& row, std::size_t& noted) {
+  if (const std::string& note = row.text("accuracy_note"); !note.empty()) {
+    ++mp.below_validated[cell];
+    if (noted++ == 0) mp.warning = note;
   }
-  return maps;
+  const double code = verdict_code(row.text("chaos_verdict"), row.num("chaos_period"));
+  if (std::isnan(code)) return;
+  mp.verdict[cell] = mp.analysed[cell] == 0 || mp.verdict[cell] == code ? code : kVerdictMixed;
+  ++mp.analysed[cell];
+  mp.chaotic[cell] += row.text("chaos_verdict") == "chaotic" ? 1 : 0;
+}
+
+void fill_map(Map& mp, const std::vector<const ManifestRun*>& members, const std::map<std::string, RunRow>& rows, std::size_t iU,
+              std::size_t iUr, std::size_t iF) {
+  std::map<double, double> u_r;
+  std::set<double> fs_;
+  for (const auto* r : members) {
+    u_r.emplace(r->numbers[iU], r->numbers[iUr]);
+    fs_.insert(r->numbers[iF]);
+  }
+  for (const auto& [u, ur] : u_r) { mp.U.push_back(u); mp.U_r.push_back(ur); }
+  mp.f.assign(fs_.begin(), fs_.end());
+  const std::size_t nF = mp.f.size(), n = mp.U.size() * nF;
+  const auto cols = mapped_columns();
+  std::vector<std::vector<Acc>> acc(cols.size(), std::vector<Acc>(n));
+  for (auto* v : {&mp.runs, &mp.failed, &mp.analysed, &mp.chaotic, &mp.below_validated}) v->assign(n, 0);
+  mp.verdict.assign(n, NAN);
+  std::size_t noted = 0, with_result = 0;
+  for (const auto* r : members) {
+    const auto a = static_cast<std::size_t>(std::lower_bound(mp.U.begin(), mp.U.end(), r->numbers[iU]) - mp.U.begin());
+    const auto b = static_cast<std::size_t>(std::lower_bound(mp.f.begin(), mp.f.end(), r->numbers[iF]) - mp.f.begin());
+    const std::size_t cell = a * nF + b;
+    ++mp.runs[cell];
+    auto it = rows.find(r->id);
+    if (it == rows.end()) continue;
+    if (it->second.failed()) { ++mp.failed[cell]; continue; }
+    ++with_result;
+    add_verdict_and_note(mp, cell, it->second, noted);
+    for (std::size_t k = 0; k < cols.size(); ++k) acc[k][cell].add(it->second.numbers[cols[k]]);
+  }
+  if (noted) mp.warning = std::to_string(noted) + " of " + std::to_string(with_result) + " runs " + mp.warning;
+  for (std::size_t k = 0; k < cols.size(); ++k) {
+    Map::Quantity q{cols[k], {}, {}};
+    for (const Acc& x : acc[k]) q.mean.push_back(x.mean());
+    if (kRunColumns[cols[k]].map_std)
+      for (const Acc& x : acc[k]) q.std.push_back(x.stddev());
+    mp.quantities.push_back(std::move(q));
+  }
+}
+
+}  // namespace
+
+std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRow>& rows) {
+  const auto col = [&](const char* name) { return static_cast<std::size_t>(m.column(name)); };
+  Grouping g = group_runs(m);
+  for (std::size_t k = 0; k < g.maps.size(); ++k) fill_map(g.maps[k], g.members[k], rows, col("U"), col("U_r"), col("f"));
+  return std::move(g.maps);
 }
 
 void write_maps(hid_t parent, const std::vector<Map>& maps) {
@@ -162,17 +193,19 @@ void write_maps(hid_t parent, const std::vector<Map>& maps) {
       H5DSset_label(d.id, 1, "f");
       h5u::attr(d.id, "long_name", long_name);
     };
-    // every [U][f] matrix of a map, with its description: a new map quantity is one line here
-    struct Real { const char* name; const std::vector<double>& v; const char* long_name; };
-    struct Count { const char* name; const std::vector<long long>& v; const char* long_name; };
-    const Real reals[] = {
-        {"eta", mp.eta, "loss factor eta = tan(phi), eq. (5)"},
-        {"eta_std", mp.eta_std, "standard deviation of eta over replicate seeds"},
-        {"mass_ratio", mp.mass_ratio, "apparent mass of the grains over their mass m/m_p, eq. (6)"},
-        {"mass_ratio_std", mp.mass_ratio_std, "standard deviation of m/m_p over replicate seeds"},
-        {"A_G_over_g", mp.A_G_over_g, "scaled acceleration A_G/g"},
-        {"chaos_verdict", mp.verdict, "chaos verdict of the primary-mass response (the seeds' common verdict, or mixed)"},
+    auto real = [&](const std::string& name, const std::vector<double>& v, const std::string& long_name, const char* unit) {
+      h5u::matrix(mg.id, name, v, nU, nF, unit);
+      attach(name, long_name);
     };
+    for (const auto& q : mp.quantities) {  // the mapped run columns
+      const RunColumn& col = kRunColumns[q.column];
+      real(col.name, q.mean, col.map, col.unit);
+      if (col.map_std)
+        real(std_name(col), q.std, "standard deviation of " + std::string(col.heading ? col.heading : col.name) + " over replicate seeds",
+             col.unit);
+    }
+    real("chaos_verdict", mp.verdict, "chaos verdict of the primary-mass response (the seeds' common verdict, or mixed)", "1");
+    struct Count { const char* name; const std::vector<long long>& v; const char* long_name; };
     const Count counts[] = {
         {"runs", mp.runs, "planned runs in the cell"},
         {"failed", mp.failed, "failed runs in the cell"},
@@ -180,18 +213,11 @@ void write_maps(hid_t parent, const std::vector<Map>& maps) {
         {"chaotic_runs", mp.chaotic, "runs of the cell whose verdict is chaotic"},
         {"below_validated_runs", mp.below_validated, "runs of the cell shorter or coarser than the run-time/error study validated"},
     };
-    for (const auto& q : reals) {
-      h5u::matrix(mg.id, q.name, q.v, nU, nF, "1");
-      attach(q.name, q.long_name);
-    }
     for (const auto& q : counts) {
       h5u::int_matrix(mg.id, q.name, q.v, nU, nF, "1");
       attach(q.name, q.long_name);
     }
-    {
-      const h5u::Obj d = h5u::open(mg.id, "chaos_verdict");
-      h5u::attr(d.id, "legend", kVerdictLegend);
-    }
+    h5u::attr(h5u::open(mg.id, "chaos_verdict").id, "legend", kVerdictLegend);
   }
 }
 
@@ -206,16 +232,23 @@ std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::
     std::ofstream out(path, std::ios::trunc);
     out << "geometry";
     for (const auto& kv : mp.fixed) out << "," << kv.first;
-    out << ",U_m,U_r,f_Hz,runs,failed,eta,eta_std,mass_ratio,mass_ratio_std,A_G_over_g,chaos_verdict_code,analysed_runs,chaotic_runs,below_validated_runs\n";
+    out << ",U_m,U_r,f_Hz,runs,failed";
+    for (const auto& q : mp.quantities) {
+      const RunColumn& col = kRunColumns[q.column];
+      out << "," << col.name << (col.map_std ? "," + std_name(col) : "");
+    }
+    out << ",chaos_verdict_code,analysed_runs,chaotic_runs,below_validated_runs\n";
     for (std::size_t a = 0; a < mp.U.size(); ++a)
       for (std::size_t b = 0; b < mp.f.size(); ++b) {
         const std::size_t c = a * mp.f.size() + b;
         out << mp.geometry;
         for (const auto& kv : mp.fixed) out << "," << kv.second;
-        out << "," << num_text(mp.U[a]) << "," << num_text(mp.U_r[a]) << "," << num_text(mp.f[b]) << "," << mp.runs[c] << ","
-            << mp.failed[c] << "," << num_text(mp.eta[c]) << "," << num_text(mp.eta_std[c]) << "," << num_text(mp.mass_ratio[c]) << ","
-            << num_text(mp.mass_ratio_std[c]) << "," << num_text(mp.A_G_over_g[c]) << "," << num_text(mp.verdict[c]) << ","
-            << mp.analysed[c] << "," << mp.chaotic[c] << "," << mp.below_validated[c] << "\n";
+        out << "," << num_text(mp.U[a]) << "," << num_text(mp.U_r[a]) << "," << num_text(mp.f[b]) << "," << mp.runs[c] << "," << mp.failed[c];
+        for (const auto& q : mp.quantities) {
+          out << "," << num_text(q.mean[c]);
+          if (!q.std.empty()) out << "," << num_text(q.std[c]);
+        }
+        out << "," << num_text(mp.verdict[c]) << "," << mp.analysed[c] << "," << mp.chaotic[c] << "," << mp.below_validated[c] << "\n";
       }
     if (!out.flush()) throw h5::Error("cannot write " + path);
     files.push_back(path);

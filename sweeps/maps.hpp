@@ -7,6 +7,7 @@
 
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "sweeps/store.hpp"
@@ -26,9 +27,14 @@ struct Map {
   std::string geometry;
   std::vector<std::pair<std::string, std::string>> fixed;  // the other axes' values
   std::vector<double> U, U_r, f;  // m, 1, Hz (sorted, distinct)
-  // row-major [iU][if]; NaN where no successful run
-  std::vector<double> eta, mass_ratio, A_G_over_g;
-  std::vector<double> eta_std, mass_ratio_std;  // over replicates (0 for one replicate)
+  // Matrices are row-major [iU][if].
+  // One per mapped run column (RunColumn::map), in table order: the mean over replicate seeds
+  // (NaN where no successful run) and, for map_std, their standard deviation (0 for one seed).
+  struct Quantity {
+    std::size_t column;  // index into kRunColumns
+    std::vector<double> mean, std;
+  };
+  std::vector<Quantity> quantities;
   std::vector<long long> runs, failed;          // runs in the cell, of which failed
   // chaos verdict code (kVerdictLegend): the replicates' common verdict, or mixed; NaN: not analysed
   std::vector<double> verdict;
@@ -36,11 +42,13 @@ struct Map {
   std::vector<long long> below_validated;    // runs shorter or coarser than the study validated
   std::string warning;                       // non-empty when any run of the map is (their note)
   double at(const std::vector<double>& m, std::size_t iU, std::size_t iF) const { return m[iU * f.size() + iF]; }
+  // The mean matrix of a mapped column by name (throws std::out_of_range for another name).
+  const std::vector<double>& mean(std::string_view column) const;
 };
 
 std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRow>& rows);
 
-// Writes /maps/<name>/{U, U_r, f, eta, mass_ratio, A_G_over_g, ...} into `parent` (a group of
+// Writes /maps/<name>/{U, U_r, f, the mapped columns (eta, eta_std, ...), runs, ...} into `parent` (a group of
 // the store being built). U and f are dimension scales attached to every 2-D map.
 void write_maps(hid_t parent, const std::vector<Map>& maps);
 

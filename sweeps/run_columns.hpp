@@ -2,7 +2,8 @@
 // The per-run result columns of a sweep: one table, in the spirit of the scene schema. Reading a
 // run file into a row (store.cpp), the store's /summary (one dataset per column, with its unit
 // and description as attributes), `gdsweep status --runs`, and the Python reader
-// (analysis/plots/gds_runfile.py reads the names and units from the store) all loop over it.
+// (analysis/plots/gds_runfile.py reads the names and units from the store) and the maps
+// (sweeps/maps.*: every column with a `map`) all loop over it.
 // A new per-run quantity is one line here (plus, for a new run-file item, its writer).
 #include <array>
 #include <cmath>
@@ -22,6 +23,10 @@ struct RunColumn {
   ColumnKind kind;
   const char* description;  // stored with the column
   const char* heading = nullptr;  // heading in `gdsweep status --runs`; nullptr: not shown there
+  // Its map over (U, f) (sweeps/maps.*): the mean over replicate seeds, with this long name;
+  // nullptr: not mapped. map_std adds <name>_std, the seeds' standard deviation.
+  const char* map = nullptr;
+  bool map_std = false;
 };
 
 // Order: the store's summary (after id, the axes, status and reason).
@@ -30,9 +35,12 @@ inline constexpr RunColumn kRunColumns[] = {
     {"phi_F", "rad", "results", "phi_F", ColumnKind::number, "phase of the fundamental of F, eq. (3)"},
     {"A_G", "m s-2", "results", "A_G", ColumnKind::number, "amplitude of the fundamental of the acceleration z'', eq. (4)"},
     {"phi_G", "rad", "results", "phi_G", ColumnKind::number, "phase of the fundamental of z'', eq. (4)"},
-    {"eta", "1", "results", "eta", ColumnKind::number, "loss factor tan(phi), eq. (5)", "eta"},
-    {"mass_ratio", "1", "results", "mass_ratio", ColumnKind::number, "apparent mass of the grains over their mass, m/m_p, eq. (6)", "m/m_p"},
-    {"A_G_over_g", "1", "results", "A_G_over_g", ColumnKind::number, "scaled acceleration A_G/g", "A_G/g"},
+    {"eta", "1", "results", "eta", ColumnKind::number, "loss factor tan(phi), eq. (5)", "eta",
+     "loss factor eta = tan(phi), eq. (5)", true},
+    {"mass_ratio", "1", "results", "mass_ratio", ColumnKind::number, "apparent mass of the grains over their mass, m/m_p, eq. (6)", "m/m_p",
+     "apparent mass of the grains over their mass m/m_p, eq. (6)", true},
+    {"A_G_over_g", "1", "results", "A_G_over_g", ColumnKind::number, "scaled acceleration A_G/g", "A_G/g",
+     "scaled acceleration A_G/g"},
     {"periods", "1", "results", "periods", ColumnKind::number, "whole drive periods measured"},
     {"energy_relative_residual", "1", "energy", "relative_residual", ColumnKind::number,
      "|work of F - change of device energy - dissipation| / turnover over the driven run (MODEL.md §6)"},
