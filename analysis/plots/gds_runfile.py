@@ -229,11 +229,27 @@ def expand_inputs(inputs):
     return files
 
 
-ROW_KEYS = ("geometry", "U", "U_r", "f", "eta", "mass_ratio", "A_G_over_g", "verdict", "period")
+# A row: the plan's axes and the result columns by the names the store's /summary records
+# (sweeps/run_columns.hpp); plots use geometry, U_r, f, eta, mass_ratio, A_G_over_g,
+# chaos_verdict (None: not analysed) and chaos_period.
+_OK = ("completed", "converged_early")
+_PLOTTED = ("eta", "mass_ratio", "A_G_over_g")
+
+
+def _tidy(row):
+    """chaos_verdict None when not analysed, chaos_period an int (0 when none)."""
+    row["chaos_verdict"] = row.get("chaos_verdict") or None
+    k = row.get("chaos_period", math.nan)
+    row["chaos_period"] = 0 if k is None or math.isnan(k) else int(round(k))
+    return row
+
+
+def _no_rows(what):
+    raise DataError(f"no successful runs among {what}")
 
 
 def rows_from_runs(files, warn):
-    """One dict per successful run; failed runs are counted and reported through warn()."""
+    """One dict per successful run file (engine/run_output.cpp layout); failed runs go to warn()."""
     rows, failed = [], []
     for p in files:
         r = Run(p)
@@ -242,50 +258,81 @@ def rows_from_runs(files, warn):
                 failed.append(f"{os.path.basename(p)} ({r.status})")
                 continue
             v = r.verdict()
-            rows.append(dict(geometry=r.name, U=r.U, U_r=r.U_r, f=r.f, eta=r.result("eta"),
-                             mass_ratio=r.result("mass_ratio"), A_G_over_g=r.result("A_G_over_g"),
-                             verdict=v[0] if v else None, period=v[1] if v else 0, path=p))
+            rows.append(_tidy(dict({k: r.result(k) for k in _PLOTTED}, geometry=r.name, U=r.U, U_r=r.U_r, f=r.f,
+                                   chaos_verdict=v[0] if v else None, chaos_period=v[1] if v else 0, path=p)))
         finally:
             r.close()
-    if failed:
-        warn(f"skipped {len(failed)} run(s) without results: " + ", ".join(failed[:5]) +
-             (" ..." if len(failed) > 5 else ""))
+    _warn_failed(failed, warn)
     if not rows:
-        raise DataError("no successful runs among " + ", ".join(files[:3]) + (" ..." if len(files) > 3 else ""))
+        _no_rows(", ".join(files[:3]) + (" ..." if len(files) > 3 else ""))
     return rows
 
 
-_ALIASES = {
-    "geometry": ("geometry", "name", "scene", "preset"),
-    "U": ("U", "drive.amplitude", "U_m", "amplitude"),
-    "U_r": ("U_r", "drive.amplitude_r", "U/r"),
-    "f": ("f", "drive.frequency", "frequency", "f_Hz"),
-    "eta": ("eta",),
-    "mass_ratio": ("mass_ratio", "m/m_p", "m_over_m_p"),
-    "A_G_over_g": ("A_G_over_g", "A_G/g"),
-    "verdict": ("verdict", "chaos_verdict", "regime"),
-    "period": ("period", "verdict_period"),
-    "status": ("status",),
-}
+def _warn_failed(failed, warn):
+    if failed:
+        warn(f"skipped {len(failed)} run(s) without results: " + ", ".join(failed[:5]) +
+             (" ..." if len(failed) > 5 else ""))
+
+
+def summary_columns(store):
+    """A store's /summary as {name: values}: every column the store records, text decoded."""
+    try:
+        f = h5py.File(store, "r")
+    except OSError as e:
+        raise DataError(f"{store}: not a readable HDF5 store ({e})") from None
+    with f:
+        if "summary" not in f:
+            return None
+        s = f["summary"]
+        return {k: [_text(x) for x in s[k][()]] if s[k].dtype.kind in "SO" else np.asarray(s[k][()], float).tolist()
+                for k in s}
+
+
+def rows_from_store(sweep_dir, warn):
+    """One dict per successful run of DIR/store.h5's /summary; None if the folder has no store."""
+    path = os.path.join(sweep_dir, "store.h5")
+    cols = summary_columns(path) if os.path.isfile(path) else None
+    if cols is None:
+        return None
+    rows, failed = [], []
+    for i, status in enumerate(cols["status"]):
+        row = {k: v[i] for k, v in cols.items()}
+        if status in _OK and not any(math.isnan(row[k]) for k in _PLOTTED):
+            rows.append(_tidy(row))
+        elif status not in ("pending", "interrupted"):
+            failed.append(f"{row['id']} ({status})")
+    _warn_failed(failed, warn)
+    if not rows:
+        _no_rows(path)
+    return rows
+
+
+def _csv_key(name, known):
+    """A CSV column's row key: its name, or for `<name>_<unit>` (U_m, f_Hz of `gdsweep maps`) <name>."""
+    if name in known:
+        return name
+    head, _, unit = name.rpartition("_")
+    return head if head in known and unit in _CSV_UNITS else None
+
+
+_CSV_UNITS = ("m", "Hz", "s", "N", "rad")
+_CSV_KEYS = ("geometry", "U", "U_r", "f", "status", "chaos_verdict", "chaos_period") + _PLOTTED
 
 
 def rows_from_csv(path, warn):
-    """Rows of a summary or map CSV; columns matched by name (see _ALIASES)."""
+    """Rows of a summary or map CSV; columns named as the store's /summary names them."""
     with open(path, newline="") as fh:
         lines = [ln for ln in fh if not ln.lstrip().startswith("#")]
     reader = csv.DictReader(lines)
-    cols = {c.strip(): c for c in (reader.fieldnames or [])}
     pick = {}
-    for key, names in _ALIASES.items():
-        for n in names:
-            if n in cols:
-                pick[key] = cols[n]
-                break
-    need = ("eta", "mass_ratio", "A_G_over_g", "f")
-    missing = [k for k in need if k not in pick]
+    for c in reader.fieldnames or []:
+        key = _csv_key(c.strip(), _CSV_KEYS)
+        if key and key not in pick:
+            pick[key] = c
+    missing = [k for k in _PLOTTED + ("f",) if k not in pick]
     if missing:
         raise DataError(f"{path}: missing column(s) {', '.join(missing)} "
-                        f"(have: {', '.join(cols) or 'none'})")
+                        f"(have: {', '.join(reader.fieldnames or []) or 'none'})")
     rows, bad = [], 0
     for rec in reader:
         def num(k):
@@ -293,17 +340,16 @@ def rows_from_csv(path, warn):
                 return float(rec[pick[k]]) if k in pick and rec[pick[k]] not in ("", None) else math.nan
             except ValueError:
                 return math.nan
-        if "status" in pick and rec[pick["status"]] not in ("completed", "converged_early"):
+        if "status" in pick and rec[pick["status"]] not in _OK:
             bad += 1
             continue
-        row = dict(geometry=rec[pick["geometry"]] if "geometry" in pick else "run", U=num("U"), U_r=num("U_r"),
-                   f=num("f"), eta=num("eta"), mass_ratio=num("mass_ratio"), A_G_over_g=num("A_G_over_g"),
-                   verdict=(rec[pick["verdict"]] or None) if "verdict" in pick else None,
-                   period=int(num("period")) if "period" in pick and not math.isnan(num("period")) else 0)
-        if any(math.isnan(row[k]) for k in ("eta", "mass_ratio", "A_G_over_g")):
+        row = dict({k: num(k) for k in ("U", "U_r", "f", "chaos_period") + _PLOTTED},
+                   geometry=rec[pick["geometry"]] if "geometry" in pick else "run",
+                   chaos_verdict=rec[pick["chaos_verdict"]] if "chaos_verdict" in pick else None)
+        if any(math.isnan(row[k]) for k in _PLOTTED):
             bad += 1
             continue
-        rows.append(row)
+        rows.append(_tidy(row))
     if bad:
         warn(f"{path}: skipped {bad} row(s) without results")
     if not rows:
@@ -312,15 +358,19 @@ def rows_from_csv(path, warn):
 
 
 def load_rows(inputs, warn):
-    csvs = [p for p in inputs if p.lower().endswith(".csv")]
-    rest = [p for p in inputs if not p.lower().endswith(".csv")]
-    rows = []
-    for p in csvs:
-        if not os.path.exists(p):
-            raise DataError(f"{p}: no such file")
-        rows += rows_from_csv(p, warn)
-    if rest:
-        rows += rows_from_runs(expand_inputs(rest), warn)
+    """Rows from CSV tables, sweep folders (their store's /summary) and run files."""
+    rows, files = [], []
+    for p in inputs:
+        if p.lower().endswith(".csv"):
+            if not os.path.exists(p):
+                raise DataError(f"{p}: no such file")
+            rows += rows_from_csv(p, warn)
+        elif os.path.isdir(p) and (from_store := rows_from_store(p, warn)) is not None:
+            rows += from_store
+        else:
+            files.append(p)
+    if files:
+        rows += rows_from_runs(expand_inputs(files), warn)
     return rows
 
 

@@ -504,12 +504,12 @@ def maps_from_rows(rows):
             for k in acc:
                 acc[k][i, j] += r[k]
             cnt[i, j] += 1
-            c = verdict_code(r["verdict"], r["period"])
+            c = verdict_code(r["chaos_verdict"], r["chaos_period"])
             if not math.isnan(c):  # replicates: their common verdict, or mixed (as sweeps/maps.cpp)
                 verdict[i, j] = c if analysed[i, j] == 0 or verdict[i, j] == c else MIXED
-                kk[i, j] = max(kk[i, j], r["period"])
+                kk[i, j] = max(kk[i, j], r["chaos_period"])
                 analysed[i, j] += 1
-                chaotic[i, j] += r["verdict"] == "chaotic"
+                chaotic[i, j] += r["chaos_verdict"] == "chaotic"
         with np.errstate(invalid="ignore"):
             for k in acc:
                 m[k] = np.where(cnt > 0, acc[k] / np.maximum(cnt, 1), math.nan)

@@ -4,7 +4,8 @@ A tiny real sweep (20 grains, 0.2 s per run: 2 geometries x 2 U x 2 seeds on a g
 explicit point off the grid) is opened with gdsweep.open_sweep, and every cell is checked against
 the store's /summary read directly with h5py: the same values, units and run ids, NaN and
 'no run' where the plan has no run, every run file reachable. A run file opened with
-gdsweep.open_run has the stored signals, strobe and results. Finally the README's Python example
+gdsweep.open_run has the stored signals, strobe and results. The plots' rows read from the store
+equal those read from the run files. Finally the README's Python example
 runs as written, in a folder that holds a sweep named `quick` as the README's first command makes.
 
     test_python_access.py GDSWEEP_BINARY REPO_ROOT
@@ -96,6 +97,19 @@ with tempfile.TemporaryDirectory() as work:
         check(np.array_equal(run.strobe.zdot.values, f["strobe/zdot"][()]), "strobe/zdot as stored")
     check(run.scene.get("particles.count") == 20, f"scene parameter particles.count = {run.scene.get('particles.count')}")
     check(run.twins is None, "no twins in a run without twin runs")
+
+    # the plots' rows (analysis/plots/gds_runfile.py): from the store's /summary by its column
+    # names, the same as read from the run files one by one
+    sys.path.insert(0, os.path.join(REPO, "analysis", "plots"))
+    import gds_runfile  # noqa: E402
+    from_store = gds_runfile.load_rows([folder], print)
+    from_runs = gds_runfile.rows_from_runs(gds_runfile.expand_inputs([folder]), print)
+    # U_r to 12 digits: the store holds the plan's value, a run file's U/r is recomputed
+    plotted = lambda r: (r["geometry"], round(r["U_r"], 12), r["f"], r["eta"], r["mass_ratio"],  # noqa: E731
+                         r["A_G_over_g"], r["chaos_verdict"], r["chaos_period"])
+    check(len(from_store) == 9 and "energy_relative_residual" in from_store[0], f"{len(from_store)} rows from the store")
+    check(sorted(map(plotted, from_store), key=str) == sorted(map(plotted, from_runs), key=str),
+          "plot rows: store equals run files")
 
     # the README's Python example, as written, next to the `quick` folder
     readme = open(os.path.join(REPO, "README.md")).read()
