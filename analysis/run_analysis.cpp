@@ -37,51 +37,6 @@ ChaosVerdict analyse_strobe(const std::vector<double>& z, const std::vector<doub
   return classify_section(strobe_section(z, zdot, scale_z, scale_zdot), twins, opt);
 }
 
-namespace {
-
-// A 1-D dataset of strings, fixed-length or variable-length.
-std::vector<std::string> read_strings(const h5::Group& g, const std::string& name) {
-  std::vector<std::string> out;
-  const hid_t ds = H5Dopen2(g.id(), name.c_str(), H5P_DEFAULT);
-  if (ds < 0) throw h5::Error("missing dataset " + name);
-  const hid_t ft = H5Dget_type(ds), sp = H5Dget_space(ds);
-  const hssize_t n = H5Sget_simple_extent_npoints(sp);
-  bool ok = n >= 0 && H5Tget_class(ft) == H5T_STRING;
-  if (ok && n > 0) {
-    if (H5Tis_variable_str(ft) > 0) {
-      std::vector<char*> buf(static_cast<std::size_t>(n), nullptr);
-      const hid_t mt = H5Tcopy(H5T_C_S1);
-      H5Tset_size(mt, H5T_VARIABLE);
-      ok = H5Dread(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) >= 0;
-      if (ok)
-        for (char* c : buf) out.emplace_back(c ? c : "");
-      if (ok) H5Dvlen_reclaim(mt, sp, H5P_DEFAULT, buf.data());
-      H5Tclose(mt);
-    } else {
-      const std::size_t w = H5Tget_size(ft);
-      std::vector<char> buf(static_cast<std::size_t>(n) * w + 1, '\0');
-      const hid_t mt = H5Tcopy(H5T_C_S1);
-      H5Tset_size(mt, w);
-      // read as null-padded: a null-terminated memory type of the same size would cut the last
-      // character of a string that fills its width ("ok" in a 2-byte null-padded dataset -> "o")
-      H5Tset_strpad(mt, H5T_STR_NULLPAD);
-      ok = H5Dread(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) >= 0;
-      for (hssize_t i = 0; ok && i < n; ++i) {
-        const char* c = buf.data() + static_cast<std::size_t>(i) * w;
-        out.emplace_back(c, strnlen(c, w));
-      }
-      H5Tclose(mt);
-    }
-  }
-  H5Sclose(sp);
-  H5Tclose(ft);
-  H5Dclose(ds);
-  if (!ok) throw h5::Error("cannot read " + name + " as strings");
-  return out;
-}
-
-}  // namespace
-
 TwinData read_twins(const h5::Group& g) {
   TwinData t;
   for (const char* a : {"pairs", "periods"})
@@ -103,7 +58,7 @@ TwinData read_twins(const h5::Group& g) {
     if (!g.exists(d)) throw h5::Error(std::string("missing dataset /twins/") + d);
   t.start_period = g.read_ints("start_period");
   t.delta_zdot = g.read_doubles("delta_zdot");
-  t.status = read_strings(g, "status");
+  t.status = g.read_strings("status");
   std::size_t rz = 0, cz = 0, rv = 0, cv = 0;
   const auto dz = g.read_matrix("dz", rz, cz), dv = g.read_matrix("dzdot", rv, cv);
   if (rz != t.pairs || rv != t.pairs || cz != t.periods + 1 || cv != t.periods + 1)

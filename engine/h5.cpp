@@ -167,15 +167,26 @@ std::string Group::read_string(const std::string& name) const {
   return s;
 }
 
-std::vector<std::string> Group::read_strings(const std::string& name) const {
-  Handle ds = open_dataset(id(), name);
-  Handle ft(H5Dget_type(ds.id()), H5Tclose);
-  if (H5Tget_class(ft.id()) != H5T_STRING || H5Tis_variable_str(ft.id()) > 0) throw Error("HDF5: " + name + " is not an array of fixed-length strings");
-  const std::size_t len = H5Tget_size(ft.id()), n = dataset_size(ds);
+namespace {
+std::vector<std::string> read_vlen_strings(const Handle& ds, std::size_t n, const std::string& name) {
+  std::vector<char*> buf(n, nullptr);
+  Handle mt(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(mt.id(), H5T_VARIABLE);
+  check_status(H5Dread(ds.id(), mt.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "read " + name);
+  std::vector<std::string> out;
+  for (char* c : buf) out.emplace_back(c ? c : "");
+  Handle sp(H5Dget_space(ds.id()), H5Sclose);
+  H5Dvlen_reclaim(mt.id(), sp.id(), H5P_DEFAULT, buf.data());
+  return out;
+}
+
+std::vector<std::string> read_fixed_strings(const Handle& ds, std::size_t n, std::size_t len, const std::string& name) {
   std::vector<char> buf(n * len, '\0');
+  // read as null-padded: a null-terminated memory type of the same size would cut the last
+  // character of a string that fills its width ("ok" in a 2-byte null-padded dataset -> "o")
   Handle mt = string_type(len);
   H5Tset_strpad(mt.id(), H5T_STR_NULLPAD);
-  if (n > 0) check_status(H5Dread(ds.id(), mt.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "read " + name);
+  check_status(H5Dread(ds.id(), mt.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "read " + name);
   std::vector<std::string> out(n);
   for (std::size_t i = 0; i < n; ++i) {
     std::string s(buf.begin() + static_cast<std::ptrdiff_t>(i * len), buf.begin() + static_cast<std::ptrdiff_t>((i + 1) * len));
@@ -183,6 +194,17 @@ std::vector<std::string> Group::read_strings(const std::string& name) const {
     out[i] = std::move(s);
   }
   return out;
+}
+}  // namespace
+
+std::vector<std::string> Group::read_strings(const std::string& name) const {
+  Handle ds = open_dataset(id(), name);
+  Handle ft(H5Dget_type(ds.id()), H5Tclose);
+  if (H5Tget_class(ft.id()) != H5T_STRING) throw Error("HDF5: " + name + " is not an array of strings");
+  const std::size_t n = dataset_size(ds);
+  if (n == 0) return {};
+  if (H5Tis_variable_str(ft.id()) > 0) return read_vlen_strings(ds, n, name);
+  return read_fixed_strings(ds, n, H5Tget_size(ft.id()), name);
 }
 
 namespace {

@@ -61,6 +61,7 @@ class Group {
   std::vector<double> read_matrix(const std::string& name, std::size_t& rows, std::size_t& cols) const;
   double read_scalar(const std::string& name) const;
   std::string read_string(const std::string& name) const;
+  // 1-D array of strings, fixed-length (null-padded or -terminated) or variable-length.
   std::vector<std::string> read_strings(const std::string& name) const;
 
   void attr(const std::string& name, const std::string& value) const;

@@ -456,5 +456,27 @@ TEST(RunAnalysis, TwinStatusWrittenByTheEngineIsReadWhole) {
     EXPECT_EQ(read_twins(f.root().open_group("twins" + std::to_string(c))).status, cases[c]) << "case " << c;
   std::filesystem::remove(path);
 }
+
+// Variable-length strings (h5py's default for str) read through the same wrapper call.
+TEST(RunAnalysis, VariableLengthStringsAreRead) {
+  const std::string path = (std::filesystem::temp_directory_path() / ("gdsweep_vlen_" + std::to_string(::getpid()) + ".h5")).string();
+  const std::vector<std::string> want{"ok", "", "unstable at step 7"};
+  {
+    h5::File f(path, h5::File::Mode::truncate);
+    const hsize_t n = want.size();
+    const hid_t sp = H5Screate_simple(1, &n, nullptr), t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    const hid_t ds = H5Dcreate2(f.root().id(), "status", t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    std::vector<const char*> c;
+    for (const auto& s : want) c.push_back(s.c_str());
+    ASSERT_GE(H5Dwrite(ds, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, c.data()), 0);
+    H5Dclose(ds);
+    H5Tclose(t);
+    H5Sclose(sp);
+  }
+  h5::File f(path, h5::File::Mode::read);
+  EXPECT_EQ(f.root().read_strings("status"), want);
+  std::filesystem::remove(path);
+}
 }  // namespace
 }  // namespace gds::analysis
