@@ -4,11 +4,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/exit_codes.hpp"
+
 namespace gds {
 
-inline constexpr int kExitBadInput = 2;
-inline constexpr int kExitRunFailed = 3;   // the run went numerically unstable
-inline constexpr int kExitIoError = 4;     // output could not be written
 
 class InputError : public std::runtime_error {
  public:

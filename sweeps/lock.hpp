@@ -7,9 +7,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/exit_codes.hpp"
+
 namespace gds::sweep {
 
-inline constexpr int kExitBusy = 6;  // the folder is in use by another process
+using gds::kExitBusy;  // engine/exit_codes.hpp
 
 class FolderBusy : public std::runtime_error {
  public:

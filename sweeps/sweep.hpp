@@ -8,13 +8,14 @@
 
 #include <memory>
 
+#include "engine/exit_codes.hpp"
 #include "sweeps/lock.hpp"
 #include "sweeps/plan.hpp"
 #include "sweeps/store.hpp"
 
 namespace gds::sweep {
 
-inline constexpr int kExitInterrupted = 5;  // stopped before the end; rerun the same command to resume
+using gds::kExitInterrupted;  // engine/exit_codes.hpp
 
 struct SweepOptions {
   std::string dir;

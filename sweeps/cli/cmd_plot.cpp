@@ -85,7 +85,7 @@ int plot_command(const std::vector<std::string>& args) {
     if (errno != EINTR) return kExitIoError;
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return 1;
+  return kExitFailure;
 }
 
 }  // namespace

@@ -6,6 +6,23 @@
 #include "gdsweep/version.hpp"
 #include "sweeps/cli/commands.hpp"
 
+namespace {
+
+// The one error path of every subcommand (engine/exit_codes.hpp): each handles what it expects
+// and returns its code; whatever escapes it still gets a message and a catalogued code.
+int run_action(const gds::cli::Action& action) {
+  try {
+    return action();
+  } catch (const gds::InputError& e) {
+    return gds::cli::report_input_error(e);
+  } catch (const std::exception& e) {
+    std::cerr << "gdsweep: error: " << e.what() << "\n";
+    return gds::kExitFailure;
+  }
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"gdsweep: simulate granular dampers (DEM coupled to a driven spring-mass) and sweep their design space"};
   app.require_subcommand(0, 1);
@@ -24,15 +41,15 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
-    return code == 0 ? 0 : gds::kExitBadInput;
+    return code == 0 ? gds::kExitOk : gds::kExitBadInput;
   }
   if (app.get_subcommands().empty()) {
     std::cout << app.help();
-    return 0;
+    return gds::kExitOk;
   }
   const auto subs = app.get_subcommands();
   const auto all = app.get_subcommands({});
   for (std::size_t i = 0; i < all.size(); ++i)
-    if (all[i] == subs.front()) return actions[i]();
-  return 0;
+    if (all[i] == subs.front()) return run_action(actions[i]);
+  return gds::kExitOk;
 }
