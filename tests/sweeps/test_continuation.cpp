@@ -40,14 +40,6 @@ std::string path_plan(const std::string& axes, const std::string& continuation) 
   return std::string("name = \"cont\"\nbase = \"flat\"\n") + kPathSet + "\n[axes]\n" + axes + "\n[continuation]\n" + continuation + "\n";
 }
 
-std::string input_error_key(const std::string& text) {
-  try {
-    parse_plan(text);
-  } catch (const InputError& e) {
-    return e.key();
-  }
-  return "(no error)";
-}
 
 }  // namespace
 
@@ -102,17 +94,17 @@ TEST(ContinuationPlan, AddedTopPointKeepsTheUpPathAndRenewsTheDownPath) {
 
 TEST(ContinuationPlan, BadKeysAreRefusedNamingTheKey) {
   const std::string axes = "U_r = [0.5, 1.0]\nf = [15.0]\nseed = [1, 2]";
-  EXPECT_EQ(input_error_key(path_plan(axes, "axis = \"U\"")), "continuation.axis");          // not an axis here
-  EXPECT_EQ(input_error_key(path_plan(axes, "axis = \"seed\"")), "continuation.axis");       // grains would change
-  EXPECT_EQ(input_error_key(path_plan(axes, "direction = \"up\"")), "continuation.axis");    // missing
-  EXPECT_EQ(input_error_key(path_plan(axes, "axis = \"U_r\"\ndirection = \"sideways\"")), "continuation.direction");
-  EXPECT_EQ(input_error_key(path_plan(axes, "axis = \"U_r\"\ntransient_periods = -1")), "continuation.transient_periods");
-  EXPECT_EQ(input_error_key(path_plan(axes, "axis = \"U_r\"\nstep = 2")), "continuation.step");
+  EXPECT_EQ(tiny::plan_error_key(path_plan(axes, "axis = \"U\"")), "continuation.axis");          // not an axis here
+  EXPECT_EQ(tiny::plan_error_key(path_plan(axes, "axis = \"seed\"")), "continuation.axis");       // grains would change
+  EXPECT_EQ(tiny::plan_error_key(path_plan(axes, "direction = \"up\"")), "continuation.axis");    // missing
+  EXPECT_EQ(tiny::plan_error_key(path_plan(axes, "axis = \"U_r\"\ndirection = \"sideways\"")), "continuation.direction");
+  EXPECT_EQ(tiny::plan_error_key(path_plan(axes, "axis = \"U_r\"\ntransient_periods = -1")), "continuation.transient_periods");
+  EXPECT_EQ(tiny::plan_error_key(path_plan(axes, "axis = \"U_r\"\nstep = 2")), "continuation.step");
   // a run of 3.5 periods would end off drive phase 0
-  EXPECT_EQ(input_error_key(std::string("base = \"flat\"\n[set]\n\"time.duration\" = 1.25\n[axes]\nU_r = [0.5, 1.0]\n[continuation]\naxis = \"U_r\"\n")),
+  EXPECT_EQ(tiny::plan_error_key(std::string("base = \"flat\"\n[set]\n\"time.duration\" = 1.25\n[axes]\nU_r = [0.5, 1.0]\n[continuation]\naxis = \"U_r\"\n")),
             "time.duration");
   // the default fast protocol (1.2 s at 15 Hz) is 18 whole periods: accepted
-  EXPECT_EQ(input_error_key("base = \"flat\"\n[axes]\nU_r = [0.5, 1.0]\n[continuation]\naxis = \"U_r\"\n"), "(no error)");
+  EXPECT_EQ(tiny::plan_error_key("base = \"flat\"\n[axes]\nU_r = [0.5, 1.0]\n[continuation]\naxis = \"U_r\"\n"), "(no error)");
 }
 
 // ---- the path logic on a Duffing oscillator -----------------------------------------------------
@@ -342,14 +334,6 @@ TEST(ContinuationDem, ZeroChangeStepIsBitIdenticalToOneLongerRun) {
 
 namespace {
 
-SweepOptions quiet(const std::string& dir, int threads) {
-  SweepOptions o;
-  o.dir = dir;
-  o.threads = threads;
-  o.progress = "none";
-  return o;
-}
-
 std::string dem_plan() {
   return path_plan("U_r = [0.5, 1.0, 1.5]\nf = [15.0]", "axis = \"U_r\"\ndirection = \"both\"\ntransient_periods = 1");
 }
@@ -362,17 +346,17 @@ std::string dem_plan() {
 TEST(ContinuationDem, UpDownPathIsDeterministicAndResumesMidPath) {
   const Plan plan = parse_plan(dem_plan());
   const std::string ref = tiny::fresh_dir("cont_ref"), two = tiny::fresh_dir("cont_two"), cut = tiny::fresh_dir("cont_cut");
-  ASSERT_TRUE(run_sweep(plan, quiet(ref, 1)).complete);
-  ASSERT_TRUE(run_sweep(plan, quiet(two, 2)).complete);
+  ASSERT_TRUE(run_sweep(plan, tiny::quiet(ref, 1)).complete);
+  ASSERT_TRUE(run_sweep(plan, tiny::quiet(two, 2)).complete);
   const std::string digest = store_digest(Paths{ref}.store());
   EXPECT_EQ(store_digest(Paths{two}.store()), digest);
 
-  SweepOptions o = quiet(cut, 2);
+  SweepOptions o = tiny::quiet(cut, 2);
   o.stop_after = 2;  // both paths are under way: each has stored its first point only
   const auto first = run_sweep(plan, o);
   EXPECT_FALSE(first.complete);
   EXPECT_EQ(first.ran, 2u);
-  const auto rest = run_sweep(plan, quiet(cut, 1));
+  const auto rest = run_sweep(plan, tiny::quiet(cut, 1));
   EXPECT_TRUE(rest.complete);
   EXPECT_EQ(rest.reused, 2u);
   EXPECT_EQ(store_digest(Paths{cut}.store()), digest);
@@ -393,7 +377,7 @@ TEST(ContinuationDem, UpDownPathIsDeterministicAndResumesMidPath) {
 TEST(ContinuationDem, FailedPointEndsItsPathAndTheRestGoesOn) {
   const Plan plan = parse_plan(path_plan("\"record.sample_rate\" = [500.0, 1e7, 1000.0]\nU_r = [1.0]", "axis = \"record.sample_rate\"\ntransient_periods = 1"));
   const std::string dir = tiny::fresh_dir("cont_fail");
-  ASSERT_TRUE(run_sweep(plan, quiet(dir, 2)).complete);
+  ASSERT_TRUE(run_sweep(plan, tiny::quiet(dir, 2)).complete);
   const auto m = read_manifest(Paths{dir});
   const auto rows = load_rows(Paths{dir}, *m);
   for (const auto& r : plan.runs) {

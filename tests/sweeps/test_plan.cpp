@@ -22,14 +22,6 @@ std::set<std::string> ids(const Plan& p) {
   return out;
 }
 
-std::string key_of_error(const std::string& text) {
-  try {
-    parse_plan(text);
-  } catch (const InputError& e) {
-    return e.key();
-  }
-  return "(no error)";
-}
 
 }  // namespace
 
@@ -131,19 +123,19 @@ TEST(Plan, NoAxesIsTheBaseAlone) {
 }
 
 TEST(Plan, BadPlansNameTheKey) {
-  EXPECT_EQ(key_of_error(tiny::plan("\"contact.mu\" = []\n")), "axes.contact.mu");
-  EXPECT_EQ(key_of_error(tiny::plan("\"contact.muu\" = [0.1]\n")), "axes.contact.muu");
-  EXPECT_EQ(key_of_error(tiny::plan("\"drive.amplitud_r\" = [0.1]\n")), "axes.drive.amplitud_r");
-  EXPECT_EQ(key_of_error(tiny::plan("\"contact.mu\" = { lin = [0.1, 0.2] }\n")), "axes.contact.mu.n");
-  EXPECT_EQ(key_of_error(tiny::plan("\"contact.mu\" = { lin = [0.1, 0.2], n = 0 }\n")), "axes.contact.mu.n");
-  EXPECT_EQ(key_of_error(tiny::plan("\"contact.mu\" = { log = [0.0, 0.2], n = 3 }\n")), "axes.contact.mu.log");
-  EXPECT_EQ(key_of_error(tiny::plan("\"contact.mu\" = [-1.0]\n")), "axes.contact.mu");
-  EXPECT_EQ(key_of_error(tiny::plan("\"contact.mu\" = [\"high\"]\n")), "axes.contact.mu");
-  EXPECT_EQ(key_of_error(std::string("base = \"flat\"\naxis = 3\n")), "axis");
-  EXPECT_EQ(key_of_error(std::string("base = \"nosuchpreset\"\n")), "base");
-  EXPECT_EQ(key_of_error(std::string("base = \"flat\"\n[set]\n\"particles.cout\" = 3\n")), "set.particles.cout");
-  EXPECT_EQ(key_of_error(std::string("base = \"flat\"\n[[points]]\n\"contact.nu\" = 3\n")), "points[0].contact.nu");
-  EXPECT_EQ(key_of_error(std::string("base = \"flat\"\n[axes]\ngeometry = [\"flat\", 3]\n")), "axes.geometry");
+  EXPECT_EQ(tiny::plan_error_key(tiny::plan("\"contact.mu\" = []\n")), "axes.contact.mu");
+  EXPECT_EQ(tiny::plan_error_key(tiny::plan("\"contact.muu\" = [0.1]\n")), "axes.contact.muu");
+  EXPECT_EQ(tiny::plan_error_key(tiny::plan("\"drive.amplitud_r\" = [0.1]\n")), "axes.drive.amplitud_r");
+  EXPECT_EQ(tiny::plan_error_key(tiny::plan("\"contact.mu\" = { lin = [0.1, 0.2] }\n")), "axes.contact.mu.n");
+  EXPECT_EQ(tiny::plan_error_key(tiny::plan("\"contact.mu\" = { lin = [0.1, 0.2], n = 0 }\n")), "axes.contact.mu.n");
+  EXPECT_EQ(tiny::plan_error_key(tiny::plan("\"contact.mu\" = { log = [0.0, 0.2], n = 3 }\n")), "axes.contact.mu.log");
+  EXPECT_EQ(tiny::plan_error_key(tiny::plan("\"contact.mu\" = [-1.0]\n")), "axes.contact.mu");
+  EXPECT_EQ(tiny::plan_error_key(tiny::plan("\"contact.mu\" = [\"high\"]\n")), "axes.contact.mu");
+  EXPECT_EQ(tiny::plan_error_key(std::string("base = \"flat\"\naxis = 3\n")), "axis");
+  EXPECT_EQ(tiny::plan_error_key(std::string("base = \"nosuchpreset\"\n")), "base");
+  EXPECT_EQ(tiny::plan_error_key(std::string("base = \"flat\"\n[set]\n\"particles.cout\" = 3\n")), "set.particles.cout");
+  EXPECT_EQ(tiny::plan_error_key(std::string("base = \"flat\"\n[[points]]\n\"contact.nu\" = 3\n")), "points[0].contact.nu");
+  EXPECT_EQ(tiny::plan_error_key(std::string("base = \"flat\"\n[axes]\ngeometry = [\"flat\", 3]\n")), "axes.geometry");
   // the unknown-key message suggests the right key
   try {
     parse_plan(tiny::plan("\"contact.muu\" = [0.1]\n"));

@@ -23,14 +23,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-SweepOptions quiet(const std::string& dir, int threads) {
-  SweepOptions o;
-  o.dir = dir;
-  o.threads = threads;
-  o.progress = "none";
-  return o;
-}
-
 std::vector<double> column(const std::string& store, const std::string& name) {
   h5::File f(store, h5::File::Mode::read);
   return f.root().open_group("summary").read_doubles(name);
@@ -44,7 +36,7 @@ class Sweep : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     reference_dir = tiny::fresh_dir("reference");
-    const auto rep = run_sweep(parse_plan(tiny::plan()), quiet(reference_dir, 1));
+    const auto rep = run_sweep(parse_plan(tiny::plan()), tiny::quiet(reference_dir, 1));
     ASSERT_TRUE(rep.complete);
     ASSERT_EQ(rep.ran, 8u);
     reference_digest = store_digest(Paths{reference_dir}.store());
@@ -120,7 +112,7 @@ TEST(Scheduler, LongestFirstAndEveryTaskOnce) {
 
 TEST_F(Sweep, TwoThreadsGiveBitIdenticalResults) {
   const std::string dir = tiny::fresh_dir("two_threads");
-  const auto rep = run_sweep(parse_plan(tiny::plan()), quiet(dir, 2));
+  const auto rep = run_sweep(parse_plan(tiny::plan()), tiny::quiet(dir, 2));
   EXPECT_TRUE(rep.complete);
   EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);
   for (const char* c : {"eta", "mass_ratio", "A_G_over_g", "A_F", "phi_F", "A_G", "phi_G"})
@@ -186,7 +178,7 @@ TEST_F(Sweep, MapsHaveDimensionScales) {
 
 TEST_F(Sweep, ResumeSkipsFinishedRunsAndGivesTheSameStore) {
   const std::string dir = tiny::fresh_dir("resume");
-  SweepOptions o = quiet(dir, 1);
+  SweepOptions o = tiny::quiet(dir, 1);
   o.stop_after = 3;  // as if interrupted after three runs
   const auto first = run_sweep(parse_plan(tiny::plan()), o);
   EXPECT_FALSE(first.complete);
@@ -198,13 +190,13 @@ TEST_F(Sweep, ResumeSkipsFinishedRunsAndGivesTheSameStore) {
     EXPECT_EQ(f.root().attr_int("runs_done"), 3);
     EXPECT_EQ(f.root().attr_int("complete"), 0);
   }
-  const auto second = run_sweep(parse_plan(tiny::plan()), quiet(dir, 2));
+  const auto second = run_sweep(parse_plan(tiny::plan()), tiny::quiet(dir, 2));
   EXPECT_TRUE(second.complete);
   EXPECT_EQ(second.reused, 3u);
   EXPECT_EQ(second.ran, 5u);
   EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);
   // a third time: nothing to do
-  const auto third = run_sweep(parse_plan(tiny::plan()), quiet(dir, 2));
+  const auto third = run_sweep(parse_plan(tiny::plan()), tiny::quiet(dir, 2));
   EXPECT_EQ(third.ran, 0u);
   EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);
 }
@@ -214,7 +206,7 @@ TEST_F(Sweep, AddedPointsRunExistingOnesAreReused) {
   fs::copy(reference_dir, dir, fs::copy_options::recursive);
   const std::string bigger = std::string("name = \"tiny\"\nbase = \"flat\"\n") + tiny::kSet +
                              "\n[axes]\ngeometry = [\"flat\", \"obstacles\"]\nU_r = [0.5, 1.5]\nf = [12.0, 15.0, 18.0]\n";
-  const auto rep = run_sweep(parse_plan(bigger), quiet(dir, 2));
+  const auto rep = run_sweep(parse_plan(bigger), tiny::quiet(dir, 2));
   EXPECT_TRUE(rep.complete);
   EXPECT_EQ(rep.reused, 8u);
   EXPECT_EQ(rep.ran, 4u);
@@ -260,7 +252,7 @@ U_r = 1.0
 U_r = 1.0
 "checks.max_overlap_fraction" = 1e-9   # any contact counts as a blow-up: unstable
 )";
-  const auto rep = run_sweep(parse_plan(plan), quiet(dir, 2));
+  const auto rep = run_sweep(parse_plan(plan), tiny::quiet(dir, 2));
   EXPECT_TRUE(rep.complete);
   EXPECT_EQ(rep.ran, 3u);
   EXPECT_EQ(rep.failed, 2u);
@@ -286,12 +278,12 @@ U_r = 1.0
   h5::File f(p.store(), h5::File::Mode::read);
   EXPECT_EQ(f.root().attr_int("runs_failed"), 2);
   // failed runs are done: a rerun does not retry them
-  EXPECT_EQ(run_sweep(parse_plan(plan), quiet(dir, 2)).ran, 0u);
+  EXPECT_EQ(run_sweep(parse_plan(plan), tiny::quiet(dir, 2)).ran, 0u);
   // --retry-failed reruns exactly the failed ones (here they fail again: nothing was fixed), and
   // leaves the completed run's file as it was
   std::ifstream good_in(p.run_file(m->runs[0].id), std::ios::binary);
   const std::string good((std::istreambuf_iterator<char>(good_in)), std::istreambuf_iterator<char>());
-  SweepOptions retry = quiet(dir, 2);
+  SweepOptions retry = tiny::quiet(dir, 2);
   retry.retry_failed = true;
   const auto again = run_sweep(parse_plan(plan), retry);
   EXPECT_EQ(again.reused, 1u);
@@ -306,9 +298,9 @@ U_r = 1.0
 TEST(SweepCheckpoint, RunsInterruptedMidwayResumeFromCheckpointsToTheSameStore) {
   const std::string plan = tiny::plan("", "[checkpoint]\nevery_periods = 1\nevery_wall_s = 0\n");
   const std::string ref = tiny::fresh_dir("ckpt_reference");
-  ASSERT_TRUE(run_sweep(parse_plan(plan), quiet(ref, 2)).complete);
+  ASSERT_TRUE(run_sweep(parse_plan(plan), tiny::quiet(ref, 2)).complete);
   const std::string dir = tiny::fresh_dir("ckpt_resume");
-  SweepOptions o = quiet(dir, 2);
+  SweepOptions o = tiny::quiet(dir, 2);
   const auto t0 = std::chrono::steady_clock::now();
   o.stop = [t0] { return std::chrono::steady_clock::now() - t0 > std::chrono::milliseconds(150); };
   const auto first = run_sweep(parse_plan(plan), o);
@@ -317,7 +309,7 @@ TEST(SweepCheckpoint, RunsInterruptedMidwayResumeFromCheckpointsToTheSameStore) 
   bool checkpoint_on_disk = false;
   for (const auto& e : fs::directory_iterator(Paths{dir}.checkpoints_dir())) checkpoint_on_disk |= e.is_regular_file();
   EXPECT_EQ(checkpoint_on_disk, first.interrupted > 0);
-  const auto second = run_sweep(parse_plan(plan), quiet(dir, 1));
+  const auto second = run_sweep(parse_plan(plan), tiny::quiet(dir, 1));
   EXPECT_TRUE(second.complete);
   EXPECT_EQ(store_digest(Paths{dir}.store()), store_digest(Paths{ref}.store()));
   EXPECT_TRUE(fs::is_empty(Paths{dir}.checkpoints_dir()));  // removed once the runs are stored

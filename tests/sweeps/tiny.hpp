@@ -5,6 +5,10 @@
 #include <filesystem>
 #include <string>
 
+#include "engine/input_error.hpp"
+#include "sweeps/plan.hpp"
+#include "sweeps/sweep.hpp"
+
 namespace tiny {
 
 inline const char* kSet = R"(
@@ -30,6 +34,25 @@ inline std::string fresh_dir(const std::string& name) {
   fs::remove_all(p);
   fs::create_directories(p.parent_path());
   return p.string();
+}
+
+// The key the InputError of parse_plan(text) names, "(no error)" if it parses.
+inline std::string plan_error_key(const std::string& text) {
+  try {
+    gds::sweep::parse_plan(text);
+  } catch (const gds::InputError& e) {
+    return e.key();
+  }
+  return "(no error)";
+}
+
+// Sweep options for a test: folder, threads, no progress output.
+inline gds::sweep::SweepOptions quiet(const std::string& dir, int threads) {
+  gds::sweep::SweepOptions o;
+  o.dir = dir;
+  o.threads = threads;
+  o.progress = "none";
+  return o;
 }
 
 }  // namespace tiny
