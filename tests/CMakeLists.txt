@@ -7,6 +7,7 @@ set(GDSWEEP_LONG_TESTS
   [=[NoLiftOff.GrainsMoveRigidlyApparentMassIsTheirMass]=]                   # 2.4M steps of the flat box
   [=[AllPresets/DrivenPreset.GrainsStayInsideAndRunIsDeterministic/"flat"]=] # cone and obstacles stay
   sweep_kill_resume                                                          # 12 kills; SweepCli.Sigkill* stays
+  ContinuationDem.UpDownPathIsDeterministicAndResumesMidPath                # 6 paths x 3 sweeps; ZeroChangeStep and FailedPoint stay
   analysis_plots)                                                            # mostly (unsanitized) python
 # At the end of each test folder (deferred from gdsweep_add_test): every time limit is scaled by
 # GDSWEEP_TEST_TIMEOUT_SCALE (sanitized builds are slower), and the long tests are labelled. The
