@@ -62,7 +62,7 @@ inline ScalarForce contact_law_scalar(const ContactLaw& law, double k_n, double 
   return {F_n * nx + Tx, F_n * ny + Ty, F_n * nz + Tz, Tx, Ty, Tz, (elastic - F_n) * v_n + F_t_mag * v_t_mag};
 }
 
-// The same law on Eigen vectors, for the loops over single surfaces.
+// The same law on Eigen vectors: the readable form, for the tests and single contacts.
 inline ContactForce evaluate_contact(const ContactLaw& law, double k_n, double a, const Eigen::Vector3d& n,
                                      const Eigen::Vector3d& v) {
   const ScalarForce f = contact_law_scalar(law, k_n, a, n.x(), n.y(), n.z(), v.x(), v.y(), v.z());

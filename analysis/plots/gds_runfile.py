@@ -274,13 +274,17 @@ def _warn_failed(failed, warn):
              (" ..." if len(failed) > 5 else ""))
 
 
+def _open_store(path, hint=""):
+    """A sweep's store.h5 for reading; a DataError naming it if it is not readable HDF5."""
+    try:
+        return h5py.File(path, "r")
+    except OSError as e:
+        raise DataError(f"{path}: not a readable HDF5 store ({e}){hint}") from None
+
+
 def summary_columns(store):
     """A store's /summary as {name: values}: every column the store records, text decoded."""
-    try:
-        f = h5py.File(store, "r")
-    except OSError as e:
-        raise DataError(f"{store}: not a readable HDF5 store ({e})") from None
-    with f:
+    with _open_store(store) as f:
         if "summary" not in f:
             return None
         s = f["summary"]
@@ -380,11 +384,7 @@ def store_maps(sweep_dir):
     if not os.path.isfile(path):
         return None
     out = []
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        raise DataError(f"{path}: not a readable HDF5 store ({e}); `gdsweep maps {sweep_dir}` rebuilds it") from None
-    with f:
+    with _open_store(path, f"; `gdsweep maps {sweep_dir}` rebuilds it") as f:
         if "maps" not in f:
             return None
         for name, g in f["maps"].items():
