@@ -463,7 +463,7 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
 // of them in one loop, add the forces to the grains. A surface moves with the cavity at
 // (0, 0, zdot) and does not rotate; the reaction goes into F_part. Features a scene lacks have
 // empty lists and cost nothing.
-void System::collect_cavity_contacts() {
+void System::collect_cavity_contacts() const {
   const double r = mat_.radius_m, z_cav = cav_.z;
   std::size_t cap = near_.cone.size() + near_.obstacle.size();
   for (const auto& l : near_.wall) cap += l.size();
@@ -589,28 +589,17 @@ double System::kinetic_energy_grains() const {
 }
 
 double System::elastic_energy() const {
-  const double r = mat_.radius_m, z_cav = cav_.z;
+  const double r = mat_.radius_m;
   double U = 0;
   for (std::size_t q = 0; q < near_.pair_i.size(); ++q) {
     const double a = 2.0 * r - (row3(g_.x, near_.pair_i[q]) - row3(g_.x, near_.pair_j[q])).norm();
     if (a > 0) U += hertz_elastic_energy(mat_.k_grain, a);
   }
-  const auto planes = box_planes(geo_);
-  for (int wall = 0; wall < kWallCount; ++wall)
-    for (const int i : near_.wall[wall]) {
-      const double a = planes[wall].overlap(g_.x(i, 0), g_.x(i, 1), g_.x(i, 2) - z_cav, r);
-      if (a > 0) U += hertz_elastic_energy(mat_.k_wall, a);
-    }
-  const ConeSurface cone{geo_.cone};
-  for (const int i : near_.cone) {
-    Eigen::Vector3d n;
-    const double a = cone.overlap(g_.x(i, 0), g_.x(i, 1), g_.x(i, 2) - z_cav, r, n);
-    if (a > 0) U += hertz_elastic_energy(mat_.k_wall, a);
-  }
-  for (const auto& [i, o] : near_.obstacle) {
-    const double a = SphereSurface{geo_.obstacles[o]}.overlap(g_.x(i, 0), g_.x(i, 1), g_.x(i, 2) - z_cav, r);
-    if (a > 0) U += hertz_elastic_energy(mat_.k_obstacle[o], a);
-  }
+  // The surfaces' contacts as the force loop collects them (same overlaps, same order).
+  collect_cavity_contacts();
+  const auto& c = cavity_;
+  for (std::size_t q = 0; q < c.segment_end.back(); ++q)
+    U += hertz_elastic_energy(c.col[CavityContacts::kK][q], c.col[CavityContacts::kA][q]);
   return U;
 }
 

@@ -140,7 +140,7 @@ class System {
   template <bool kEnergy> void compute_forces(const SoA3& v, const SoA3& w, double zdot);
   template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);
   template <bool kEnergy> void boundary_forces(const SoA3& v, const SoA3& w, double zdot);
-  void collect_cavity_contacts();
+  void collect_cavity_contacts() const;  // into cavity_ (scratch: also for elastic_energy)
   void prescribe_cavity(double t);
   double kick_drift(double h, double inv_m, double inv_I, double g, double zdot_drift);
   void kick(double h, double inv_m, double inv_I, double g);
@@ -173,7 +173,8 @@ class System {
     std::vector<int> grain;
     std::array<std::vector<double>, kCols> col;
     std::array<std::size_t, kWallCount + 2> segment_end{};
-  } cavity_;
+  };
+  mutable CavityContacts cavity_;
   std::array<std::vector<double>, 8> contact_;  // per pair: F (3), torque (3), overlap, dissipation (pass 2)
   // accumulators of the force loops (per step)
   double acc_Fpart_ = 0, acc_D_ = 0, acc_overlap_ = 0;
