@@ -524,6 +524,12 @@ Plan parse_plan(const std::string& text, const std::string& origin, const std::s
   if (auto c = tbl["continuation"]) {
     plan.continuation = parse_continuation(c.node(), plan.axes);
     build_paths(plan, grid_runs, seen);
+    // direction = "both" runs every grid point twice: the cap holds for what is actually run
+    const auto* pts = tbl["points"].as_array();
+    const std::size_t n_points = pts ? pts->size() : 0;
+    if (plan.runs.size() + n_points > max_runs)
+      throw InputError("continuation.direction", "\"" + plan.continuation.direction + "\" (" + std::to_string(plan.runs.size()) + " runs on paths + " +
+                           std::to_string(n_points) + " points)", too_many_runs(max_runs));
   }
 
   if (auto p = tbl["points"]) {

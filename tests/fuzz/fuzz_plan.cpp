@@ -2,7 +2,8 @@
 // (parse_plan: TOML parse, base scene and [set], axes, the grid expansion, points, and the
 // validation of every run). gds::InputError is the only expected failure. A run whose scene breaks
 // a rule is not an error (it is recorded as invalid); every accepted run must have an id, a finite
-// cost, and a resolved scene that parses back to the same id.
+// cost, and a resolved scene that parses back to the same id (on a continuation path: the id of
+// its scene and its predecessor, which must be the path's run before it).
 #include <toml++/toml.h>
 
 #include <cmath>
@@ -23,7 +24,7 @@ constexpr const char* kBaseDir = GDSWEEP_FUZZ_BASE_DIR;
 
 // Grid + points beyond this are refused by parse_plan with an InputError, like a plan over
 // sweep::kMaxPlanRuns: the same code path, small enough that one input stays fast.
-constexpr std::size_t kMaxRuns = 64;
+constexpr std::size_t kMaxRuns = 128;  // the largest packaged example (paper-hysteresis) makes 120
 
 // A scene path is the user's choice and is read as given (`base = "/dev/stdin"` would block,
 // `/dev/zero` would fill memory): inputs whose strings name a path outside the example folder are
@@ -61,13 +62,26 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::abort();
   }
   for (const auto& r : plan.runs) {
-    if (r.id != gds::sweep::run_id(r.scene) || !std::isfinite(r.cost)) {
+    // a point on a continuation path is identified by its scene and its predecessor's id
+    const bool on_path = r.path >= 0;
+    if (on_path && (r.predecessor >= 0) != !r.predecessor_id.empty()) {
+      std::fprintf(stderr, "run %s: predecessor index %lld and id \"%s\" disagree\n", r.id.c_str(), r.predecessor, r.predecessor_id.c_str());
+      std::abort();
+    }
+    if (on_path && r.predecessor >= 0 &&
+        (static_cast<std::size_t>(r.predecessor) >= plan.runs.size() || plan.runs[static_cast<std::size_t>(r.predecessor)].id != r.predecessor_id)) {
+      std::fprintf(stderr, "run %s: predecessor %lld is not run %s\n", r.id.c_str(), r.predecessor, r.predecessor_id.c_str());
+      std::abort();
+    }
+    const std::string expected_id = on_path ? gds::sweep::continued_run_id(r.scene, r.predecessor_id) : gds::sweep::run_id(r.scene);
+    if (r.id != expected_id || !std::isfinite(r.cost)) {
       std::fprintf(stderr, "run %s: id or cost (%g) inconsistent\n", r.id.c_str(), r.cost);
       std::abort();
     }
     if (!r.valid) continue;
     try {
-      if (gds::sweep::run_id(gds::parse_scene_toml(gds::scene_to_toml(r.scene), "resolved.toml")) != r.id) {
+      const gds::Scene back = gds::parse_scene_toml(gds::scene_to_toml(r.scene), "resolved.toml");
+      if ((on_path ? gds::sweep::continued_run_id(back, r.predecessor_id) : gds::sweep::run_id(back)) != r.id) {
         std::fprintf(stderr, "run %s: resolved scene does not round-trip\n%s\n", r.id.c_str(), gds::scene_to_toml(r.scene).c_str());
         std::abort();
       }

@@ -107,6 +107,21 @@ TEST(ContinuationPlan, BadKeysAreRefusedNamingTheKey) {
   EXPECT_EQ(tiny::plan_error_key("base = \"flat\"\n[axes]\nU_r = [0.5, 1.0]\n[continuation]\naxis = \"U_r\"\n"), "(no error)");
 }
 
+// The run cap holds for the runs a plan actually makes: direction = "both" runs the grid twice
+// (the fuzzer found the packaged paper-hysteresis plan, 60 grid points and 120 runs, accepted
+// under a cap of 64).
+TEST(ContinuationPlan, RunCapCountsBothBranches) {
+  const std::string plan = path_plan("U_r = [0.5, 0.75, 1.0]\nseed = [1, 2]", "axis = \"U_r\"\ndirection = \"both\"");
+  EXPECT_EQ(parse_plan(plan, "cap.toml", ".", 12).runs.size(), 12u);
+  try {
+    parse_plan(plan, "cap.toml", ".", 11);
+    ADD_FAILURE() << "12 runs accepted under a cap of 11";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), "continuation.direction");
+  }
+  EXPECT_EQ(parse_plan(path_plan("U_r = [0.5, 0.75, 1.0]\nseed = [1, 2]", "axis = \"U_r\"\ndirection = \"up\""), "cap.toml", ".", 6).runs.size(), 6u);
+}
+
 // ---- the path logic on a Duffing oscillator -----------------------------------------------------
 
 namespace {
