@@ -5,6 +5,13 @@
 
 namespace gds {
 
+namespace {
+// (dz, dy, dx) of the 13 neighbours after a cell in (z, y, x) order: with the cell itself, every
+// pair of adjacent cells is visited once.
+constexpr int kForwardCells[13][3] = {{0, 0, 1},  {0, 1, -1}, {0, 1, 0},  {0, 1, 1},  {1, -1, -1}, {1, -1, 0}, {1, -1, 1},
+                                      {1, 0, -1}, {1, 0, 0},  {1, 0, 1},  {1, 1, -1}, {1, 1, 0},   {1, 1, 1}};
+}  // namespace
+
 NeighborBuilder::NeighborBuilder(const CavityGeometry& geo, double radius, double skin)
     : geo_(geo), radius_(radius), skin_(skin) {
   const double cutoff = 2.0 * radius + skin;
@@ -44,36 +51,53 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
     for (int i = 0; i < n; ++i) cell_items_[fill[cell_of_[i]]++] = i;
   }
 
+  // Each pair of adjacent cells once (a cell with itself and its 13 forward neighbours), then the
+  // pairs in (i, j) order: the same list the 27-cell search around every grain gives, for half the
+  // cell visits. Adjacency is symmetric, and so is the distance test (x_i - x_j = -(x_j - x_i)).
   const double cut = 2.0 * radius_ + skin_, cut2 = cut * cut;
-  out.pair_i.clear();
-  out.pair_j.clear();
-  std::vector<int> partners;
-  for (int i = 0; i < n; ++i) {
-    int cx, cy, cz;
-    cell_coords(i, cx, cy, cz);
-    partners.clear();
-    for (int dz = -1; dz <= 1; ++dz) {
-      const int z = cz + dz;
-      if (z < 0 || z >= nz_) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int y = cy + dy;
-        if (y < 0 || y >= nx_) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int xx = cx + dx;
-          if (xx < 0 || xx >= nx_) continue;
-          const int c = (z * nx_ + y) * nx_ + xx;
-          for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
-            const int j = cell_items_[k];
-            if (j <= i) continue;
-            const double ddx = x(i, 0) - x(j, 0), ddy = x(i, 1) - x(j, 1), ddz = x(i, 2) - x(j, 2);
-            if (ddx * ddx + ddy * ddy + ddz * ddz < cut2) partners.push_back(j);
-          }
+  // the positions in cell order, so that the distance loops read contiguous memory
+  for (int c = 0; c < 3; ++c) {
+    sorted_[c].resize(n);
+    for (int k = 0; k < n; ++k) sorted_[c][k] = x(cell_items_[k], c);
+  }
+  const double *px = sorted_[0].data(), *py = sorted_[1].data(), *pz = sorted_[2].data();
+  const int* id = cell_items_.data();
+  found_.clear();
+  // grains p of one cell against the grains [q0, q1) of an adjacent one (or the rest of its own)
+  auto scan = [&](int p, int q0, int q1) {
+    const double xp = px[p], yp = py[p], zp = pz[p];
+    for (int q = q0; q < q1; ++q) {
+      const double ddx = xp - px[q], ddy = yp - py[q], ddz = zp - pz[q];
+      if (ddx * ddx + ddy * ddy + ddz * ddz < cut2) found_.emplace_back(std::min(id[p], id[q]), std::max(id[p], id[q]));
+    }
+  };
+  for (int cz = 0; cz < nz_; ++cz)
+    for (int cy = 0; cy < nx_; ++cy)
+      for (int cx = 0; cx < nx_; ++cx) {
+        const int c = (cz * nx_ + cy) * nx_ + cx;
+        const int b0 = cell_start_[c], b1 = cell_start_[c + 1];
+        if (b0 == b1) continue;
+        for (int p = b0; p < b1; ++p) scan(p, p + 1, b1);
+        for (const auto& o : kForwardCells) {
+          const int z = cz + o[0], y = cy + o[1], xx = cx + o[2];
+          if (z >= nz_ || y < 0 || y >= nx_ || xx < 0 || xx >= nx_) continue;
+          const int d = (z * nx_ + y) * nx_ + xx;
+          for (int p = b0; p < b1; ++p) scan(p, cell_start_[d], cell_start_[d + 1]);
         }
       }
-    }
-    std::sort(partners.begin(), partners.end());
-    out.pair_j.insert(out.pair_j.end(), partners.begin(), partners.end());
-    out.pair_i.resize(out.pair_j.size(), i);
+  // counting sort by i, then each i's partners ascending
+  std::vector<int>& first = scratch_;
+  first.assign(static_cast<std::size_t>(n) + 1, 0);
+  for (const auto& pr : found_) ++first[pr.first + 1];
+  for (int i = 0; i < n; ++i) first[i + 1] += first[i];
+  out.pair_i.resize(found_.size());
+  out.pair_j.resize(found_.size());
+  for (const auto& pr : found_) out.pair_j[first[pr.first]++] = pr.second;  // first[i] ends at i's end
+  for (int i = n; i > 0; --i) first[i] = first[i - 1];
+  first[0] = 0;
+  for (int i = 0; i < n; ++i) {
+    std::fill(out.pair_i.begin() + first[i], out.pair_i.begin() + first[i + 1], i);
+    std::sort(out.pair_j.begin() + first[i], out.pair_j.begin() + first[i + 1]);
   }
 
   // Walls, cone and obstacles: a grain is listed when its centre is within r + skin of them.
@@ -119,13 +143,15 @@ void NeighborBuilder::refine(const SoA3& x, double z_cav, const NeighborLists& o
   near.cone.clear();
   near.obstacle.clear();
   // candidates: the grains of the outer wall and cone lists (a grain far from every wall is in none)
-  std::vector<int>& seen = scratch_;
-  seen.clear();
-  for (const auto& w : outer.wall) seen.insert(seen.end(), w.begin(), w.end());
-  seen.insert(seen.end(), outer.cone.begin(), outer.cone.end());
-  std::sort(seen.begin(), seen.end());
-  seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
-  for (const int i : seen) classify_walls(x, z_cav, i, reach, near);
+  // (marked in a grain mask and visited in index order: ascending and each grain once, as the
+  // near lists must be, without sorting the union)
+  std::vector<int>& listed = scratch_;
+  listed.assign(static_cast<std::size_t>(x.rows()), 0);
+  for (const auto& w : outer.wall)
+    for (const int i : w) listed[i] = 1;
+  for (const int i : outer.cone) listed[i] = 1;
+  for (int i = 0; i < static_cast<int>(x.rows()); ++i)
+    if (listed[i]) classify_walls(x, z_cav, i, reach, near);
   for (const auto& [i, k] : outer.obstacle)
     if (SphereSurface{geo_.obstacles[k]}.overlap(x(i, 0), x(i, 1), x(i, 2) - z_cav, reach) > 0) near.obstacle.emplace_back(i, k);
 }
