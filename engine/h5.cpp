@@ -1,5 +1,7 @@
 #include "engine/h5.hpp"
 
+#include <hdf5_hl.h>
+
 #include <algorithm>
 
 #include "engine/atomic_file.hpp"
@@ -22,20 +24,43 @@ Handle string_type(std::size_t len) {
   return t;
 }
 
-Handle dataspace(std::size_t rows, std::size_t cols = 0) {
-  hsize_t dims[2] = {rows, cols};
-  return Handle(check(H5Screate_simple(cols ? 2 : 1, dims, nullptr), "dataspace"), H5Sclose);
+Handle scalar_space() { return Handle(check(H5Screate(H5S_SCALAR), "dataspace"), H5Sclose); }
+
+Handle dataspace(std::vector<hsize_t> dims) {
+  return Handle(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), "dataspace"), H5Sclose);
 }
 
-void write_dataset(hid_t loc, const std::string& name, hid_t type, const void* data, const Handle& space, const std::string& unit) {
-  Handle ds(check(H5Dcreate2(loc, name.c_str(), type, space.id(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create dataset " + name), H5Dclose);
+// Creation properties of a group (H5P_GROUP_CREATE), dataset or file: with or without times.
+Handle creation_props(hid_t cls, const Options& opt) {
+  Handle p(check(H5Pcreate(cls), "property list"), H5Pclose);
+  check_status(H5Pset_obj_track_times(p.id(), opt.track_times), "track times");
+  return p;
+}
+
+void write_attr(hid_t loc, const std::string& name, hid_t type, const void* value) {
+  if (H5Aexists(loc, name.c_str()) > 0) H5Adelete(loc, name.c_str());
+  Handle sp = scalar_space();
+  Handle at(check(H5Acreate2(loc, name.c_str(), type, sp.id(), H5P_DEFAULT, H5P_DEFAULT), "attribute " + name), H5Aclose);
+  check_status(H5Awrite(at.id(), type, value), "write attribute " + name);
+}
+
+void write_string_attr(hid_t loc, const std::string& name, const std::string& value, const Options& opt) {
+  Handle t = string_type(value.size() + (opt.nul_terminated_attrs ? 1 : 0));
+  write_attr(loc, name, t.id(), value.c_str());
+}
+
+Handle open_attr(hid_t loc, const std::string& name) {
+  return Handle(check(H5Aopen(loc, name.c_str(), H5P_DEFAULT), "open attribute " + name), H5Aclose);
+}
+
+Dataset write_dataset(hid_t loc, const std::string& name, hid_t type, const void* data, const Handle& space, const std::string& unit,
+                      const Options& opt) {
+  Handle dcpl = creation_props(H5P_DATASET_CREATE, opt);
+  Dataset ds(Handle(check(H5Dcreate2(loc, name.c_str(), type, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT), "create dataset " + name), H5Dclose),
+             opt);
   if (data) check_status(H5Dwrite(ds.id(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + name);
-  if (!unit.empty()) {  // H5MD style: every quantity carries its SI unit
-    Handle st = string_type(unit.size());
-    Handle sp(H5Screate(H5S_SCALAR), H5Sclose);
-    Handle at(check(H5Acreate2(ds.id(), "unit", st.id(), sp.id(), H5P_DEFAULT, H5P_DEFAULT), "unit attribute"), H5Aclose);
-    check_status(H5Awrite(at.id(), st.id(), unit.c_str()), "write unit");
-  }
+  if (!unit.empty()) ds.attr("unit", unit);  // H5MD style: every quantity carries its SI unit
+  return ds;
 }
 
 Handle open_dataset(hid_t loc, const std::string& name) {
@@ -53,38 +78,59 @@ std::size_t dataset_size(const Handle& ds, std::size_t* rows = nullptr, std::siz
   return nd == 0 ? 1 : static_cast<std::size_t>(dims[0] * (nd > 1 ? dims[1] : 1));
 }
 
+// Attributes and datasets are read alike but through different calls.
+herr_t read_into(hid_t obj, bool is_attr, hid_t mem_type, void* buf) {
+  return is_attr ? H5Aread(obj, mem_type, buf) : H5Dread(obj, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf);
+}
+
+// A fixed-length string attribute or scalar dataset, trailing NULs dropped.
+std::string read_text(hid_t obj, bool is_attr, const std::string& what) {
+  Handle ft(is_attr ? H5Aget_type(obj) : H5Dget_type(obj), H5Tclose);
+  const std::size_t len = H5Tget_size(ft.id());
+  std::string s(len, '\0');
+  Handle mt = string_type(len);
+  check_status(read_into(obj, is_attr, mt.id(), s.data()), "read " + what);
+  while (!s.empty() && s.back() == '\0') s.pop_back();
+  return s;
+}
+
+// Type class, shape and contents of an attribute or a dataset (Value).
+Value read_value(hid_t obj, bool is_attr) {
+  Value v;
+  Handle ft(is_attr ? H5Aget_type(obj) : H5Dget_type(obj), H5Tclose);
+  Handle sp(is_attr ? H5Aget_space(obj) : H5Dget_space(obj), H5Sclose);
+  v.type_class = H5Tget_class(ft.id());
+  const int nd = H5Sget_simple_extent_ndims(sp.id());
+  v.dims.resize(static_cast<std::size_t>(std::max(nd, 0)));
+  if (nd > 0) H5Sget_simple_extent_dims(sp.id(), v.dims.data(), nullptr);
+  const auto count = static_cast<std::size_t>(std::max<hssize_t>(H5Sget_simple_extent_npoints(sp.id()), 0));
+  const auto read = [&](hid_t mt, void* buf) { return read_into(obj, is_attr, mt, buf) >= 0; };
+  if (v.type_class == H5T_VLEN || v.type_class == H5T_REFERENCE || v.type_class == H5T_COMPOUND) return v;
+  if (v.type_class == H5T_STRING && H5Tis_variable_str(ft.id()) > 0) {
+    std::vector<char*> buf(count, nullptr);
+    Handle mt(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mt.id(), H5T_VARIABLE);
+    if (read(mt.id(), buf.data())) {
+      for (char* c : buf) v.texts.emplace_back(c ? c : "");
+      H5Dvlen_reclaim(mt.id(), sp.id(), H5P_DEFAULT, buf.data());
+    }
+    return v;
+  }
+  Handle mt(H5Tget_native_type(ft.id(), H5T_DIR_ASCEND), H5Tclose);
+  v.bytes.resize(count * H5Tget_size(mt.id()));
+  if (!v.bytes.empty() && !read(mt.id(), v.bytes.data())) v.bytes.clear();
+  return v;
+}
+
+template <class Sink>
+herr_t collect_name(hid_t, const char* name, const Sink*, void* out) {
+  static_cast<std::vector<std::string>*>(out)->push_back(name);
+  return 0;
+}
+
 }  // namespace
 
 void quiet_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
-
-File::File(const std::string& path, Mode mode) : path_(path) {
-  quiet_errors();
-  hid_t id = -1;
-  if (mode == Mode::truncate) {
-    id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  } else if (mode == Mode::in_memory) {
-    Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-    H5Pset_fapl_core(fapl.id(), 1 << 20, 0);  // grows by 1 MiB, no backing store
-    id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id());
-  } else if (mode == Mode::edit_in_memory) {
-    Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-    H5Pset_fapl_core(fapl.id(), 1 << 20, 0);  // the file's image in memory, changes not written back
-    id = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.id());
-  } else {
-    id = H5Fopen(path.c_str(), mode == Mode::read ? H5F_ACC_RDONLY : H5F_ACC_RDWR, H5P_DEFAULT);
-  }
-  if (id < 0) throw Error("cannot " + std::string(mode == Mode::read || mode == Mode::read_write || mode == Mode::edit_in_memory ? "open" : "create") + " HDF5 file " + path);
-  h_ = Handle(id, H5Fclose);
-}
-
-Group File::root() const {
-  return Group(Handle(check(H5Gopen2(h_.id(), "/", H5P_DEFAULT), "open /"), H5Gclose));
-}
-
-void File::flush() const { check_status(H5Fflush(h_.id(), H5F_SCOPE_GLOBAL), "flush"); }
-
-void File::save() const { save_image(h_.id(), path_); }
-void File::save_as(const std::string& path) const { save_image(h_.id(), path); }
 
 void save_image(hid_t file, const std::string& path) {
   check_status(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + path);
@@ -95,42 +141,166 @@ void save_image(hid_t file, const std::string& path) {
   write_synced(path, image.data(), image.size());
 }
 
+// ---- File -----------------------------------------------------------------------------------
+
+File::File(const std::string& path, Mode mode, Options opt) : path_(path), opt_(opt) {
+  quiet_errors();
+  hid_t id = -1;
+  const bool creates = mode == Mode::truncate || mode == Mode::in_memory;
+  Handle fcpl = creation_props(H5P_FILE_CREATE, opt);  // the root group's times
+  if (mode == Mode::truncate) {
+    id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.id(), H5P_DEFAULT);
+  } else if (mode == Mode::in_memory) {
+    Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+    H5Pset_fapl_core(fapl.id(), 1 << 20, 0);  // grows by 1 MiB, no backing store
+    id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.id(), fapl.id());
+  } else if (mode == Mode::edit_in_memory) {
+    Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+    H5Pset_fapl_core(fapl.id(), 1 << 20, 0);  // the file's image in memory, changes not written back
+    id = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.id());
+  } else {
+    id = H5Fopen(path.c_str(), mode == Mode::read ? H5F_ACC_RDONLY : H5F_ACC_RDWR, H5P_DEFAULT);
+  }
+  if (id < 0) throw Error("cannot " + std::string(creates ? "create" : "open") + " HDF5 file " + path);
+  h_ = Handle(id, H5Fclose);
+}
+
+Group File::root() const {
+  return Group(Handle(check(H5Gopen2(h_.id(), "/", H5P_DEFAULT), "open /"), H5Gclose), opt_);
+}
+
+void File::flush() const { check_status(H5Fflush(h_.id(), H5F_SCOPE_GLOBAL), "flush"); }
+
+void File::save() const { save_image(h_.id(), path_); }
+void File::save_as(const std::string& path) const { save_image(h_.id(), path); }
+
+// ---- Object: attributes ---------------------------------------------------------------------
+
+Kind Object::kind() const {
+  switch (H5Iget_type(id())) {
+    case H5I_GROUP: return Kind::group;
+    case H5I_DATASET: return Kind::dataset;
+    default: return Kind::other;
+  }
+}
+
+void Object::attr(const std::string& name, const std::string& value) const { write_string_attr(id(), name, value, opt_); }
+void Object::attr(const std::string& name, double value) const { write_attr(id(), name, H5T_NATIVE_DOUBLE, &value); }
+void Object::attr(const std::string& name, std::int64_t value) const { write_attr(id(), name, H5T_NATIVE_INT64, &value); }
+bool Object::has_attr(const std::string& name) const { return H5Aexists(id(), name.c_str()) > 0; }
+
+std::string Object::attr_string(const std::string& name) const { return read_text(open_attr(id(), name).id(), true, "attribute " + name); }
+double Object::attr_double(const std::string& name) const {
+  Handle at = open_attr(id(), name);
+  double v = 0;
+  check_status(H5Aread(at.id(), H5T_NATIVE_DOUBLE, &v), "read attribute " + name);
+  return v;
+}
+std::int64_t Object::attr_int(const std::string& name) const {
+  Handle at = open_attr(id(), name);
+  std::int64_t v = 0;
+  check_status(H5Aread(at.id(), H5T_NATIVE_INT64, &v), "read attribute " + name);
+  return v;
+}
+
+std::vector<std::string> Object::attr_names() const {
+  std::vector<std::string> names;
+  hsize_t idx = 0;
+  check_status(H5Aiterate2(id(), H5_INDEX_NAME, H5_ITER_INC, &idx, collect_name<H5A_info_t>, &names), "list attributes");
+  return names;
+}
+
+Value Object::attr_value(const std::string& name) const { return read_value(open_attr(id(), name).id(), true); }
+
+// ---- Dataset --------------------------------------------------------------------------------
+
+Dataset::Dataset(Object o) : Object(std::move(o)) {
+  if (kind() != Kind::dataset) throw Error("HDF5: not a dataset");
+}
+
+Value Dataset::value() const { return read_value(id(), false); }
+
+void Dataset::make_scale(const std::string& name) const { check_status(H5DSset_scale(id(), name.c_str()), "dimension scale " + name); }
+void Dataset::attach_scale(const Dataset& scale, unsigned dim) const {
+  check_status(H5DSattach_scale(id(), scale.id(), dim), "attach dimension scale");
+}
+void Dataset::label_dim(unsigned dim, const std::string& label) const {
+  check_status(H5DSset_label(id(), dim, label.c_str()), "dimension label " + label);
+}
+bool Dataset::is_scale() const { return H5DSis_scale(id()) > 0; }
+bool Dataset::has_scale(const Dataset& scale, unsigned dim) const { return H5DSis_attached(id(), scale.id(), dim) > 0; }
+
+// ---- Group: links -------------------------------------------------------------------------
+
+Group::Group(Object o) : Object(std::move(o)) {
+  if (kind() != Kind::group) throw Error("HDF5: not a group");
+}
+
 Group Group::create_group(const std::string& name) const {
-  return Group(Handle(check(H5Gcreate2(id(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name), H5Gclose));
+  Handle gcpl = creation_props(H5P_GROUP_CREATE, opt_);
+  return Group(Handle(check(H5Gcreate2(id(), name.c_str(), H5P_DEFAULT, gcpl.id(), H5P_DEFAULT), "create group " + name), H5Gclose), opt_);
 }
 Group Group::open_group(const std::string& name) const {
-  return Group(Handle(check(H5Gopen2(id(), name.c_str(), H5P_DEFAULT), "open group " + name), H5Gclose));
+  return Group(Handle(check(H5Gopen2(id(), name.c_str(), H5P_DEFAULT), "open group " + name), H5Gclose), opt_);
 }
 Group Group::require_group(const std::string& name) const { return exists(name) ? open_group(name) : create_group(name); }
 bool Group::exists(const std::string& name) const { return H5Lexists(id(), name.c_str(), H5P_DEFAULT) > 0; }
+Dataset Group::dataset(const std::string& name) const { return Dataset(open_dataset(id(), name), opt_); }
 
-void Group::write(const std::string& name, const std::vector<double>& v, const std::string& unit) const {
-  write_dataset(id(), name, H5T_NATIVE_DOUBLE, v.empty() ? nullptr : v.data(), dataspace(v.size()), unit);
+Object Group::open(const std::string& name) const {
+  return Object(Handle(check(H5Oopen(id(), name.c_str(), H5P_DEFAULT), "open " + name), H5Oclose), opt_);
 }
-void Group::write(const std::string& name, const std::vector<std::int64_t>& v, const std::string& unit) const {
-  write_dataset(id(), name, H5T_NATIVE_INT64, v.empty() ? nullptr : v.data(), dataspace(v.size()), unit);
+
+std::vector<std::string> Group::link_names() const {
+  std::vector<std::string> names;
+  hsize_t idx = 0;
+  check_status(H5Literate(id(), H5_INDEX_NAME, H5_ITER_INC, &idx, collect_name<H5L_info_t>, &names), "list links");
+  return names;
 }
-void Group::write_matrix(const std::string& name, const double* data, std::size_t rows, std::size_t cols, const std::string& unit) const {
-  write_dataset(id(), name, H5T_NATIVE_DOUBLE, rows * cols != 0 ? data : nullptr, dataspace(rows, cols), unit);
+
+void Group::external_link(const std::string& name, const std::string& file, const std::string& object) const {
+  check_status(H5Lcreate_external(file.c_str(), object.c_str(), id(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), "external link " + name);
 }
-void Group::write_scalar(const std::string& name, double value, const std::string& unit) const {
-  Handle sp(H5Screate(H5S_SCALAR), H5Sclose);
-  write_dataset(id(), name, H5T_NATIVE_DOUBLE, &value, sp, unit);
+
+void Group::remove(const std::string& name) const { check_status(H5Ldelete(id(), name.c_str(), H5P_DEFAULT), "remove " + name); }
+
+// ---- Group: datasets ------------------------------------------------------------------------
+
+Dataset Group::write(const std::string& name, const std::vector<double>& v, const std::string& unit) const {
+  return write_dataset(id(), name, H5T_NATIVE_DOUBLE, v.empty() ? nullptr : v.data(), dataspace({v.size()}), unit, opt_);
 }
-void Group::write_string(const std::string& name, const std::string& value) const {
+Dataset Group::write(const std::string& name, const std::vector<std::int64_t>& v, const std::string& unit) const {
+  return write_dataset(id(), name, H5T_NATIVE_INT64, v.empty() ? nullptr : v.data(), dataspace({v.size()}), unit, opt_);
+}
+Dataset Group::write_matrix(const std::string& name, const double* data, std::size_t rows, std::size_t cols, const std::string& unit) const {
+  return write_dataset(id(), name, H5T_NATIVE_DOUBLE, rows * cols != 0 ? data : nullptr, dataspace({rows, cols}), unit, opt_);
+}
+Dataset Group::write_matrix(const std::string& name, const std::int64_t* data, std::size_t rows, std::size_t cols, const std::string& unit) const {
+  return write_dataset(id(), name, H5T_NATIVE_INT64, rows * cols != 0 ? data : nullptr, dataspace({rows, cols}), unit, opt_);
+}
+Dataset Group::write_scalar(const std::string& name, double value, const std::string& unit) const {
+  return write_dataset(id(), name, H5T_NATIVE_DOUBLE, &value, scalar_space(), unit, opt_);
+}
+Dataset Group::write_string(const std::string& name, const std::string& value) const {
   Handle t = string_type(value.size());
-  Handle sp(H5Screate(H5S_SCALAR), H5Sclose);
-  write_dataset(id(), name, t.id(), value.c_str(), sp, "");
+  return write_dataset(id(), name, t.id(), value.c_str(), scalar_space(), "", opt_);
 }
 
-void Group::write_strings(const std::string& name, const std::vector<std::string>& v) const {
+Dataset Group::write_strings(const std::string& name, const std::vector<std::string>& v, Strings layout) const {
+  if (layout == Strings::variable) {
+    std::vector<const char*> ptrs;
+    for (const auto& e : v) ptrs.push_back(e.c_str());
+    Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(t.id(), H5T_VARIABLE);
+    return write_dataset(id(), name, t.id(), v.empty() ? nullptr : ptrs.data(), dataspace({v.size()}), "", opt_);
+  }
   std::size_t len = 1;
   for (const auto& e : v) len = std::max(len, e.size());
   std::vector<char> buf(v.size() * len, '\0');
   for (std::size_t i = 0; i < v.size(); ++i) std::copy(v[i].begin(), v[i].end(), buf.begin() + static_cast<std::ptrdiff_t>(i * len));
   Handle t = string_type(len);
   H5Tset_strpad(t.id(), H5T_STR_NULLPAD);
-  write_dataset(id(), name, t.id(), v.empty() ? nullptr : buf.data(), dataspace(v.size()), "");
+  return write_dataset(id(), name, t.id(), v.empty() ? nullptr : buf.data(), dataspace({v.size()}), "", opt_);
 }
 
 std::vector<double> Group::read_doubles(const std::string& name) const {
@@ -156,16 +326,7 @@ double Group::read_scalar(const std::string& name) const {
   if (v.size() != 1) throw Error("HDF5: " + name + " is not a scalar");
   return v[0];
 }
-std::string Group::read_string(const std::string& name) const {
-  Handle ds = open_dataset(id(), name);
-  Handle ft(H5Dget_type(ds.id()), H5Tclose);
-  const std::size_t len = H5Tget_size(ft.id());
-  std::string s(len, '\0');
-  Handle mt = string_type(len);
-  check_status(H5Dread(ds.id(), mt.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, s.data()), "read " + name);
-  while (!s.empty() && s.back() == '\0') s.pop_back();
-  return s;
-}
+std::string Group::read_string(const std::string& name) const { return read_text(open_dataset(id(), name).id(), false, name); }
 
 namespace {
 std::vector<std::string> read_vlen_strings(const Handle& ds, std::size_t n, const std::string& name) {
@@ -205,49 +366,6 @@ std::vector<std::string> Group::read_strings(const std::string& name) const {
   if (n == 0) return {};
   if (H5Tis_variable_str(ft.id()) > 0) return read_vlen_strings(ds, n, name);
   return read_fixed_strings(ds, n, H5Tget_size(ft.id()), name);
-}
-
-namespace {
-void write_attr(hid_t loc, const std::string& name, hid_t type, const void* value) {
-  if (H5Aexists(loc, name.c_str()) > 0) H5Adelete(loc, name.c_str());
-  Handle sp(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle at(check(H5Acreate2(loc, name.c_str(), type, sp.id(), H5P_DEFAULT, H5P_DEFAULT), "attribute " + name), H5Aclose);
-  check_status(H5Awrite(at.id(), type, value), "write attribute " + name);
-}
-Handle open_attr(hid_t loc, const std::string& name) {
-  return Handle(check(H5Aopen(loc, name.c_str(), H5P_DEFAULT), "open attribute " + name), H5Aclose);
-}
-}  // namespace
-
-void Group::attr(const std::string& name, const std::string& value) const {
-  Handle t = string_type(value.size());
-  write_attr(id(), name, t.id(), value.c_str());
-}
-void Group::attr(const std::string& name, double value) const { write_attr(id(), name, H5T_NATIVE_DOUBLE, &value); }
-void Group::attr(const std::string& name, std::int64_t value) const { write_attr(id(), name, H5T_NATIVE_INT64, &value); }
-bool Group::has_attr(const std::string& name) const { return H5Aexists(id(), name.c_str()) > 0; }
-
-std::string Group::attr_string(const std::string& name) const {
-  Handle at = open_attr(id(), name);
-  Handle ft(H5Aget_type(at.id()), H5Tclose);
-  const std::size_t len = H5Tget_size(ft.id());
-  std::string s(len, '\0');
-  Handle mt = string_type(len);
-  check_status(H5Aread(at.id(), mt.id(), s.data()), "read attribute " + name);
-  while (!s.empty() && s.back() == '\0') s.pop_back();
-  return s;
-}
-double Group::attr_double(const std::string& name) const {
-  Handle at = open_attr(id(), name);
-  double v = 0;
-  check_status(H5Aread(at.id(), H5T_NATIVE_DOUBLE, &v), "read attribute " + name);
-  return v;
-}
-std::int64_t Group::attr_int(const std::string& name) const {
-  Handle at = open_attr(id(), name);
-  std::int64_t v = 0;
-  check_status(H5Aread(at.id(), H5T_NATIVE_INT64, &v), "read attribute " + name);
-  return v;
 }
 
 }  // namespace gds::h5

@@ -1,6 +1,8 @@
 #pragma once
-// A small RAII wrapper over the HDF5 C API: files, groups, 1-D/2-D double and int datasets,
-// scalar datasets with a `unit` attribute (H5MD style), and string/number attributes.
+// The project's one HDF5 layer: a small RAII wrapper over the C API. Files, groups, datasets
+// (1-D/2-D double and int, scalars with an H5MD-style `unit` attribute, string arrays),
+// attributes on groups and datasets, external links, dimension scales, and the type-blind reads
+// the sweep store's digest walks the file with. Raw H5* calls belong here only.
 // Not thread-safe (neither is the library): one thread writes.
 #include <hdf5.h>
 
@@ -37,32 +39,34 @@ class Handle {
   herr_t (*closer_)(hid_t) = nullptr;
 };
 
-class Group {
+// How a file writes what it creates; groups and datasets inherit it from their file.
+// The run files keep HDF5's defaults. The sweep store is rebuilt after every run and the same
+// content must give the same bytes (no modification times), and its string attributes have always
+// held a terminating NUL (one byte longer than the text): its layout is part of the format and the digest.
+struct Options {
+  bool track_times = true;           // modification times on groups and datasets
+  bool nul_terminated_attrs = false;  // string attributes sized for a terminating NUL
+};
+
+enum class Kind { group, dataset, other };
+
+// A stored value read without knowing its type beforehand (the store's digest hashes them all).
+struct Value {
+  int type_class = H5T_NO_CLASS;     // H5T_class_t
+  std::vector<hsize_t> dims;         // empty: a scalar
+  std::vector<std::string> texts;    // variable-length strings
+  std::vector<unsigned char> bytes;  // any other fixed-size type, in its native layout
+  // Left empty: references, vlen sequences and compounds (the dimension scales' bookkeeping, in
+  // memory as pointers), and contents that cannot be read (the type and shape still count).
+};
+
+// What groups and datasets share: an open object and its attributes.
+class Object {
  public:
-  Group() = default;
-  explicit Group(Handle h) : h_(std::move(h)) {}
+  Object() = default;
+  explicit Object(Handle h, Options opt = {}) : h_(std::move(h)), opt_(opt) {}
   hid_t id() const { return h_.id(); }
-
-  Group create_group(const std::string& name) const;
-  Group open_group(const std::string& name) const;
-  Group require_group(const std::string& name) const;  // open or create
-  bool exists(const std::string& name) const;
-
-  void write(const std::string& name, const std::vector<double>& v, const std::string& unit = "") const;
-  void write(const std::string& name, const std::vector<std::int64_t>& v, const std::string& unit = "") const;
-  void write_matrix(const std::string& name, const double* data, std::size_t rows, std::size_t cols, const std::string& unit = "") const;
-  void write_scalar(const std::string& name, double value, const std::string& unit = "") const;
-  void write_string(const std::string& name, const std::string& value) const;
-  // 1-D array of fixed-length, null-padded strings (the longest sets the length).
-  void write_strings(const std::string& name, const std::vector<std::string>& v) const;
-
-  std::vector<double> read_doubles(const std::string& name) const;
-  std::vector<std::int64_t> read_ints(const std::string& name) const;
-  std::vector<double> read_matrix(const std::string& name, std::size_t& rows, std::size_t& cols) const;
-  double read_scalar(const std::string& name) const;
-  std::string read_string(const std::string& name) const;
-  // 1-D array of strings, fixed-length (null-padded or -terminated) or variable-length.
-  std::vector<std::string> read_strings(const std::string& name) const;
+  Kind kind() const;
 
   void attr(const std::string& name, const std::string& value) const;
   void attr(const std::string& name, double value) const;
@@ -71,9 +75,64 @@ class Group {
   double attr_double(const std::string& name) const;
   std::int64_t attr_int(const std::string& name) const;
   bool has_attr(const std::string& name) const;
+  std::vector<std::string> attr_names() const;  // in name order
+  Value attr_value(const std::string& name) const;
 
- private:
+ protected:
   Handle h_;
+  Options opt_;
+};
+
+class Dataset : public Object {
+ public:
+  using Object::Object;
+  explicit Dataset(Object o);  // throws unless o is a dataset
+  Value value() const;
+
+  // Dimension scales (HDF5's high-level library).
+  void make_scale(const std::string& name) const;
+  void attach_scale(const Dataset& scale, unsigned dim) const;
+  void label_dim(unsigned dim, const std::string& label) const;
+  bool is_scale() const;
+  bool has_scale(const Dataset& scale, unsigned dim) const;
+};
+
+// 1-D string arrays: fixed (null-padded, as wide as the longest) or variable-length (h5py's default for str).
+enum class Strings { fixed, variable };
+
+class Group : public Object {
+ public:
+  using Object::Object;
+  explicit Group(Object o);  // throws unless o is a group
+
+  Group create_group(const std::string& name) const;
+  Group open_group(const std::string& name) const;
+  Group require_group(const std::string& name) const;  // open or create
+  bool exists(const std::string& name) const;
+  Dataset dataset(const std::string& name) const;  // opens
+  // Any object, following external links (throws if it cannot be reached).
+  Object open(const std::string& name) const;
+  std::vector<std::string> link_names() const;  // in name order
+  void external_link(const std::string& name, const std::string& file, const std::string& object) const;
+  void remove(const std::string& name) const;  // unlinks
+
+  // The writers return the new dataset (for attributes beyond its unit).
+  Dataset write(const std::string& name, const std::vector<double>& v, const std::string& unit = "") const;
+  Dataset write(const std::string& name, const std::vector<std::int64_t>& v, const std::string& unit = "") const;
+  // Row-major [rows][cols], always 2-D.
+  Dataset write_matrix(const std::string& name, const double* data, std::size_t rows, std::size_t cols, const std::string& unit = "") const;
+  Dataset write_matrix(const std::string& name, const std::int64_t* data, std::size_t rows, std::size_t cols, const std::string& unit = "") const;
+  Dataset write_scalar(const std::string& name, double value, const std::string& unit = "") const;
+  Dataset write_string(const std::string& name, const std::string& value) const;
+  Dataset write_strings(const std::string& name, const std::vector<std::string>& v, Strings layout = Strings::fixed) const;
+
+  std::vector<double> read_doubles(const std::string& name) const;
+  std::vector<std::int64_t> read_ints(const std::string& name) const;
+  std::vector<double> read_matrix(const std::string& name, std::size_t& rows, std::size_t& cols) const;
+  double read_scalar(const std::string& name) const;
+  std::string read_string(const std::string& name) const;
+  // 1-D array of strings, fixed-length (null-padded or -terminated) or variable-length.
+  std::vector<std::string> read_strings(const std::string& name) const;
 };
 
 class File {
@@ -84,7 +143,8 @@ class File {
   // edit_in_memory: an existing file loaded into memory, changed there; the file on disk is
   // untouched until its image is saved (save_as a temporary, then renamed: replace_file).
   enum class Mode { read, read_write, truncate, in_memory, edit_in_memory };
-  File(const std::string& path, Mode mode);
+  // opt: how created groups and datasets are written (the creating modes also apply it to the root).
+  File(const std::string& path, Mode mode, Options opt = {});
   Group root() const;
   hid_t id() const { return h_.id(); }
   void flush() const;
@@ -95,6 +155,7 @@ class File {
  private:
   Handle h_;
   std::string path_;
+  Options opt_;
 };
 
 // Writes the image of an open file to `path` and fsyncs it (File::save; the sweep's store).
