@@ -1,7 +1,5 @@
 #include "analysis/run_analysis.hpp"
 
-#include <hdf5.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -84,24 +82,9 @@ double param(const h5::Group& params, const std::string& key) {
 }
 
 std::string unit_of(const h5::Group& g, const std::string& name) {
-  // The wrapper reads group attributes only; dataset attributes go through the C API.
-  std::string out;
-  const hid_t ds = H5Dopen2(g.id(), name.c_str(), H5P_DEFAULT);
-  if (ds < 0) return out;
-  if (H5Aexists(ds, "unit") > 0) {
-    const hid_t a = H5Aopen(ds, "unit", H5P_DEFAULT);
-    const hid_t t = H5Aget_type(a);
-    const std::size_t n = H5Tget_size(t);
-    std::string buf(n, '\0');
-    const hid_t mt = H5Tcopy(H5T_C_S1);
-    H5Tset_size(mt, n);
-    if (H5Aread(a, mt, buf.data()) >= 0) out = buf.c_str();
-    H5Tclose(mt);
-    H5Tclose(t);
-    H5Aclose(a);
-  }
-  H5Dclose(ds);
-  return out;
+  if (!g.exists(name)) return "";
+  const h5::Dataset ds = g.dataset(name);
+  return ds.has_attr("unit") ? ds.attr_string("unit") : "";
 }
 
 double stdev(const std::vector<double>& x, std::size_t a, std::size_t b) {
@@ -306,27 +289,13 @@ namespace {
 
 // A string dataset that carries a `unit` attribute like every other quantity (empty: text).
 void write_text(const h5::Group& g, const std::string& name, const std::string& value) {
-  g.write_string(name, value);
-  const hid_t ds = H5Dopen2(g.id(), name.c_str(), H5P_DEFAULT);
-  if (ds < 0) throw h5::Error("HDF5: open dataset " + name);
-  const hid_t t = H5Tcopy(H5T_C_S1);
-  H5Tset_size(t, 1);
-  const hid_t sp = H5Screate(H5S_SCALAR);
-  const hid_t at = H5Acreate2(ds, "unit", t, sp, H5P_DEFAULT, H5P_DEFAULT);
-  const char empty[1] = {'\0'};
-  const herr_t st = at >= 0 ? H5Awrite(at, t, empty) : -1;
-  if (at >= 0) H5Aclose(at);
-  H5Sclose(sp);
-  H5Tclose(t);
-  H5Dclose(ds);
-  if (st < 0) throw h5::Error("HDF5: unit attribute of " + name);
+  g.write_string(name, value).attr("unit", std::string());
 }
 
 }  // namespace
 
 void write_analysis(const h5::Group& root, const RunAnalysis& a) {
-  if (root.exists("analysis") && H5Ldelete(root.id(), "analysis", H5P_DEFAULT) < 0)
-    throw h5::Error("HDF5: cannot replace the existing /analysis group");
+  if (root.exists("analysis")) root.remove("analysis");
   const h5::Group g = root.create_group("analysis");
   const ChaosVerdict& v = a.verdict;
   g.attr("format", std::string("gdsweep-analysis"));

@@ -106,24 +106,9 @@ void write_synthetic(const std::string& path, const Synthetic& s) {
 }
 
 std::string dataset_unit(const h5::Group& g, const std::string& name) {
-  const hid_t ds = H5Dopen2(g.id(), name.c_str(), H5P_DEFAULT);
-  if (ds < 0) return "<missing dataset>";
-  std::string out = "<no unit>";
-  if (H5Aexists(ds, "unit") > 0) {
-    const hid_t a = H5Aopen(ds, "unit", H5P_DEFAULT);
-    const hid_t ft = H5Aget_type(a);
-    const std::size_t n = H5Tget_size(ft);
-    std::string buf(n, '\0');
-    const hid_t mt = H5Tcopy(H5T_C_S1);
-    H5Tset_size(mt, n);
-    H5Aread(a, mt, buf.data());
-    out = buf.c_str();
-    H5Tclose(mt);
-    H5Tclose(ft);
-    H5Aclose(a);
-  }
-  H5Dclose(ds);
-  return out;
+  if (!g.exists(name)) return "<missing dataset>";
+  const h5::Dataset ds = g.dataset(name);
+  return ds.has_attr("unit") ? ds.attr_string("unit") : "<no unit>";
 }
 
 }  // namespace
@@ -353,7 +338,8 @@ void write_twin_run(const std::string& path, const gt::TwinExperiment& ex, const
   }
   g.write_matrix("dz", dz.data(), tw.pairs, tw.periods + 1, "m");
   g.write_matrix("dzdot", dv.data(), tw.pairs, tw.periods + 1, "m s-1");
-  // status as fixed-length strings (the C API: the wrapper writes scalar strings only)
+  // status as 16-byte null-terminated strings, as other C writers store them: a layout the wrapper
+  // never writes (its fixed strings are null-padded, as wide as the longest), hence the C API here
   const std::size_t w = 16;
   std::vector<char> buf(tw.pairs * w, '\0');
   for (std::size_t q = 0; q < tw.pairs; ++q) std::memcpy(buf.data() + q * w, tw.status[q].c_str(), std::min(w, tw.status[q].size()));
@@ -457,22 +443,13 @@ TEST(RunAnalysis, TwinStatusWrittenByTheEngineIsReadWhole) {
   std::filesystem::remove(path);
 }
 
-// Variable-length strings (h5py's default for str) read through the same wrapper call.
+// Variable-length strings (h5py's default for str, the wrapper's Strings::variable) read through the same call.
 TEST(RunAnalysis, VariableLengthStringsAreRead) {
   const std::string path = (std::filesystem::temp_directory_path() / ("gdsweep_vlen_" + std::to_string(::getpid()) + ".h5")).string();
   const std::vector<std::string> want{"ok", "", "unstable at step 7"};
   {
     h5::File f(path, h5::File::Mode::truncate);
-    const hsize_t n = want.size();
-    const hid_t sp = H5Screate_simple(1, &n, nullptr), t = H5Tcopy(H5T_C_S1);
-    H5Tset_size(t, H5T_VARIABLE);
-    const hid_t ds = H5Dcreate2(f.root().id(), "status", t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    std::vector<const char*> c;
-    for (const auto& s : want) c.push_back(s.c_str());
-    ASSERT_GE(H5Dwrite(ds, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, c.data()), 0);
-    H5Dclose(ds);
-    H5Tclose(t);
-    H5Sclose(sp);
+    f.root().write_strings("status", want, h5::Strings::variable);
   }
   h5::File f(path, h5::File::Mode::read);
   EXPECT_EQ(f.root().read_strings("status"), want);
