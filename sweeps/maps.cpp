@@ -1,6 +1,5 @@
 #include "sweeps/maps.hpp"
 
-#include <hdf5_hl.h>
 
 #include <algorithm>
 #include <charconv>
@@ -11,7 +10,6 @@
 #include <stdexcept>
 
 #include "engine/h5.hpp"
-#include "sweeps/h5util.hpp"
 
 namespace gds::sweep {
 
@@ -169,33 +167,29 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
   return std::move(g.maps);
 }
 
-void write_maps(hid_t parent, const std::vector<Map>& maps) {
-  const h5u::Obj g = h5u::group(parent, "maps");
-  h5u::attr(g.id, "description",
-            "per geometry (and value of any other axis): maps over (U, f) with U and f as dimension scales; replicate seeds averaged");
+void write_maps(const h5::Group& parent, const std::vector<Map>& maps) {
+  const h5::Group g = parent.create_group("maps");
+  g.attr("description",
+         std::string("per geometry (and value of any other axis): maps over (U, f) with U and f as dimension scales; replicate seeds averaged"));
   for (const auto& mp : maps) {
-    const h5u::Obj mg = h5u::group(g.id, mp.name);
-    h5u::attr(mg.id, "geometry", mp.geometry);
-    if (!mp.warning.empty()) h5u::attr(mg.id, "warning", mp.warning);
-    for (const auto& [k, v] : mp.fixed) h5u::attr(mg.id, k, v);
-    h5u::doubles(mg.id, "U", mp.U, "m");
-    h5u::doubles(mg.id, "f", mp.f, "Hz");
-    h5u::doubles(mg.id, "U_r", mp.U_r, "1");
-    const h5u::Obj U = h5u::open(mg.id, "U"), F = h5u::open(mg.id, "f");
-    H5DSset_scale(U.id, "U");
-    H5DSset_scale(F.id, "f");
+    const h5::Group mg = g.create_group(mp.name);
+    mg.attr("geometry", mp.geometry);
+    if (!mp.warning.empty()) mg.attr("warning", mp.warning);
+    for (const auto& [k, v] : mp.fixed) mg.attr(k, v);
+    const h5::Dataset U = mg.write("U", mp.U, "m"), F = mg.write("f", mp.f, "Hz");
+    mg.write("U_r", mp.U_r, "1");
+    U.make_scale("U");
+    F.make_scale("f");
     const std::size_t nU = mp.U.size(), nF = mp.f.size();
-    auto attach = [&](const std::string& name, const std::string& long_name) {
-      const h5u::Obj d = h5u::open(mg.id, name);
-      H5DSattach_scale(d.id, U.id, 0);
-      H5DSattach_scale(d.id, F.id, 1);
-      H5DSset_label(d.id, 0, "U");
-      H5DSset_label(d.id, 1, "f");
-      h5u::attr(d.id, "long_name", long_name);
+    auto attach = [&](const h5::Dataset& d, const std::string& long_name) {
+      d.attach_scale(U, 0);
+      d.attach_scale(F, 1);
+      d.label_dim(0, "U");
+      d.label_dim(1, "f");
+      d.attr("long_name", long_name);
     };
     auto real = [&](const std::string& name, const std::vector<double>& v, const std::string& long_name, const char* unit) {
-      h5u::matrix(mg.id, name, v, nU, nF, unit);
-      attach(name, long_name);
+      attach(mg.write_matrix(name, v.data(), nU, nF, unit), long_name);
     };
     for (const auto& q : mp.quantities) {  // the mapped run columns
       const RunColumn& col = kRunColumns[q.column];
@@ -205,7 +199,7 @@ void write_maps(hid_t parent, const std::vector<Map>& maps) {
              col.unit);
     }
     real("chaos_verdict", mp.verdict, "chaos verdict of the primary-mass response (the seeds' common verdict, or mixed)", "1");
-    struct Count { const char* name; const std::vector<long long>& v; const char* long_name; };
+    struct Count { const char* name; const std::vector<std::int64_t>& v; const char* long_name; };
     const Count counts[] = {
         {"runs", mp.runs, "planned runs in the cell"},
         {"failed", mp.failed, "failed runs in the cell"},
@@ -213,11 +207,8 @@ void write_maps(hid_t parent, const std::vector<Map>& maps) {
         {"chaotic_runs", mp.chaotic, "runs of the cell whose verdict is chaotic"},
         {"below_validated_runs", mp.below_validated, "runs of the cell shorter or coarser than the run-time/error study validated"},
     };
-    for (const auto& q : counts) {
-      h5u::int_matrix(mg.id, q.name, q.v, nU, nF, "1");
-      attach(q.name, q.long_name);
-    }
-    h5u::attr(h5u::open(mg.id, "chaos_verdict").id, "legend", kVerdictLegend);
+    for (const auto& q : counts) attach(mg.write_matrix(q.name, q.v.data(), nU, nF, "1"), q.long_name);
+    mg.dataset("chaos_verdict").attr("legend", std::string(kVerdictLegend));
   }
 }
 
@@ -256,26 +247,11 @@ std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::
   return files;
 }
 
-namespace {
-herr_t collect(hid_t, const char* name, const H5L_info_t*, void* data) {
-  static_cast<std::vector<std::string>*>(data)->push_back(name);
-  return 0;
-}
-}  // namespace
-
 std::vector<std::string> map_names(const std::string& store_path) {
-  h5::quiet_errors();
-  std::vector<std::string> names;
-  const hid_t f = H5Fopen(store_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) throw h5::Error("cannot open " + store_path);
-  const hid_t g = H5Gopen2(f, "maps", H5P_DEFAULT);
-  if (g >= 0) {
-    hsize_t idx = 0;
-    H5Literate(g, H5_INDEX_NAME, H5_ITER_INC, &idx, collect, &names);
-    H5Gclose(g);
-  }
-  H5Fclose(f);
-  return names;
+  const h5::File f(store_path, h5::File::Mode::read);
+  const h5::Group root = f.root();
+  if (!root.exists("maps")) return {};
+  return root.open_group("maps").link_names();
 }
 
 }  // namespace gds::sweep

@@ -3,13 +3,13 @@
 // of the sweep. Replicate seeds are averaged (the count is kept); any other axis makes one map
 // per value combination ("slice"). Written into the store under /maps with U and f attached as
 // HDF5 dimension scales, and as CSV files in DIR/maps/.
-#include <hdf5.h>
-
+#include <cstdint>
 #include <map>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "engine/h5.hpp"
 #include "sweeps/store.hpp"
 
 namespace gds::sweep {
@@ -35,11 +35,11 @@ struct Map {
     std::vector<double> mean, std;
   };
   std::vector<Quantity> quantities;
-  std::vector<long long> runs, failed;          // runs in the cell, of which failed
+  std::vector<std::int64_t> runs, failed;       // runs in the cell, of which failed
   // chaos verdict code (kVerdictLegend): the replicates' common verdict, or mixed; NaN: not analysed
   std::vector<double> verdict;
-  std::vector<long long> analysed, chaotic;  // replicates with a verdict, of which chaotic
-  std::vector<long long> below_validated;    // runs shorter or coarser than the study validated
+  std::vector<std::int64_t> analysed, chaotic;  // replicates with a verdict, of which chaotic
+  std::vector<std::int64_t> below_validated;    // runs shorter or coarser than the study validated
   std::string warning;                       // non-empty when any run of the map is (their note)
   double at(const std::vector<double>& m, std::size_t iU, std::size_t iF) const { return m[iU * f.size() + iF]; }
   // The mean matrix of a mapped column by name (throws std::out_of_range for another name).
@@ -50,7 +50,7 @@ std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRo
 
 // Writes /maps/<name>/{U, U_r, f, the mapped columns (eta, eta_std, ...), runs, ...} into `parent` (a group of
 // the store being built). U and f are dimension scales attached to every 2-D map.
-void write_maps(hid_t parent, const std::vector<Map>& maps);
+void write_maps(const h5::Group& parent, const std::vector<Map>& maps);
 
 // DIR/maps/<name>.csv, one line per (U, f) cell. Returns the files written.
 std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::vector<Map>& maps);

@@ -1,7 +1,5 @@
 #include "sweeps/store.hpp"
 
-#include <hdf5.h>
-#include <hdf5_hl.h>
 #include <toml++/toml.h>
 #include <unistd.h>
 
@@ -22,7 +20,6 @@
 #include "engine/run_output.hpp"
 #include "engine/scene_accuracy.hpp"
 #include "engine/scene_io.hpp"
-#include "sweeps/h5util.hpp"
 #include "sweeps/maps.hpp"
 
 namespace gds::sweep {
@@ -326,8 +323,9 @@ std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m) {
 
 void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string, RunRow>& rows, const std::string& plan_text) {
   replace_file(p.store(), [&](const std::string& tmp) {
-    const h5u::File f(tmp);
-    const hid_t root = f.root();
+    // the store's layout (h5::Options): no modification times, so the same content gives the same bytes
+    const h5::File f(tmp, h5::File::Mode::in_memory, {.track_times = false, .nul_terminated_attrs = true});
+    const h5::Group root = f.root();
     const std::size_t n = m.runs.size();
     std::size_t done = 0, failed = 0;
     std::vector<std::string> ids, status, reason;
@@ -355,34 +353,33 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
         col_text[c].push_back(row.texts[c]);
       }
     }
-    h5u::attr(root, "format", "gdsweep-sweep");
-    h5u::attr(root, "format_version", static_cast<long long>(kStoreFormatVersion));
-    h5u::attr(root, "name", m.name);
-    h5u::attr(root, "base_hash", m.base_hash);
-    h5u::attr(root, "runs_total", static_cast<long long>(n));
-    h5u::attr(root, "runs_done", static_cast<long long>(done));
-    h5u::attr(root, "runs_failed", static_cast<long long>(failed));
-    h5u::attr(root, "complete", static_cast<long long>(done == n ? 1 : 0));
-    h5u::attr(root, "plan", plan_text);
+    root.attr("format", std::string("gdsweep-sweep"));
+    root.attr("format_version", static_cast<std::int64_t>(kStoreFormatVersion));
+    root.attr("name", m.name);
+    root.attr("base_hash", m.base_hash);
+    root.attr("runs_total", static_cast<std::int64_t>(n));
+    root.attr("runs_done", static_cast<std::int64_t>(done));
+    root.attr("runs_failed", static_cast<std::int64_t>(failed));
+    root.attr("complete", static_cast<std::int64_t>(done == n ? 1 : 0));
+    root.attr("plan", plan_text);
 
-    const h5u::Obj sum = h5u::group(root, "summary");
-    h5u::attr(sum.id, "rows", static_cast<long long>(n));
-    h5u::attr(sum.id, "description", "one row per planned run, in plan order; result columns are NaN for runs that are pending or failed");
-    h5u::strings(sum.id, "id", ids);
-    for (std::size_t c = 0; c < texts.size(); ++c) h5u::strings(sum.id, m.text_columns[c], texts[c]);
-    for (std::size_t c = 0; c < nums.size(); ++c) h5u::doubles(sum.id, m.numeric_columns[c], nums[c], m.numeric_units[c]);
-    h5u::strings(sum.id, "status", status);
-    h5u::strings(sum.id, "reason", reason);
+    const h5::Group sum = root.create_group("summary");
+    sum.attr("rows", static_cast<std::int64_t>(n));
+    sum.attr("description", std::string("one row per planned run, in plan order; result columns are NaN for runs that are pending or failed"));
+    sum.write_strings("id", ids);
+    for (std::size_t c = 0; c < texts.size(); ++c) sum.write_strings(m.text_columns[c], texts[c]);
+    for (std::size_t c = 0; c < nums.size(); ++c) sum.write(m.numeric_columns[c], nums[c], m.numeric_units[c]);
+    sum.write_strings("status", status);
+    sum.write_strings("reason", reason);
     for (std::size_t c = 0; c < kRunColumnCount; ++c) {
       const RunColumn& col = kRunColumns[c];
-      if (col.kind == ColumnKind::text) h5u::strings(sum.id, col.name, col_text[c]);
-      else h5u::doubles(sum.id, col.name, col_num[c], col.unit);
-      h5u::attr(h5u::open(sum.id, col.name).id, "description", col.description);
+      const h5::Dataset d = col.kind == ColumnKind::text ? sum.write_strings(col.name, col_text[c]) : sum.write(col.name, col_num[c], col.unit);
+      d.attr("description", std::string(col.description));
     }
 
-    const h5u::Obj runs = h5u::group(root, "runs");
+    const h5::Group runs = root.create_group("runs");
     for (const auto& run : m.runs)
-      if (rows.count(run.id)) h5u::external_link(runs.id, run.id, "runs/" + run.id + ".h5", "/");
+      if (rows.count(run.id)) runs.external_link(run.id, "runs/" + run.id + ".h5", "/");
 
     write_maps(root, build_maps(m, rows));
     f.save();
@@ -420,80 +417,44 @@ bool excluded(const std::string& name) {
 }
 
 // Hashes the type class, the shape and the values (vlen strings by their text).
-void hash_values(Hasher& h, hid_t obj, bool is_attr) {
-  const hid_t ft = is_attr ? H5Aget_type(obj) : H5Dget_type(obj);
-  const hid_t sp = is_attr ? H5Aget_space(obj) : H5Dget_space(obj);
-  const int cls = H5Tget_class(ft);
-  h.bytes(&cls, sizeof cls);
-  const int nd = H5Sget_simple_extent_ndims(sp);
-  std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(nd, 0)));
-  if (nd > 0) H5Sget_simple_extent_dims(sp, dims.data(), nullptr);
-  h.bytes(dims.data(), dims.size() * sizeof(hsize_t));
-  const hssize_t count = H5Sget_simple_extent_npoints(sp);
-  if (cls == H5T_VLEN || cls == H5T_REFERENCE || cls == H5T_COMPOUND) {
-    // dimension-scale bookkeeping (object references, in memory as pointers): shape only
-  } else if (cls == H5T_STRING && H5Tis_variable_str(ft) > 0) {
-    std::vector<char*> v(static_cast<std::size_t>(count));
-    const hid_t mt = H5Tcopy(H5T_C_S1);
-    H5Tset_size(mt, H5T_VARIABLE);
-    if ((is_attr ? H5Aread(obj, mt, v.data()) : H5Dread(obj, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data())) >= 0) {
-      for (char* s : v) h.text(s ? s : "");
-      H5Dvlen_reclaim(mt, sp, H5P_DEFAULT, v.data());
-    }
-    H5Tclose(mt);
-  } else {
-    const hid_t mt = H5Tget_native_type(ft, H5T_DIR_ASCEND);
-    std::vector<unsigned char> buf(static_cast<std::size_t>(count) * H5Tget_size(mt));
-    if (!buf.empty() && (is_attr ? H5Aread(obj, mt, buf.data()) : H5Dread(obj, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data())) >= 0)
-      h.bytes(buf.data(), buf.size());
-    H5Tclose(mt);
-  }
-  H5Sclose(sp);
-  H5Tclose(ft);
+void hash_value(Hasher& h, const h5::Value& v) {
+  h.bytes(&v.type_class, sizeof v.type_class);
+  h.bytes(v.dims.data(), v.dims.size() * sizeof(hsize_t));
+  for (const auto& s : v.texts) h.text(s);
+  h.bytes(v.bytes.data(), v.bytes.size());
 }
 
-herr_t collect_attr(hid_t, const char* name, const H5A_info_t*, void* data) {
-  static_cast<std::vector<std::string>*>(data)->push_back(name);
-  return 0;
-}
-herr_t collect_link(hid_t, const char* name, const H5L_info_t*, void* data) {
-  static_cast<std::vector<std::string>*>(data)->push_back(name);
-  return 0;
-}
-
-void hash_object(Hasher& h, hid_t obj, const std::string& path) {
+void hash_object(Hasher& h, h5::Object obj, const std::string& path) {
   h.text(path);
-  std::vector<std::string> attrs;
-  hsize_t idx = 0;
-  H5Aiterate2(obj, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attr, &attrs);
+  std::vector<std::string> attrs = obj.attr_names();
   std::sort(attrs.begin(), attrs.end());
   for (const auto& a : attrs) {
     if (excluded(a)) continue;
     h.text("@" + a);
-    const hid_t at = H5Aopen(obj, a.c_str(), H5P_DEFAULT);
-    if (at < 0) continue;
-    hash_values(h, at, true);
-    H5Aclose(at);
+    try {
+      hash_value(h, obj.attr_value(a));
+    } catch (const h5::Error&) {
+      // listed but cannot be opened: its name alone counts
+    }
   }
-  const H5I_type_t t = H5Iget_type(obj);
-  if (t == H5I_DATASET) {
-    hash_values(h, obj, false);
+  if (obj.kind() == h5::Kind::dataset) {
+    hash_value(h, h5::Dataset(std::move(obj)).value());
     return;
   }
-  if (t != H5I_GROUP && t != H5I_FILE) return;
-  std::vector<std::string> names;
-  idx = 0;
-  H5Literate(obj, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_link, &names);
+  if (obj.kind() != h5::Kind::group) return;
+  const h5::Group g(std::move(obj));
+  std::vector<std::string> names = g.link_names();
   std::sort(names.begin(), names.end());
   for (const auto& n : names) {
     if (excluded(n)) continue;
-    const hid_t child = H5Oopen(obj, n.c_str(), H5P_DEFAULT);  // follows external links
-    if (child < 0) {
+    h5::Object child;
+    try {
+      child = g.open(n);  // follows external links
+    } catch (const h5::Error&) {
       h.text(path + "/" + n + " (unresolved)");
       continue;
     }
-    hash_object(h, child, path + "/" + n);
-    H5Oclose(child);
+    hash_object(h, std::move(child), path + "/" + n);
   }
 }
 
@@ -515,13 +476,9 @@ std::string store_digest(const std::string& store_path) {
     throw InputError("store", shown, "cannot be opened as HDF5 (truncated, or not an HDF5 file)" + rebuild);
   }
   if (format != "gdsweep-sweep") throw InputError("store", shown, "is an HDF5 file but not a gdsweep store (no format = \"gdsweep-sweep\")" + rebuild);
-  const hid_t f = H5Fopen(store_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) throw h5::Error("cannot open " + store_path);
+  const h5::File f(store_path, h5::File::Mode::read);
   Hasher h;
-  const hid_t root = H5Gopen2(f, "/", H5P_DEFAULT);
-  hash_object(h, root, "");
-  H5Gclose(root);
-  H5Fclose(f);
+  hash_object(h, f.root(), "");
   return hex64(h.h);
 }
 

@@ -1,8 +1,6 @@
 // Whole sweeps on tiny scenes: determinism across thread counts, failed runs recorded, the store
 // readable, resume (run granularity), changed plans, conflicting base, maps with dimension scales.
 #include <gtest/gtest.h>
-#include <hdf5_hl.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -147,19 +145,15 @@ TEST_F(Sweep, MapsHaveDimensionScales) {
   const Paths p{reference_dir};
   const auto names = map_names(p.store());
   EXPECT_EQ(names, (std::vector<std::string>{"flat", "obstacles"}));
-  h5::quiet_errors();
-  const hid_t f = H5Fopen(p.store().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  ASSERT_GE(f, 0);
-  const hid_t U = H5Dopen2(f, "/maps/flat/U", H5P_DEFAULT), F = H5Dopen2(f, "/maps/flat/f", H5P_DEFAULT);
-  const hid_t eta = H5Dopen2(f, "/maps/flat/eta", H5P_DEFAULT);
-  EXPECT_GT(H5DSis_scale(U), 0);
-  EXPECT_GT(H5DSis_scale(F), 0);
-  EXPECT_GT(H5DSis_attached(eta, U, 0), 0);
-  EXPECT_GT(H5DSis_attached(eta, F, 1), 0);
-  H5Dclose(U);
-  H5Dclose(F);
-  H5Dclose(eta);
-  H5Fclose(f);
+  {
+    const h5::File f(p.store(), h5::File::Mode::read);
+    const h5::Group flat = f.root().open_group("maps/flat");
+    const h5::Dataset U = flat.dataset("U"), F = flat.dataset("f"), eta = flat.dataset("eta");
+    EXPECT_TRUE(U.is_scale());
+    EXPECT_TRUE(F.is_scale());
+    EXPECT_TRUE(eta.has_scale(U, 0));
+    EXPECT_TRUE(eta.has_scale(F, 1));
+  }
   h5::File hf(p.store(), h5::File::Mode::read);
   std::size_t rows = 0, cols = 0;
   const auto m = hf.root().open_group("maps/flat").read_matrix("eta", rows, cols);
