@@ -128,10 +128,6 @@ herr_t collect_name(hid_t, const char* name, const Sink*, void* out) {
   return 0;
 }
 
-}  // namespace
-
-void quiet_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
-
 void save_image(hid_t file, const std::string& path) {
   check_status(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + path);
   const ssize_t n = H5Fget_file_image(file, nullptr, 0);
@@ -140,6 +136,10 @@ void save_image(hid_t file, const std::string& path) {
   if (H5Fget_file_image(file, image.data(), image.size()) != n) throw Error("HDF5: image of " + path);
   write_synced(path, image.data(), image.size());
 }
+
+}  // namespace
+
+void quiet_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 
 // ---- File -----------------------------------------------------------------------------------
 

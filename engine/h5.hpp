@@ -158,9 +158,6 @@ class File {
   Options opt_;
 };
 
-// Writes the image of an open file to `path` and fsyncs it (File::save; the sweep's store).
-void save_image(hid_t file, const std::string& path);
-
 // Silence the library's own error printing (we report errors ourselves).
 void quiet_errors();
 

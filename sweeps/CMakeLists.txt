@@ -2,7 +2,6 @@
 option(GDSWEEP_MPI "Distribute sweeps over MPI ranks (mpirun -np K gdsweep sweep ...)" OFF)
 
 add_library(gdsweep_sweeps STATIC
-  h5util.cpp
   lock.cpp
   maps.cpp
   mpi.cpp
