@@ -40,7 +40,7 @@ struct Map {
   std::vector<double> verdict;
   std::vector<std::int64_t> analysed, chaotic;  // replicates with a verdict, of which chaotic
   std::vector<std::int64_t> below_validated;    // runs shorter or coarser than the study validated
-  std::string warning;                       // non-empty when any run of the map is (their note)
+  std::string warning;                          // non-empty when any run of the map is (their note)
   double at(const std::vector<double>& m, std::size_t iU, std::size_t iF) const { return m[iU * f.size() + iF]; }
   // The mean matrix of a mapped column by name (throws std::out_of_range for another name).
   const std::vector<double>& mean(std::string_view column) const;
