@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "analysis/rng.hpp"
+#include "engine/rng.hpp"
 
 namespace gds::analysis {
 
@@ -80,15 +80,15 @@ DispersionEstimate dispersion_estimate(std::span<const Point2> p, std::size_t k,
 
   // Stationary bootstrap: start a new block (uniform start) with probability 1/b, else continue
   // the current one (wrapping around the end of the section).
-  Xoshiro256 rng(opt.seed ^ (0x9e3779b97f4a7c15ULL * e.k));
+  auto rng = Rng::from_seed(opt.seed ^ (0x9e3779b97f4a7c15ULL * e.k));
   std::vector<double> reps;
   reps.reserve(opt.replicates);
   std::vector<std::size_t> idx(n);
   const double pnew = 1.0 / b;
   for (std::size_t r = 0; r < opt.replicates; ++r) {
-    std::size_t cur = rng.below(n);
+    std::size_t cur = rng.below_scaled(n);
     for (std::size_t i = 0; i < n; ++i) {
-      if (i > 0) cur = rng.uniform() < pnew ? rng.below(n) : (cur + 1) % n;
+      if (i > 0) cur = rng.uniform() < pnew ? rng.below_scaled(n) : (cur + 1) % n;
       idx[i] = cur;
     }
     reps.push_back(dispersion_of(p, idx, e.k));

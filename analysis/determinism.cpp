@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "analysis/rng.hpp"
+#include "engine/rng.hpp"
 
 namespace gds::analysis {
 
@@ -54,8 +54,8 @@ std::vector<Point2> delay_pairs(std::span<const double> x, double scale) {
 
 namespace {
 template <class T>
-void shuffle(std::vector<T>& s, Xoshiro256& rng) {
-  for (std::size_t i = s.size(); i > 1; --i) std::swap(s[i - 1], s[rng.below(i)]);
+void shuffle(std::vector<T>& s, Rng& rng) {
+  for (std::size_t i = s.size(); i > 1; --i) std::swap(s[i - 1], s[rng.below_scaled(i)]);
 }
 
 DeterminismResult finish(double error, std::span<const double> surrogate_errors, double max_ratio) {
@@ -76,7 +76,7 @@ DeterminismResult finish(double error, std::span<const double> surrogate_errors,
 
 DeterminismResult determinism(std::span<const Point2> p, std::size_t n_surrogates, std::uint64_t seed,
                               double max_ratio) {
-  Xoshiro256 rng(seed);
+  auto rng = Rng::from_seed(seed);
   std::vector<Point2> s(p.begin(), p.end());
   std::vector<double> es;
   for (std::size_t k = 0; k < n_surrogates; ++k) {
@@ -88,7 +88,7 @@ DeterminismResult determinism(std::span<const Point2> p, std::size_t n_surrogate
 
 DeterminismResult determinism_scalar(std::span<const double> x, std::size_t n_surrogates, std::uint64_t seed,
                                      double max_ratio) {
-  Xoshiro256 rng(seed);
+  auto rng = Rng::from_seed(seed);
   std::vector<double> s(x.begin(), x.end());
   std::vector<double> es;
   for (std::size_t k = 0; k < n_surrogates; ++k) {

@@ -5,7 +5,7 @@
 #include <numeric>
 #include <stdexcept>
 
-#include "analysis/rng.hpp"
+#include "engine/rng.hpp"
 
 namespace gds::analysis {
 
@@ -59,7 +59,7 @@ ZeroOneResult zero_one_test(std::span<const double> phi, const ZeroOneOptions& o
     r.constant = true;
     return r;
   }
-  Xoshiro256 rng(opt.seed);
+  auto rng = Rng::from_seed(opt.seed);
   r.c.reserve(opt.n_c);
   r.K_c.reserve(opt.n_c);
   for (std::size_t i = 0; i < opt.n_c; ++i) {

@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "analysis/rng.hpp"
+#include "engine/rng.hpp"
 #include "analysis/spectrum.hpp"
 
 namespace ga = gds::analysis;
@@ -84,7 +84,7 @@ TEST(Spectrum, SubharmonicFractionOfPeriodTwoSignal) {
 
 // White noise spreads its power over all bins: most of it is broadband.
 TEST(Spectrum, NoiseIsBroadband) {
-  ga::Xoshiro256 rng(3);
+  auto rng = gds::Rng::from_seed(3);
   std::vector<double> x(4096);
   for (auto& v : x) v = rng.normal();
   const double f = 15.0, dt = 1.0 / (f * 20);

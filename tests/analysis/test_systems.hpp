@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "analysis/rng.hpp"
+#include "engine/rng.hpp"
 
 namespace gds::analysis::testing {
 
@@ -84,12 +84,12 @@ inline void add_noise(std::vector<double>& x, double level, std::uint64_t seed) 
   m /= static_cast<double>(x.size());
   for (double v : x) s += (v - m) * (v - m);
   s = std::sqrt(s / static_cast<double>(x.size()));
-  Xoshiro256 rng(seed);
+  auto rng = Rng::from_seed(seed);
   for (double& v : x) v += level * s * rng.normal();
 }
 
 inline std::vector<double> gaussian_noise(std::size_t n, std::uint64_t seed) {
-  Xoshiro256 rng(seed);
+  auto rng = Rng::from_seed(seed);
   std::vector<double> x(n);
   for (double& v : x) v = rng.normal();
   return x;

@@ -14,7 +14,7 @@
 
 #include "analysis/bootstrap.hpp"
 #include "analysis/chaos_verdict.hpp"
-#include "analysis/rng.hpp"
+#include "engine/rng.hpp"
 #include "analysis/twins.hpp"
 #include "twin_systems.hpp"
 
@@ -155,7 +155,7 @@ TEST(Twins, FailedPairsAreLeftOut) {
 // Law: for AR(1), tau_int = (1 + rho) / (1 - rho).
 TEST(Bootstrap, IntegratedAutocorrelationTimeOfAR1) {
   for (double rho : {0.0, 0.5, 0.9}) {
-    ga::Xoshiro256 rng(7);
+    auto rng = gds::Rng::from_seed(7);
     std::vector<double> x(40000);
     double a = 0.0;
     for (auto& v : x) v = a = rho * a + std::sqrt(1 - rho * rho) * rng.normal();
@@ -173,7 +173,7 @@ TEST(Bootstrap, CoverageOfTheDispersion) {
   for (double rho : {0.0, 0.9}) {
     int corrected = 0, plain = 0;
     for (int rep = 0; rep < 200; ++rep) {
-      ga::Xoshiro256 rng(1000 + static_cast<std::uint64_t>(rep));
+      auto rng = gds::Rng::from_seed(1000 + static_cast<std::uint64_t>(rep));
       std::vector<ga::Point2> p(200);
       double a = rng.normal(), b = rng.normal();
       for (auto& q : p) {

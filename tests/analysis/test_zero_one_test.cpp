@@ -4,7 +4,7 @@
 #include <cmath>
 #include <vector>
 
-#include "analysis/rng.hpp"
+#include "engine/rng.hpp"
 #include "analysis/zero_one_test.hpp"
 #include "test_systems.hpp"
 
@@ -14,14 +14,14 @@ namespace gt = gds::analysis::testing;
 // Known reference output of splitmix64 from state 0 (Vigna's reference implementation).
 TEST(Rng, SplitMixReferenceAndReproducibility) {
   std::uint64_t s = 0;
-  EXPECT_EQ(ga::splitmix64(s), 0xE220A8397B1DCDAFULL);
-  ga::Xoshiro256 a(42), b(42), c(43);
+  EXPECT_EQ(gds::splitmix64_next(s), 0xE220A8397B1DCDAFULL);
+  auto a = gds::Rng::from_seed(42), b = gds::Rng::from_seed(42), c = gds::Rng::from_seed(43);
   for (int i = 0; i < 10; ++i) {
     const auto va = a.next();
     EXPECT_EQ(va, b.next());
     EXPECT_NE(va, c.next());
   }
-  ga::Xoshiro256 u(7);
+  auto u = gds::Rng::from_seed(7);
   double m = 0, m2 = 0;
   for (int i = 0; i < 100000; ++i) {
     const double z = u.normal();

@@ -21,7 +21,7 @@
 
 #include "analysis/chaos_verdict.hpp"
 #include "analysis/poincare.hpp"
-#include "analysis/rng.hpp"
+#include "engine/rng.hpp"
 #include "analysis/twins.hpp"
 
 namespace gds::analysis::testing {
@@ -45,7 +45,7 @@ struct DamperModel {
 class Damper {
  public:
   explicit Damper(const DamperModel& m, std::size_t total_periods) : m_(m) {
-    Xoshiro256 rng(m.seed);
+    auto rng = Rng::from_seed(m.seed);
     red_.resize(total_periods + 2);
     double e = 0.0;
     for (auto& r : red_) {

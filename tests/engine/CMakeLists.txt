@@ -10,6 +10,7 @@ gdsweep_add_test(test_engine
   test_checkpoint.cpp
   test_twins.cpp
   test_force_passes.cpp
+  test_rng.cpp
 )
 target_link_libraries(test_engine PRIVATE gdsweep_engine)
 

@@ -1,0 +1,28 @@
+// The random streams are part of the results (grain placement, the analysis' surrogates and
+// bootstrap). These pin them (values from the two generators before they were merged into
+// engine/rng.hpp), so a change shows here before it shows in a digest.
+#include <gtest/gtest.h>
+
+#include "engine/rng.hpp"
+
+using namespace gds;
+
+TEST(Rng, KeyedStreamIsPinned) {  // the placement's seeding and below()
+  Rng r(7, 0x706c616365ULL /* "place" */);
+  EXPECT_EQ(r.next(), 0x0bb3cc4a03b87172ULL);
+  EXPECT_EQ(r.next(), 0xf5fb30361048c79fULL);
+  EXPECT_EQ(r.next(), 0x81be58f53b9011aaULL);
+  EXPECT_EQ(r.below(1000), 153u);
+  EXPECT_EQ(r.below(7), 2u);
+}
+
+TEST(Rng, FromSeedStreamIsPinned) {  // the analysis' seeding, below_scaled() and normal()
+  auto r = Rng::from_seed(42);
+  EXPECT_EQ(r.next(), 0x15780b2e0c2ec716ULL);
+  EXPECT_EQ(r.next(), 0x6104d9866d113a7eULL);
+  EXPECT_EQ(r.next(), 0xae17533239e499a1ULL);
+  EXPECT_EQ(r.below_scaled(1000), 924u);
+  EXPECT_EQ(r.below_scaled(7), 6u);
+  EXPECT_EQ(r.normal(), -0.13887353148137663);
+  EXPECT_EQ(r.normal(), -0.71001444434809369);
+}
