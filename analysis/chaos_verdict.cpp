@@ -6,6 +6,8 @@
 #include <numbers>
 #include <vector>
 
+#include "engine/number_text.hpp"
+
 namespace gds::analysis {
 
 const char* to_string(Regime r) {
@@ -32,12 +34,6 @@ const char* to_string(VerdictReason r) {
 
 namespace {
 
-std::string fmt(const char* f, double a) {
-  char b[96];
-  std::snprintf(b, sizeof b, f, a);
-  return b;
-}
-
 std::string ci(const DispersionEstimate& e) {
   char b[96];
   std::snprintf(b, sizeof b, "D%zu=%.3g [%.3g, %.3g]", e.k, e.value, e.lo, e.hi);
@@ -52,17 +48,17 @@ void summarise(ChaosVerdict& v) {
   s += " (" + std::string(to_string(v.reason)) + "): " + std::to_string(v.periods) + " periods";
   if (e.D1.replicates) s += ", " + ci(e.D1);
   if (e.Dk.replicates && e.Dk.k != 1) s += ", " + ci(e.Dk);
-  if (std::isfinite(e.floor)) s += ", floor " + fmt("%.3g", e.floor) + " (" + e.floor_source + ")";
+  if (std::isfinite(e.floor)) s += ", floor " + printf_text("%.3g", e.floor) + " (" + e.floor_source + ")";
   if (e.twins) {
     s += ", twins " + std::string(to_string(e.twins->behaviour));
-    if (std::isfinite(e.twins->multiplier)) s += " mu=" + fmt("%.3g", e.twins->multiplier);
-    if (std::isfinite(e.twins->fsle_lambda)) s += " fsle=" + fmt("%.3g", e.twins->fsle_lambda) + "/period";
-    if (std::isfinite(e.twins->saturation)) s += " sat=" + fmt("%.2f", e.twins->saturation);
+    if (std::isfinite(e.twins->multiplier)) s += " mu=" + printf_text("%.3g", e.twins->multiplier);
+    if (std::isfinite(e.twins->fsle_lambda)) s += " fsle=" + printf_text("%.3g", e.twins->fsle_lambda) + "/period";
+    if (std::isfinite(e.twins->saturation)) s += " sat=" + printf_text("%.2f", e.twins->saturation);
   }
-  s += "; info: K=" + fmt("%.3f", v.zero_one ? v.zero_one->K : -1.0) +
-       ", E=" + fmt("%.3f", v.determinism ? v.determinism->error : -1.0) + "/" +
-       fmt("%.3f", v.determinism ? v.determinism->surrogate_error : -1.0) +
-       ", lambda_R=" + fmt("%.3f", v.lyapunov ? v.lyapunov->exponent : 0.0) + "/period";
+  s += "; info: K=" + printf_text("%.3f", v.zero_one ? v.zero_one->K : -1.0) +
+       ", E=" + printf_text("%.3f", v.determinism ? v.determinism->error : -1.0) + "/" +
+       printf_text("%.3f", v.determinism ? v.determinism->surrogate_error : -1.0) +
+       ", lambda_R=" + printf_text("%.3f", v.lyapunov ? v.lyapunov->exponent : 0.0) + "/period";
   v.summary = s;
 }
 
@@ -129,7 +125,7 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
   if (v.poincare.kind == SectionKind::periodic && v.poincare.dispersion[v.poincare.period] < po.exact_tol) {
     v.regime = Regime::periodic;
     v.period = v.poincare.period;
-    v.reason_text = "D" + std::to_string(v.period) + " below " + fmt("%.0e", po.exact_tol) + " (exact period)";
+    v.reason_text = "D" + std::to_string(v.period) + " below " + printf_text("%.0e", po.exact_tol) + " (exact period)";
     summarise(v);
     return v;
   }
@@ -155,7 +151,7 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
   // nothing about the stability of either. The section decides then, and says so.
   std::string slip_note;
   if (tw && std::isfinite(tw->saturation) && tw->saturation > opt.max_saturation) {
-    slip_note = " (twins end " + fmt("%.3g", tw->saturation) +
+    slip_note = " (twins end " + printf_text("%.3g", tw->saturation) +
                 " x the section's own spread apart: they left the main run's branch - another phase of the cycle or a "
                 "coexisting attractor - so they cannot judge its stability; twins with a smaller epsilon would)";
     tw = nullptr;
@@ -179,17 +175,17 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
           v.regime = Regime::periodic;
           v.period = k;
           v.reason_text = "twins decay" +
-                          (std::isfinite(tw->multiplier) ? " (multiplier " + fmt("%.3g", tw->multiplier) + "/period)" : std::string()) +
+                          (std::isfinite(tw->multiplier) ? " (multiplier " + printf_text("%.3g", tw->multiplier) + "/period)" : std::string()) +
                           ": stable " + std::to_string(k) + "-cycle; " + dk;
           if (e.scatter_above_floor)
-            v.reason_text += " is above " + fmt("%.3g", opt.floor_factor) + " x the twins' floor " + fmt("%.3g", e.floor) +
+            v.reason_text += " is above " + printf_text("%.3g", opt.floor_factor) + " x the twins' floor " + printf_text("%.3g", e.floor) +
                              ": the scatter is not the dynamics' own sensitivity (an outside force, a drift or an unsettled transient)";
           else
-            v.reason_text += " is the jitter floor " + fmt("%.3g", e.floor);
+            v.reason_text += " is the jitter floor " + printf_text("%.3g", e.floor);
         } else {
           v.reason = VerdictReason::twins_inconclusive;
           v.reason_text = "twins decay (stable to perturbations) but the section clusters at no k <= " +
-                          std::to_string(po.max_period) + " (D1 " + fmt("%.3g", e.D1.value) +
+                          std::to_string(po.max_period) + " (D1 " + printf_text("%.3g", e.D1.value) +
                           "): a transient or a long period; run more periods";
         }
         break;
@@ -198,16 +194,16 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
         if (std::isfinite(sat) && sat >= opt.min_saturation) {
           v.regime = Regime::chaotic;
           e.bands = k > 1 ? k : 0;
-          v.reason_text = "twins grow exponentially (FSLE " + fmt("%.3g", tw->fsle_lambda) + "/period over " +
-                          std::to_string(tw->fsle.size()) + " scales, slope " + fmt("%.2f", tw->fsle_slope) + ") to " +
-                          fmt("%.2f", sat) + " of the section's spread by period " + fmt("%.0f", tw->saturation_period);
+          v.reason_text = "twins grow exponentially (FSLE " + printf_text("%.3g", tw->fsle_lambda) + "/period over " +
+                          std::to_string(tw->fsle.size()) + " scales, slope " + printf_text("%.2f", tw->fsle_slope) + ") to " +
+                          printf_text("%.2f", sat) + " of the section's spread by period " + printf_text("%.0f", tw->saturation_period);
           if (std::isfinite(tw->multiplier))
-            v.reason_text += "; the kick first decays (multiplier " + fmt("%.3g", tw->multiplier) +
+            v.reason_text += "; the kick first decays (multiplier " + printf_text("%.3g", tw->multiplier) +
                              "/period): a stable mean cycle driven irregularly by the many-body dynamics at the scale " +
-                             fmt("%.3g", tw->plateau / 2.0);
+                             printf_text("%.3g", tw->plateau / 2.0);
         } else {
           v.reason = VerdictReason::twins_inconclusive;
-          v.reason_text = "twins grow exponentially but level off at " + fmt("%.2f", sat) +
+          v.reason_text = "twins grow exponentially but level off at " + printf_text("%.2f", sat) +
                           " of the section's spread: longer twins (more periods L) would show whether they reach it";
         }
         break;
@@ -221,14 +217,14 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
         if (std::isfinite(tw->saturation) && tw->saturation >= opt.min_saturation) {
           v.regime = Regime::chaotic;
           e.bands = k > 1 ? k : 0;
-          v.reason_text = "twins are carried diffusively (FSLE slope " + fmt("%.2f", tw->fsle_slope) + ") to " +
-                          fmt("%.2f", tw->saturation) + " of the section's spread by period " + fmt("%.0f", tw->saturation_period) +
+          v.reason_text = "twins are carried diffusively (FSLE slope " + printf_text("%.2f", tw->fsle_slope) + ") to " +
+                          printf_text("%.2f", tw->saturation) + " of the section's spread by period " + printf_text("%.0f", tw->saturation_period) +
                           ": the response does not settle on a cycle but wanders at the scale of the attractor, driven irregularly "
                           "by the many-body dynamics; " + dk;
         } else if (k) {
           v.regime = Regime::periodic;
           v.period = k;
-          v.reason_text = "twins separate diffusively (FSLE slope " + fmt("%.2f", tw->fsle_slope) +
+          v.reason_text = "twins separate diffusively (FSLE slope " + printf_text("%.2f", tw->fsle_slope) +
                           "): an irregular force on a stable " + std::to_string(k) + "-cycle; " + dk;
         } else {
           v.reason = VerdictReason::twins_inconclusive;
@@ -241,15 +237,15 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
         if (std::isfinite(tw->saturation) && tw->saturation >= opt.min_saturation) {
           v.regime = Regime::chaotic;
           e.bands = k > 1 ? k : 0;
-          v.reason_text = "twins reach " + fmt("%.2f", tw->saturation) + " of the section's spread (plateau " + fmt("%.3g", tw->plateau) +
-                          " from " + fmt("%.3g", tw->d0) + ") within " + fmt("%.0f", tw->saturation_period) +
+          v.reason_text = "twins reach " + printf_text("%.2f", tw->saturation) + " of the section's spread (plateau " + printf_text("%.3g", tw->plateau) +
+                          " from " + printf_text("%.3g", tw->d0) + ") within " + printf_text("%.0f", tw->saturation_period) +
                           " period(s): the response does not settle on a cycle (growth too fast to tell exponential from "
                           "diffusive; twins with a 10x smaller epsilon would resolve it); " + dk;
           break;
         }
         v.reason = VerdictReason::twins_inconclusive;
-        v.reason_text = "twins reach their plateau " + fmt("%.3g", tw->plateau) + " from " + fmt("%.3g", tw->d0) + " in " +
-                        fmt("%.0f", tw->saturation_period) +
+        v.reason_text = "twins reach their plateau " + printf_text("%.3g", tw->plateau) + " from " + printf_text("%.3g", tw->d0) + " in " +
+                        printf_text("%.0f", tw->saturation_period) +
                         " period(s), too fast to tell exponential from diffusive growth: twins with epsilon above the plateau "
                         "(decay -> stable cycle) or 10x smaller (resolved growth) would decide";
         break;
@@ -260,8 +256,8 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
           v.reason_text = "twins keep their separation (neutral phase) and the section is an order-preserving closed curve";
         } else if (tw->plateau > tw->d0) {
           v.reason = VerdictReason::twins_inconclusive;
-          v.reason_text = "twins level off at " + fmt("%.3g", tw->plateau) + ", within " + fmt("%.2g", opt.twins.growth_factor) +
-                          " x their start " + fmt("%.3g", tw->d0) + " (" + dk +
+          v.reason_text = "twins level off at " + printf_text("%.3g", tw->plateau) + ", within " + printf_text("%.2g", opt.twins.growth_factor) +
+                          " x their start " + printf_text("%.3g", tw->d0) + " (" + dk +
                           "): the scatter is at the scale of the perturbation; twins with epsilon >= 2 x the plateau (decay: "
                           "stable cycle, floor measured) or a jitter floor from seed replicates would decide";
         } else {
@@ -289,10 +285,10 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
       if (!e.scatter_above_floor) {
         v.regime = Regime::periodic;
         v.period = k;
-        v.reason_text = dk + " consistent with the jitter floor " + fmt("%.3g", e.floor) + " (" + e.floor_source + ")";
+        v.reason_text = dk + " consistent with the jitter floor " + printf_text("%.3g", e.floor) + " (" + e.floor_source + ")";
       } else {
         v.reason = VerdictReason::needs_twins;
-        v.reason_text = dk + " is above " + fmt("%.3g", opt.floor_factor) + " x the jitter floor " + fmt("%.3g", e.floor) +
+        v.reason_text = dk + " is above " + printf_text("%.3g", opt.floor_factor) + " x the jitter floor " + printf_text("%.3g", e.floor) +
                         ": twins would tell a broad stable cycle (decay) from chaos (exponential growth)" + twins_note;
       }
     } else {
@@ -301,11 +297,11 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
       if (e.Dk.hi < po.noisy_tol) {
         v.regime = Regime::periodic;
         v.period = k;
-        v.reason_text = dk + " below the assumed grain scale " + fmt("%.3g", po.noisy_tol) +
+        v.reason_text = dk + " below the assumed grain scale " + printf_text("%.3g", po.noisy_tol) +
                         " (no jitter floor measured: twins would measure it)" + twins_note;
       } else {
         v.reason = VerdictReason::needs_twins;
-        v.reason_text = dk + " reaches the assumed grain scale " + fmt("%.3g", po.noisy_tol) +
+        v.reason_text = dk + " reaches the assumed grain scale " + printf_text("%.3g", po.noisy_tol) +
                         " and a 2-D section cannot tell jitter from high-dimensional chaos: twins (or a jitter floor from seed "
                         "replicates) decide" + twins_note;
       }
@@ -319,8 +315,8 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
   // looks white in 2-D) and stays undetermined until twins are run.
   if (!v.determinism->deterministic) {
     v.reason = VerdictReason::noise_dominated;
-    v.reason_text = "the section is not predictable from its own past (E " + fmt("%.3f", v.determinism->error) +
-                    " vs shuffled " + fmt("%.3f", v.determinism->surrogate_error) +
+    v.reason_text = "the section is not predictable from its own past (E " + printf_text("%.3f", v.determinism->error) +
+                    " vs shuffled " + printf_text("%.3f", v.determinism->surrogate_error) +
                     "): noise or high-dimensional chaos; twins decide" + twins_note;
   } else {
     const double K = v.zero_one->K;
@@ -335,14 +331,14 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
       // Clustered at k with predictable residuals: banded chaos, a thin torus - or red (slowly
       // varying) jitter, which the 2-D predictor also forecasts. Only twins tell them apart.
       v.reason = VerdictReason::needs_twins;
-      v.reason_text = dk + ": clustered, with scatter predictable from its own past (E " + fmt("%.3f", v.determinism->error) +
-                      " vs shuffled " + fmt("%.3f", v.determinism->surrogate_error) +
+      v.reason_text = dk + ": clustered, with scatter predictable from its own past (E " + printf_text("%.3f", v.determinism->error) +
+                      " vs shuffled " + printf_text("%.3f", v.determinism->surrogate_error) +
                       "): banded chaos, a thin torus and slowly varying (red) jitter all look like this; twins decide" + twins_note;
     } else if (!curve && K > opt.K_chaotic && lyap_pos) {
       v.regime = Regime::chaotic;
-      v.reason_text = "low-dimensional chaos in the section itself (E " + fmt("%.3f", v.determinism->error) + " vs " +
-                      fmt("%.3f", v.determinism->surrogate_error) + ", K " + fmt("%.2f", K) + ", lambda_R " +
-                      fmt("%.2f", v.lyapunov->exponent) + "/period); " + ci(e.D1) + twins_note;
+      v.reason_text = "low-dimensional chaos in the section itself (E " + printf_text("%.3f", v.determinism->error) + " vs " +
+                      printf_text("%.3f", v.determinism->surrogate_error) + ", K " + printf_text("%.2f", K) + ", lambda_R " +
+                      printf_text("%.2f", v.lyapunov->exponent) + "/period); " + ci(e.D1) + twins_note;
     } else {
       v.reason = VerdictReason::inconsistent;
       v.reason_text = "deterministic section, but the 0-1 test and the Rosenstein slope disagree: twins decide" + twins_note;

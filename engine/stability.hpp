@@ -3,20 +3,13 @@
 // twins (engine/twins.hpp) are watched by the same checks.
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <string>
 
+#include "engine/number_text.hpp"
 #include "engine/scene_io.hpp"
 #include "engine/system.hpp"
 
 namespace gds {
-
-inline std::string fmt_short(double v, int precision = 4) {
-  std::ostringstream os;
-  os.precision(precision);
-  os << v;
-  return os.str();
-}
 
 // Blow-up detection (issue: never store garbage): non-finite state, an overlap above the set
 // fraction of r, a grain outside the cavity, energy created without input.
@@ -28,15 +21,15 @@ class StabilityWatch {
     const double m_p = s.particles.count * sys.material().mass_kg;
     energy_scale_ = m_p * s.gravity_m_per_s2 * sys.geometry().ceiling_m;
     const double v_ref = reference_impact_speed(s);
-    hint_ = "try time.dt <= " + fmt_short(hertz_contact_time(s, std::max(v_ref, 0.1)) / 50.0, 3) +
-            " s (50 steps per grain-grain contact at " + fmt_short(v_ref, 3) + " m/s)";
+    hint_ = "try time.dt <= " + significant_text(hertz_contact_time(s, std::max(v_ref, 0.1)) / 50.0, 3) +
+            " s (50 steps per grain-grain contact at " + significant_text(v_ref, 3) + " m/s)";
   }
 
   // Returns an empty string while the state is sound.
   std::string every_step() const {
     const double a = sys_.forces().max_overlap_m;
     if (a > overlap_limit_ || !std::isfinite(a))
-      return "overlap " + fmt_short(a / s_.particles.radius_m) + " r exceeds checks.max_overlap_fraction = " + fmt_short(s_.checks.max_overlap_fraction);
+      return "overlap " + significant_text(a / s_.particles.radius_m) + " r exceeds checks.max_overlap_fraction = " + significant_text(s_.checks.max_overlap_fraction);
     return {};
   }
 
@@ -49,15 +42,15 @@ class StabilityWatch {
     for (int i = 0; i < g.size(); ++i) {
       const double zr = g.x(i, 2) - c.z;
       if (std::abs(g.x(i, 0)) > hs || std::abs(g.x(i, 1)) > hs || zr < 0 || zr > H)
-        return "grain " + std::to_string(i) + " left the cavity (centre at x=" + fmt_short(g.x(i, 0)) + ", y=" + fmt_short(g.x(i, 1)) +
-               ", z-z_floor=" + fmt_short(zr) + " m)";
+        return "grain " + std::to_string(i) + " left the cavity (centre at x=" + significant_text(g.x(i, 0)) + ", y=" + significant_text(g.x(i, 1)) +
+               ", z-z_floor=" + significant_text(zr) + " m)";
     }
     if (s_.record.energy_balance) {
       const auto& e = sys_.energy();
       const double residual = e.work_F - (sys_.device_energy() - e.E0) - e.dissipated;
       const double scale = e.dissipated + std::abs(e.work_F) + energy_scale_;
       if (-residual > 0.1 * scale)
-        return "energy grew without input: " + fmt_short(-residual) + " J created (more than 10 % of the energy turnover " + fmt_short(scale) + " J)";
+        return "energy grew without input: " + significant_text(-residual) + " J created (more than 10 % of the energy turnover " + significant_text(scale) + " J)";
     }
     return {};
   }

@@ -54,7 +54,7 @@ TwinRuns::~TwinRuns() = default;
 int TwinRuns::active_count() const { return static_cast<int>(active_.size()); }
 
 void TwinRuns::fail(Twin& t, const std::string& why, long long step, double time) {
-  res_.status[t.k] = "unstable at step " + std::to_string(step) + " (t = " + fmt_short(time, 6) + " s): " + why;
+  res_.status[t.k] = "unstable at step " + std::to_string(step) + " (t = " + significant_text(time, 6) + " s): " + why;
   t.sys.reset();  // removed from active_ by the caller
 }
 

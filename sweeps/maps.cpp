@@ -3,7 +3,6 @@
 #include <hdf5_hl.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +10,7 @@
 #include <stdexcept>
 
 #include "engine/h5.hpp"
+#include "engine/number_text.hpp"
 #include "sweeps/h5util.hpp"
 
 namespace gds::sweep {
@@ -19,12 +19,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string num_text(double v) {
-  if (std::isnan(v)) return "nan";
-  char buf[64];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
+// (NaN unsigned: "-nan" and "nan" are the same missing value in a map)
+std::string num_text(double v) { return std::isnan(v) ? "nan" : shortest_text(v); }
 
 struct Acc {
   double s = 0, s2 = 0;

@@ -3,7 +3,6 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,18 +12,13 @@
 #include <sstream>
 
 #include "engine/input_error.hpp"
+#include "engine/number_text.hpp"
 #include "engine/placement.hpp"
 #include "engine/scene_io.hpp"
 
 namespace gds::sweep {
 
 namespace fs = std::filesystem;
-
-std::string hex64(std::uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
 
 std::string run_id(const Scene& scene) { return hex64(fnv1a(scene_to_toml(scene))); }
 
@@ -64,15 +58,9 @@ std::string alias(const std::string& key) {
   return key;
 }
 
-std::string number_text(double v) {
-  char buf[64];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 std::string value_text(const toml::node& n) {
   if (auto s = n.as_string()) return s->get();
-  if (auto f = n.as_floating_point()) return number_text(f->get());
+  if (auto f = n.as_floating_point()) return shortest_text(f->get());
   if (auto i = n.as_integer()) return std::to_string(i->get());
   if (auto b = n.as_boolean()) return b->get() ? "true" : "false";
   std::ostringstream os;
@@ -249,8 +237,8 @@ void check_whole_periods(const PlannedRun& r) {
   if (!s.time.align_dt_to_period)
     throw InputError("time.align_dt_to_period", "false", std::string("a continuation path needs dt aligned to the drive period (") + at + ")");
   if (std::abs(periods - std::round(periods)) > 1e-9 * std::max(1.0, periods))
-    throw InputError("time.duration", number_text(driven_time_s(s)) + " s",
-                     std::string("a continuation path needs runs of a whole number of drive periods (") + at + " drives " + number_text(periods) +
+    throw InputError("time.duration", shortest_text(driven_time_s(s)) + " s",
+                     std::string("a continuation path needs runs of a whole number of drive periods (") + at + " drives " + shortest_text(periods) +
                          " periods); set time.periods instead");
 }
 

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/number_text.hpp"
 #include "engine/scene.hpp"
 
 namespace gds::sweep {
@@ -96,7 +97,7 @@ std::string run_id(const Scene& scene);
 // The identity of a point on a continuation path: its scene and where it starts, the settled
 // packing (predecessor "") or the final state of the run `predecessor_id`.
 std::string continued_run_id(const Scene& scene, const std::string& predecessor_id);
-std::string hex64(std::uint64_t v);
+using gds::hex64;  // (engine/number_text.hpp)
 
 // Expected cost of a run in grain-steps (driven steps x max(grains, 1) x a geometry factor).
 double expected_cost(const Scene& scene);

@@ -11,6 +11,7 @@
 #include "analysis/run_analysis.hpp"
 #include "engine/atomic_file.hpp"
 #include "engine/input_error.hpp"
+#include "engine/number_text.hpp"
 #include "sweeps/cli/commands.hpp"
 
 namespace gds::cli {
@@ -22,12 +23,6 @@ struct AnalyseArgs {
   std::size_t min_periods = 0, min_periods_periodic = 0;
   bool quiet = false;
 };
-
-std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
 
 void print(const std::string& path, const analysis::RunAnalysis& a) {
   namespace an = analysis;
@@ -41,31 +36,31 @@ void print(const std::string& path, const analysis::RunAnalysis& a) {
   std::cout << "  Poincare section: " << an::to_string(p.kind);
   if (p.dispersion.size() > 1) {
     std::cout << ", dispersion";
-    for (std::size_t k = 1; k < p.dispersion.size() && k <= 4; ++k) std::cout << " D" << k << "=" << fmt("%.3g", p.dispersion[k]);
+    for (std::size_t k = 1; k < p.dispersion.size() && k <= 4; ++k) std::cout << " D" << k << "=" << printf_text("%.3g", p.dispersion[k]);
   }
-  std::cout << " (normalised by " << a.scale_source << ": sd z " << fmt("%.3g", a.scale_z * 1e3) << " mm, sd z' "
-            << fmt("%.3g", a.scale_zdot * 1e3) << " mm/s)\n";
+  std::cout << " (normalised by " << a.scale_source << ": sd z " << printf_text("%.3g", a.scale_z * 1e3) << " mm, sd z' "
+            << printf_text("%.3g", a.scale_zdot * 1e3) << " mm/s)\n";
   if (v.zero_one || v.lyapunov || v.determinism) {
     std::cout << " ";
-    if (v.zero_one) std::cout << " 0-1 test K=" << fmt("%.3f", v.zero_one->K);
-    if (v.lyapunov) std::cout << "  Lyapunov " << fmt("%.3f", v.lyapunov->exponent) << "/period";
+    if (v.zero_one) std::cout << " 0-1 test K=" << printf_text("%.3f", v.zero_one->K);
+    if (v.lyapunov) std::cout << "  Lyapunov " << printf_text("%.3f", v.lyapunov->exponent) << "/period";
     if (v.determinism)
-      std::cout << "  determinism E=" << fmt("%.3f", v.determinism->error) << " vs surrogates "
-                << fmt("%.3f", v.determinism->surrogate_error);
+      std::cout << "  determinism E=" << printf_text("%.3f", v.determinism->error) << " vs surrogates "
+                << printf_text("%.3f", v.determinism->surrogate_error);
     std::cout << "\n";
   }
   for (const auto& s : a.spectra)
-    std::cout << "  spectrum " << s.signal << ": harmonic " << fmt("%.1f", 100 * s.split.harmonic_fraction) << " %, subharmonic "
-              << fmt("%.1f", 100 * s.split.subharmonic_fraction) << " %, broadband " << fmt("%.1f", 100 * s.split.broadband_fraction)
-              << " % (" << fmt("%.0f", s.periods) << " periods)\n";
+    std::cout << "  spectrum " << s.signal << ": harmonic " << printf_text("%.1f", 100 * s.split.harmonic_fraction) << " %, subharmonic "
+              << printf_text("%.1f", 100 * s.split.subharmonic_fraction) << " %, broadband " << printf_text("%.1f", 100 * s.split.broadband_fraction)
+              << " % (" << printf_text("%.0f", s.periods) << " periods)\n";
   if (a.fundamentals) {
     const auto& f = *a.fundamentals;
-    std::cout << "  fundamentals from stored signals (" << fmt("%.1f", f.samples_per_period) << " samples/period, "
-              << f.loss.force.periods << " periods): eta " << fmt("%.4g", f.loss.eta) << ", m/m_p " << fmt("%.4g", f.mass_ratio)
-              << ", A_G/g " << fmt("%.4g", f.loss.scaled_acceleration) << "\n";
+    std::cout << "  fundamentals from stored signals (" << printf_text("%.1f", f.samples_per_period) << " samples/period, "
+              << f.loss.force.periods << " periods): eta " << printf_text("%.4g", f.loss.eta) << ", m/m_p " << printf_text("%.4g", f.mass_ratio)
+              << ", A_G/g " << printf_text("%.4g", f.loss.scaled_acceleration) << "\n";
     if (f.have_on_the_fly)
-      std::cout << "  fundamentals on the fly (every step):                  eta " << fmt("%.4g", f.eta_on_the_fly) << ", m/m_p "
-                << fmt("%.4g", f.mass_ratio_on_the_fly) << ", A_G/g " << fmt("%.4g", f.A_G_over_g_on_the_fly) << "\n";
+      std::cout << "  fundamentals on the fly (every step):                  eta " << printf_text("%.4g", f.eta_on_the_fly) << ", m/m_p "
+                << printf_text("%.4g", f.mass_ratio_on_the_fly) << ", A_G/g " << printf_text("%.4g", f.A_G_over_g_on_the_fly) << "\n";
   }
   for (const auto& n : a.notes) std::cout << "  note: " << n << "\n";
 }

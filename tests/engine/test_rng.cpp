@@ -1,8 +1,9 @@
-// The random streams are part of the results (grain placement, the analysis' surrogates and
-// bootstrap). These pin them (values from the two generators before they were merged into
-// engine/rng.hpp), so a change shows here before it shows in a digest.
+// The random streams and number texts are part of the results: grain placement, the analysis'
+// surrogates and bootstrap, run ids. These pin them (the streams' values are from the two
+// generators before they were merged into engine/rng.hpp), so a change shows here first.
 #include <gtest/gtest.h>
 
+#include "engine/number_text.hpp"
 #include "engine/rng.hpp"
 
 using namespace gds;
@@ -25,4 +26,13 @@ TEST(Rng, FromSeedStreamIsPinned) {  // the analysis' seeding, below_scaled() an
   EXPECT_EQ(r.below_scaled(7), 6u);
   EXPECT_EQ(r.normal(), -0.13887353148137663);
   EXPECT_EQ(r.normal(), -0.71001444434809369);
+}
+
+TEST(NumberText, Formats) {
+  EXPECT_EQ(shortest_text(0.1), "0.1");
+  EXPECT_EQ(shortest_text(1e-5), "1e-05");
+  EXPECT_EQ(significant_text(1234567.0), "1.235e+06");
+  EXPECT_EQ(significant_text(0.000123456, 3), "0.000123");
+  EXPECT_EQ(printf_text("%.3g", 2.0 / 3.0), "0.667");
+  EXPECT_EQ(hex64(0xabcULL), "0000000000000abc");
 }
