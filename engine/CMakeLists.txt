@@ -6,6 +6,7 @@ add_library(gdsweep_engine STATIC
   h5.cpp
   neighbor_list.cpp
   placement.cpp
+  progress.cpp
   recorder.cpp
   run.cpp
   run_output.cpp

@@ -15,6 +15,7 @@
 #include "engine/stability.hpp"
 #include "engine/twins.hpp"
 #include "engine/input_error.hpp"
+#include "engine/progress.hpp"
 #include "engine/scene_io.hpp"
 
 namespace gds {
@@ -38,31 +39,6 @@ double thread_cpu_s() {
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
-
-class Progress {
- public:
-  Progress(bool enabled, std::string label) : enabled_(enabled), tty_(isatty(STDERR_FILENO) == 1), label_(std::move(label)) {}
-  void update(const System& sys, long long total, Clock::time_point t0, bool force = false) {
-    if (!enabled_) return;
-    const double el = seconds_since(t0);
-    if (!force && el - last_ < (tty_ ? 0.5 : 10.0)) return;
-    last_ = el;
-    const long long n = sys.step_index();
-    const double rate = n / std::max(el, 1e-9);
-    const double eta = (total - n) / std::max(rate, 1e-9);
-    std::fprintf(stderr, "%s[%s] t = %.3f / %.3f s (%3.0f%%)  %.3g steps/s  ETA %.0f s%s", tty_ ? "\r" : "", label_.c_str(),
-                 sys.time(), total * sys.dt(), 100.0 * n / std::max(total, 1LL), rate, eta, tty_ ? "   " : "\n");
-    std::fflush(stderr);
-  }
-  void finish() {
-    if (enabled_ && tty_) std::fprintf(stderr, "\n");
-  }
-
- private:
-  bool enabled_, tty_;
-  std::string label_;
-  double last_ = -1e9;
-};
 
 }  // namespace
 
@@ -165,7 +141,8 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   }
 
   StabilityWatch watch(scene, *sys);
-  Progress progress(opt.progress, opt.label.empty() ? scene.name : opt.label);
+  const std::string label = opt.label.empty() ? scene.name : opt.label;
+  Progress progress(opt.progress ? "auto" : "none", 10.0);
   const long long total = rec->total_steps();
   const long long check_every = scene.checks.check_interval_steps;
   const long long spp = steps_per_period(scene);
@@ -175,6 +152,20 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   const bool track = scene.record.energy_balance;
   const auto t0 = Clock::now();
   const double cpu0 = thread_cpu_s();
+  auto show_progress = [&](bool force) {
+    progress.update(
+        [&] {
+          const double el = seconds_since(t0);
+          const long long n = sys->step_index();
+          const double rate = n / std::max(el, 1e-9);
+          const double eta = (total - n) / std::max(rate, 1e-9);
+          char buf[256];
+          std::snprintf(buf, sizeof buf, "[%s] t = %.3f / %.3f s (%3.0f%%)  %.3g steps/s  ETA %.0f s", label.c_str(), sys->time(), total * sys->dt(),
+                        100.0 * n / std::max(total, 1LL), rate, eta);
+          return std::string(buf);
+        },
+        force);
+  };
   auto last_ckpt = t0;
   const double wall_before = loop.wall_time_s;
   auto save = [&] {
@@ -195,7 +186,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     if (!failure.empty()) break;
     if (ckpt.enabled() && ckpt_steps > 0 && n % ckpt_steps == 0 && n < total) save();
     if ((n & 4095) == 0) {
-      progress.update(*sys, total, t0);
+      show_progress(false);
       if (opt.stop_requested && opt.stop_requested()) {
         interrupted = true;
         if (ckpt.enabled()) save();
@@ -205,7 +196,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     }
   }
   if (failure.empty() && !interrupted) failure = watch.periodic();  // the final state is checked too
-  progress.update(*sys, total, t0, true);
+  show_progress(true);
   progress.finish();
 
   auto& p = res.provenance;

@@ -1,9 +1,8 @@
 #pragma once
-// Sweep progress on stderr: a bar redrawn in place on a terminal, plain periodic lines otherwise
-// (batch logs). Runs done / total, running, failed, elapsed and ETA (from the expected costs of
-// what is left and the rate measured in this session).
-#include <chrono>
-#include <cstdio>
+// What the sweep's progress line says (drawn by gds::Progress, engine/progress.hpp): runs done /
+// total, running, failed, elapsed and ETA (from the expected costs of what is left and the rate
+// measured in this session), after a bar when the line is redrawn in place.
+#include <cstddef>
 #include <string>
 
 namespace gds::sweep {
@@ -15,24 +14,12 @@ struct ProgressCounts {
   double cost_done = 0;     // expected cost of the runs finished in this session
 };
 
-class Progress {
- public:
-  // `mode`: "auto" (bar on a TTY, lines otherwise), "bar", "lines", "none".
-  Progress(std::size_t total, std::size_t done_at_start, double cost_todo, const std::string& mode = "auto", std::FILE* out = stderr,
-           double line_every_s = 30.0);
-  void update(const ProgressCounts& c, bool force = false);
-  void finish(const ProgressCounts& c);
-  static std::string format_duration(double s);
-
- private:
-  std::string line(const ProgressCounts& c) const;
-  std::size_t total_, done0_;
-  double cost_todo_;
-  bool bar_ = false, enabled_ = true;
-  std::FILE* out_;
-  double every_;
-  std::chrono::steady_clock::time_point start_, last_;
-  bool printed_ = false;
+struct ProgressTotals {
+  std::size_t total = 0;          // runs in the plan
+  std::size_t done_at_start = 0;  // found stored (reused)
+  double cost_todo = 0;           // expected cost of the rest
 };
+
+std::string sweep_progress_text(const ProgressCounts& c, const ProgressTotals& t, double elapsed_s, bool bar);
 
 }  // namespace gds::sweep

@@ -17,6 +17,7 @@
 #include "engine/atomic_file.hpp"
 #include "engine/h5.hpp"
 #include "engine/input_error.hpp"
+#include "engine/progress.hpp"
 #include "engine/scene_io.hpp"
 #include "sweeps/continuation.hpp"
 #include "sweeps/progress.hpp"
@@ -337,11 +338,13 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
 
   if (root) rebuild_store(paths, manifest, rows, plan.text);
   const int threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
-  Progress progress(rep.total, rep.reused, cost_todo, root ? opt.progress : "none", stderr, opt.progress_every_s);
+  Progress progress(root ? opt.progress : "none", opt.progress_every_s);
   std::atomic<std::size_t> running{0};
+  const ProgressTotals totals{rep.total, rep.reused, cost_todo};
   ProgressCounts counts;
   counts.done = rep.reused;
   counts.failed = rep.failed;
+  auto progress_text = [&] { return sweep_progress_text(counts, totals, progress.elapsed_s(), progress.in_place()); };
   auto last_rebuild = std::chrono::steady_clock::now();
 
   auto run_one = [&](std::size_t i, const std::shared_ptr<const System>& start) {
@@ -426,7 +429,7 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
     }
     if (opt.stop_after >= 0 && static_cast<long long>(rep.ran) >= opt.stop_after) stop = true;
     counts.running = running.load();
-    progress.update(counts);
+    progress.update(progress_text);
     if (root && std::chrono::duration<double>(std::chrono::steady_clock::now() - last_rebuild).count() >= opt.rebuild_every_s) {
       rebuild_store(paths, manifest, rows, plan.text);
       last_rebuild = std::chrono::steady_clock::now();
@@ -465,12 +468,13 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
     stop_now();
     count_all_ranks();
     counts.running = running.load();
-    progress.update(counts);
+    progress.update(progress_text);
   };
   // MPI: tasks are taken from a global counter over the same order on every rank
   rep.skipped = run_tasks(order, threads, work, sink, hooks, opt.next_task);
   counts.running = 0;
-  progress.finish(counts);
+  progress.update(progress_text, true);
+  progress.finish();
   if (opt.barrier) opt.barrier();
   rows = load_rows(paths, manifest);  // every rank's runs
   if (root) rebuild_store(paths, manifest, rows, plan.text);

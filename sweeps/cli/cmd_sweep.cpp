@@ -18,7 +18,7 @@
 #include "sweeps/hysteresis.hpp"
 #include "sweeps/maps.hpp"
 #include "sweeps/mpi.hpp"
-#include "sweeps/progress.hpp"
+#include "engine/progress.hpp"
 #include "sweeps/sweep.hpp"
 
 namespace gds::cli {
@@ -86,7 +86,7 @@ int sweep_command(const SweepArgs& a) {
   }
   if (mpi.rank() != 0) return rep.complete ? 0 : sweep::kExitInterrupted;
   std::printf("%s: %zu runs: %zu reused, %zu run now, %zu failed%s; %s on %d thread(s)%s\n", plan.name.c_str(), rep.total, rep.reused,
-              rep.ran, rep.failed, rep.complete ? "" : ", not finished", sweep::Progress::format_duration(rep.wall_s).c_str(), threads,
+              rep.ran, rep.failed, rep.complete ? "" : ", not finished", Progress::format_duration(rep.wall_s).c_str(), threads,
               mpi.ranks() > 1 ? (" x " + std::to_string(mpi.ranks()) + " ranks").c_str() : "");
   std::printf("store: %s/store.h5\n", a.dir.c_str());
   if (!rep.complete) {

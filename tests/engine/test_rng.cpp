@@ -3,7 +3,10 @@
 // generators before they were merged into engine/rng.hpp), so a change shows here first.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "engine/number_text.hpp"
+#include "engine/progress.hpp"
 #include "engine/rng.hpp"
 
 using namespace gds;
@@ -35,4 +38,11 @@ TEST(NumberText, Formats) {
   EXPECT_EQ(significant_text(0.000123456, 3), "0.000123");
   EXPECT_EQ(printf_text("%.3g", 2.0 / 3.0), "0.667");
   EXPECT_EQ(hex64(0xabcULL), "0000000000000abc");
+}
+
+TEST(Progress, FormatDuration) {
+  EXPECT_EQ(Progress::format_duration(42.4), "42s");
+  EXPECT_EQ(Progress::format_duration(187), "3m07s");
+  EXPECT_EQ(Progress::format_duration(7500), "2h05m");
+  EXPECT_EQ(Progress::format_duration(std::numeric_limits<double>::quiet_NaN()), "?");
 }
