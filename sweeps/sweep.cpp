@@ -230,89 +230,95 @@ class DemPath : public PathPoints {
   std::string load_error_;
 };
 
-}  // namespace
-
-SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const Paths paths{opt.dir};
-  const bool root = opt.rank == 0;
-  // The lock comes first: nothing in the folder is read or written without it, so a second
-  // sweep cannot delete this one's temporaries or interleave store updates.
-  std::unique_ptr<FolderLock> lock;
-  if (root) {
-    bool created = false;
-    lock = lock_sweep_folder(opt.dir, opt.command, created);
-    try {
-      prepare_dir(plan, paths, opt.force);
-    } catch (...) {
-      if (created) {  // refused: leave no half-made folder behind
-        lock.reset();
-        std::error_code ec;
-        fs::remove_all(opt.dir, ec);
-      }
-      throw;
+// The folder, locked and prepared by rank 0: nothing in it is read or written without the lock,
+// so a second sweep cannot delete this one's temporaries or interleave store updates.
+std::unique_ptr<FolderLock> lock_and_prepare(const Plan& plan, const Paths& paths, const SweepOptions& opt) {
+  bool created = false;
+  auto lock = lock_sweep_folder(opt.dir, opt.command, created);
+  try {
+    prepare_dir(plan, paths, opt.force);
+  } catch (...) {
+    if (created) {  // refused: leave no half-made folder behind
+      lock.reset();
+      std::error_code ec;
+      fs::remove_all(opt.dir, ec);
     }
-    remove_stale_temporaries(paths);
+    throw;
   }
-  if (opt.barrier) opt.barrier();
-  const Manifest manifest = make_manifest(plan);
+  remove_stale_temporaries(paths);
+  return lock;
+}
 
-  SweepReport rep;
-  rep.total = plan.runs.size();
-  std::map<std::string, RunRow> rows = load_rows(paths, manifest);
+// The runs still to do, in plan order, with their expected costs.
+struct Pending {
   std::vector<std::size_t> todo;
   std::vector<double> cost;
   double cost_todo = 0;
+};
+
+// Splits the plan's runs into stored ones (counted in `rep`; their rows stay in `rows`) and
+// pending ones. With --retry-failed a failed run's record is deleted and the run is pending.
+Pending split_stored_and_pending(const Plan& plan, const Paths& paths, const SweepOptions& opt, std::map<std::string, RunRow>& rows,
+                                 SweepReport& rep) {
+  const bool root = opt.rank == 0;
+  Pending p;
   for (std::size_t i = 0; i < plan.runs.size(); ++i) {
-    auto it = rows.find(plan.runs[i].id);
+    const std::string& id = plan.runs[i].id;
+    auto it = rows.find(id);
     if (it != rows.end() && status_is_done(it->second.status) && !(opt.retry_failed && it->second.failed())) {
-      if (root) remove_checkpoints(paths, plan.runs[i].id);  // left by a kill just after the run was stored
+      if (root) remove_checkpoints(paths, id);  // left by a kill just after the run was stored
       ++rep.reused;
       rep.failed += it->second.failed() ? 1 : 0;
       continue;
     }
-    if (opt.retry_failed && it != rows.end() && it->second.failed() && root && fs::exists(paths.run_file(plan.runs[i].id)))
-      fs::remove(paths.run_file(plan.runs[i].id));  // --retry-failed: the failed record goes; the run is pending again
-    rows.erase(plan.runs[i].id);
-    todo.push_back(i);
-    cost.push_back(plan.runs[i].cost);
-    cost_todo += plan.runs[i].cost;
+    if (opt.retry_failed && it != rows.end() && it->second.failed() && root && fs::exists(paths.run_file(id)))
+      fs::remove(paths.run_file(id));  // --retry-failed: the failed record goes; the run is pending again
+    rows.erase(id);
+    p.todo.push_back(i);
+    p.cost.push_back(plan.runs[i].cost);
+    p.cost_todo += plan.runs[i].cost;
   }
-  // Tasks: a run each, or, on a continuation plan, a whole path each (never split between
-  // threads or MPI ranks), the longest expected first.
-  const std::map<std::string, RunRow> done_before = rows;  // read by the path tasks (the writer updates `rows`)
-  std::vector<std::vector<std::size_t>> tasks;
-  std::vector<bool> is_path;
-  if (plan.continued()) {
-    std::set<std::size_t> todo_set(todo.begin(), todo.end()), on_path;
-    cost.clear();
-    for (const auto& path : plan.paths) {
-      double c = 0;
-      for (std::size_t i : path.runs) {
-        on_path.insert(i);
-        if (todo_set.count(i)) c += plan.runs[i].cost;
-      }
-      if (c == 0 && std::none_of(path.runs.begin(), path.runs.end(), [&](std::size_t i) { return todo_set.count(i) > 0; })) continue;
-      tasks.push_back(path.runs);
-      is_path.push_back(true);
-      cost.push_back(c);
-    }
-    for (std::size_t i : todo)
-      if (!on_path.count(i)) {
-        tasks.push_back({i});
-        is_path.push_back(false);
-        cost.push_back(plan.runs[i].cost);
-      }
-  } else {
-    for (std::size_t i : todo) {
-      tasks.push_back({i});
-      is_path.push_back(false);
-    }
-  }
-  const std::vector<std::size_t> order = longest_first(cost);
+  return p;
+}
 
-  // settled packings already in the folder
-  SettledCache cache;
+// Tasks: a run each, or, on a continuation plan, a whole path each (never split between
+// threads or MPI ranks), with the expected cost of what each has left to run.
+struct Tasks {
+  std::vector<std::vector<std::size_t>> runs;
+  std::vector<bool> is_path;
+  std::vector<double> cost;
+  void add(std::vector<std::size_t> r, bool path, double c) {
+    runs.push_back(std::move(r));
+    is_path.push_back(path);
+    cost.push_back(c);
+  }
+};
+
+Tasks make_tasks(const Plan& plan, const Pending& pending) {
+  Tasks t;
+  if (!plan.continued()) {
+    for (std::size_t k = 0; k < pending.todo.size(); ++k) t.add({pending.todo[k]}, false, pending.cost[k]);
+    return t;
+  }
+  const std::set<std::size_t> todo(pending.todo.begin(), pending.todo.end());
+  std::set<std::size_t> on_path;
+  for (const auto& path : plan.paths) {
+    double c = 0;
+    for (std::size_t i : path.runs) {
+      on_path.insert(i);
+      if (todo.count(i)) c += plan.runs[i].cost;
+    }
+    if (c == 0 && std::none_of(path.runs.begin(), path.runs.end(), [&](std::size_t i) { return todo.count(i) > 0; })) continue;
+    t.add(path.runs, true, c);
+  }
+  for (std::size_t i : pending.todo)
+    if (!on_path.count(i)) t.add({i}, false, plan.runs[i].cost);
+  return t;
+}
+
+// The settled packings already in the folder that the pending runs need (an unreadable or
+// foreign one is settled again).
+void preload_settled(const Plan& plan, const Paths& paths, const std::vector<std::size_t>& todo, SettledCache& cache) {
   std::set<std::uint64_t> keys;
   for (std::size_t i : todo)
     if (plan.runs[i].valid) keys.insert(plan.runs[i].settle_key);
@@ -326,155 +332,211 @@ SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
       // unreadable: settle again
     }
   }
+}
 
-  std::atomic<bool> stop{false};
-  auto stop_now = [&] {
-    if (stop.load()) return true;
-    if (stop_signalled()) stop = true;
-    if (opt.max_walltime_s > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= opt.max_walltime_s) stop = true;
-    if (opt.stop && opt.stop()) stop = true;
-    return stop.load();
-  };
+// One session of a sweep: the pending tasks run on worker threads (run_one, work), every
+// outcome is stored on the writer thread (sink), which also draws the progress line (tick).
+class SweepSession {
+ public:
+  using Clock = std::chrono::steady_clock;
+  SweepSession(const Plan& plan, const SweepOptions& opt, const Paths& paths, const Manifest& manifest, Clock::time_point t0,
+               const Pending& pending, SettledCache& cache, std::map<std::string, RunRow>& rows, SweepReport& rep)
+      : plan_(plan), opt_(opt), paths_(paths), manifest_(manifest), t0_(t0), pending_(pending), cache_(cache), rows_(rows), rep_(rep),
+        done_before_(rows), root_(opt.rank == 0),
+        progress_(root_ ? opt.progress : "none", opt.progress_every_s),
+        totals_{rep.total, rep.reused, pending.cost_todo} {
+    counts_.done = rep.reused;
+    counts_.failed = rep.failed;
+  }
+  // Runs the tasks in `order`; returns how many were skipped because the sweep stopped.
+  std::size_t run(const Tasks& tasks, const std::vector<std::size_t>& order, int threads) {
+    ScheduleHooks hooks;
+    hooks.stop = [this] { return stop_now(); };
+    hooks.tick = [this] { tick(); };
+    // MPI: tasks are taken from a global counter over the same order on every rank
+    const std::size_t skipped = run_tasks(
+        order, threads, [&](std::size_t task, const Emit& emit) { work(tasks, task, emit); }, [this](Outcome&& o) { sink(std::move(o)); },
+        hooks, opt_.next_task);
+    counts_.running = 0;
+    progress_.update([this] { return progress_text(); }, true);
+    progress_.finish();
+    return skipped;
+  }
 
-  if (root) rebuild_store(paths, manifest, rows, plan.text);
-  const int threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
-  Progress progress(root ? opt.progress : "none", opt.progress_every_s);
-  std::atomic<std::size_t> running{0};
-  const ProgressTotals totals{rep.total, rep.reused, cost_todo};
-  ProgressCounts counts;
-  counts.done = rep.reused;
-  counts.failed = rep.failed;
-  auto progress_text = [&] { return sweep_progress_text(counts, totals, progress.elapsed_s(), progress.in_place()); };
-  auto last_rebuild = std::chrono::steady_clock::now();
+ private:
+  bool stop_now() {
+    if (stop_.load()) return true;
+    if (stop_signalled()) stop_ = true;
+    if (opt_.max_walltime_s > 0 && std::chrono::duration<double>(Clock::now() - t0_).count() >= opt_.max_walltime_s) stop_ = true;
+    if (opt_.stop && opt_.stop()) stop_ = true;
+    return stop_.load();
+  }
 
-  auto run_one = [&](std::size_t i, const std::shared_ptr<const System>& start) {
-    const PlannedRun& r = plan.runs[i];
+  // One run on a worker thread: from its settled packing, or from `start` on a continuation path.
+  Outcome run_one(std::size_t i, const std::shared_ptr<const System>& start) {
+    const PlannedRun& r = plan_.runs[i];
     Outcome o;
     o.index = i;
-    if (!r.valid) {
-      o.kind = Outcome::Kind::failed;
-      o.status = "invalid";
-      o.reason = r.invalid_reason;
-      return o;
-    }
-    ++running;
-    struct Dec { std::atomic<std::size_t>& c; ~Dec() { --c; } } dec{running};
+    if (!r.valid) return failed(std::move(o), "invalid", r.invalid_reason);
+    ++running_;
+    struct Dec { std::atomic<std::size_t>& c; ~Dec() { --c; } } dec{running_};
     std::shared_ptr<const SettledState> st;
     try {
       bool fresh = false;
-      st = cache.get(r.scene, fresh);
+      st = cache_.get(r.scene, fresh);
       if (fresh) o.new_settled = st;
     } catch (const std::exception& e) {
-      o.kind = Outcome::Kind::failed;
-      o.status = "error";
-      o.reason = e.what();
-      return o;
+      return failed(std::move(o), "error", e.what());
     }
-    RunOptions ro;
-    ro.settled = *st;
-    ro.label = r.id;
-    ro.checkpoint_path = paths.checkpoint(r.id);
-    ro.checkpoint_every_periods = plan.checkpoint.every_periods;
-    ro.checkpoint_every_wall_s = plan.checkpoint.every_wall_s;
-    ro.stop_requested = stop_now;
-    ro.start = start;
-    ro.keep_final_state = r.path >= 0;
     try {
-      o.result = run_scene(r.scene, ro);
+      o.result = run_scene(r.scene, run_options(r, *st, start));
       o.kind = o.result.status == RunStatus::interrupted ? Outcome::Kind::interrupted : Outcome::Kind::result;
     } catch (const IoError&) {
       // a checkpoint could not be written (full disk...): not a property of the run, which must
       // not be stored as failed; the sweep stops with the error and a rerun resumes
-      stop = true;
+      stop_ = true;
       throw;
     } catch (const InputError& e) {
-      o.kind = Outcome::Kind::failed;
-      o.status = "invalid";
-      o.reason = e.what();
+      return failed(std::move(o), "invalid", e.what());
     } catch (const std::exception& e) {
-      o.kind = Outcome::Kind::failed;
-      o.status = "error";
-      o.reason = e.what();
+      return failed(std::move(o), "error", e.what());
     }
     return o;
-  };
-  auto work = [&](std::size_t task, const Emit& emit) {
-    if (!is_path[task]) {
-      emit(run_one(tasks[task][0], nullptr));
-      return;
-    }
-    DemPath dem(plan, paths, done_before, run_one, emit, stop_now);
-    run_path(tasks[task], dem);
-  };
+  }
+  static Outcome failed(Outcome o, const char* status, std::string reason) {
+    o.kind = Outcome::Kind::failed;
+    o.status = status;
+    o.reason = std::move(reason);
+    return o;
+  }
+  RunOptions run_options(const PlannedRun& r, const SettledState& settled, const std::shared_ptr<const System>& start) {
+    RunOptions ro;
+    ro.settled = settled;
+    ro.label = r.id;
+    ro.checkpoint_path = paths_.checkpoint(r.id);
+    ro.checkpoint_every_periods = plan_.checkpoint.every_periods;
+    ro.checkpoint_every_wall_s = plan_.checkpoint.every_wall_s;
+    ro.stop_requested = [this] { return stop_now(); };
+    ro.start = start;
+    ro.keep_final_state = r.path >= 0;
+    return ro;
+  }
 
-  auto store_outcome = [&](Outcome&& o) {
-    const PlannedRun& r = plan.runs[o.index];
-    if (o.kind == Outcome::Kind::interrupted) {
-      ++rep.interrupted;
+  void work(const Tasks& tasks, std::size_t task, const Emit& emit) {
+    if (!tasks.is_path[task]) {
+      emit(run_one(tasks.runs[task][0], nullptr));
       return;
     }
-    if (o.kind == Outcome::Kind::result) write_run_record(paths, r, o.result);
-    else write_failed_record(paths, r, o.status, o.reason);
-    if (o.new_settled) save_settled_once(paths, *o.new_settled);
-    remove_checkpoints(paths, r.id);
-    const auto row = read_run_row(paths.run_file(r.id));
-    if (!row) throw h5::Error("the run file " + paths.run_file(r.id) + " cannot be read back");
-    rows[r.id] = *row;
-    ++rep.ran;
-    ++counts.done;
-    counts.cost_done += r.cost;
-    if (row->failed()) {
-      ++rep.failed;
-      ++counts.failed;
-    }
-    if (opt.stop_after >= 0 && static_cast<long long>(rep.ran) >= opt.stop_after) stop = true;
-    counts.running = running.load();
-    progress.update(progress_text);
-    if (root && std::chrono::duration<double>(std::chrono::steady_clock::now() - last_rebuild).count() >= opt.rebuild_every_s) {
-      rebuild_store(paths, manifest, rows, plan.text);
-      last_rebuild = std::chrono::steady_clock::now();
-    }
-  };
-  auto sink = [&](Outcome&& o) {
+    DemPath dem(
+        plan_, paths_, done_before_, [this](std::size_t i, const std::shared_ptr<const System>& s) { return run_one(i, s); }, emit,
+        [this] { return stop_now(); });
+    run_path(tasks.runs[task], dem);
+  }
+
+  void sink(Outcome&& o) {
     try {
       store_outcome(std::move(o));
     } catch (...) {
-      stop = true;  // cannot store (full disk...): the running runs checkpoint and return
+      stop_ = true;  // cannot store (full disk...): the running runs checkpoint and return
       throw;
     }
-  };
+  }
+  // On the writer thread: the run's record (result or failure) and its settled packing.
+  void store_outcome(Outcome&& o) {
+    const PlannedRun& r = plan_.runs[o.index];
+    if (o.kind == Outcome::Kind::interrupted) {
+      ++rep_.interrupted;
+      return;
+    }
+    if (o.kind == Outcome::Kind::result) write_run_record(paths_, r, o.result);
+    else write_failed_record(paths_, r, o.status, o.reason);
+    if (o.new_settled) save_settled_once(paths_, *o.new_settled);
+    remove_checkpoints(paths_, r.id);
+    const auto row = read_run_row(paths_.run_file(r.id));
+    if (!row) throw h5::Error("the run file " + paths_.run_file(r.id) + " cannot be read back");
+    rows_[r.id] = *row;
+    ++rep_.ran;
+    ++counts_.done;
+    counts_.cost_done += r.cost;
+    if (row->failed()) {
+      ++rep_.failed;
+      ++counts_.failed;
+    }
+    if (opt_.stop_after >= 0 && static_cast<long long>(rep_.ran) >= opt_.stop_after) stop_ = true;
+    counts_.running = running_.load();
+    progress_.update([this] { return progress_text(); });
+    if (root_ && std::chrono::duration<double>(Clock::now() - last_rebuild_).count() >= opt_.rebuild_every_s) {
+      rebuild_store(paths_, manifest_, rows_, plan_.text);
+      last_rebuild_ = Clock::now();
+    }
+  }
 
-  ScheduleHooks hooks;
-  hooks.stop = stop_now;
-  // Under MPI each rank stores its own runs: rank 0's progress line counts every rank's from the
-  // run files in the folder (stored files only appear whole, by rename), at most once a second.
-  auto last_scan = std::chrono::steady_clock::now();
-  auto count_all_ranks = [&] {
-    if (!root || opt.ranks <= 1) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (std::chrono::duration<double>(now - last_scan).count() < 1.0) return;
-    last_scan = now;
-    std::size_t done = rep.reused;
-    double cost_done = 0;
-    for (std::size_t i : todo)
-      if (fs::exists(paths.run_file(plan.runs[i].id))) {
-        ++done;
-        cost_done += plan.runs[i].cost;
-      }
-    counts.done = std::max(counts.done, done);
-    counts.cost_done = std::max(counts.cost_done, cost_done);
-  };
-  hooks.tick = [&] {
+  void tick() {
     stop_now();
     count_all_ranks();
-    counts.running = running.load();
-    progress.update(progress_text);
-  };
-  // MPI: tasks are taken from a global counter over the same order on every rank
-  rep.skipped = run_tasks(order, threads, work, sink, hooks, opt.next_task);
-  counts.running = 0;
-  progress.update(progress_text, true);
-  progress.finish();
+    counts_.running = running_.load();
+    progress_.update([this] { return progress_text(); });
+  }
+  // Under MPI each rank stores its own runs: rank 0's progress line counts every rank's from the
+  // run files in the folder (stored files only appear whole, by rename), at most once a second.
+  void count_all_ranks() {
+    if (!root_ || opt_.ranks <= 1) return;
+    const auto now = Clock::now();
+    if (std::chrono::duration<double>(now - last_scan_).count() < 1.0) return;
+    last_scan_ = now;
+    std::size_t done = rep_.reused;
+    double cost_done = 0;
+    for (std::size_t i : pending_.todo)
+      if (fs::exists(paths_.run_file(plan_.runs[i].id))) {
+        ++done;
+        cost_done += plan_.runs[i].cost;
+      }
+    counts_.done = std::max(counts_.done, done);
+    counts_.cost_done = std::max(counts_.cost_done, cost_done);
+  }
+  std::string progress_text() const { return sweep_progress_text(counts_, totals_, progress_.elapsed_s(), progress_.in_place()); }
+
+  const Plan& plan_;
+  const SweepOptions& opt_;
+  const Paths& paths_;
+  const Manifest& manifest_;
+  const Clock::time_point t0_;
+  const Pending& pending_;
+  SettledCache& cache_;
+  std::map<std::string, RunRow>& rows_;  // the stored runs (updated by the writer)
+  SweepReport& rep_;
+  const std::map<std::string, RunRow> done_before_;  // stored before this session: read by the path tasks
+  const bool root_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::size_t> running_{0};
+  Progress progress_;
+  const ProgressTotals totals_;
+  ProgressCounts counts_;
+  Clock::time_point last_rebuild_ = Clock::now(), last_scan_ = Clock::now();
+};
+
+}  // namespace
+
+SweepReport run_sweep(const Plan& plan, const SweepOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Paths paths{opt.dir};
+  const bool root = opt.rank == 0;
+  std::unique_ptr<FolderLock> lock;  // (the lock comes first)
+  if (root) lock = lock_and_prepare(plan, paths, opt);
+  if (opt.barrier) opt.barrier();
+  const Manifest manifest = make_manifest(plan);
+
+  SweepReport rep;
+  rep.total = plan.runs.size();
+  std::map<std::string, RunRow> rows = load_rows(paths, manifest);
+  const Pending pending = split_stored_and_pending(plan, paths, opt, rows, rep);
+  const Tasks tasks = make_tasks(plan, pending);
+  const std::vector<std::size_t> order = longest_first(tasks.cost);  // the longest expected first
+  const int threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
+  SettledCache cache;
+  preload_settled(plan, paths, pending.todo, cache);
+  if (root) rebuild_store(paths, manifest, rows, plan.text);
+  rep.skipped = SweepSession(plan, opt, paths, manifest, t0, pending, cache, rows, rep).run(tasks, order, threads);
   if (opt.barrier) opt.barrier();
   rows = load_rows(paths, manifest);  // every rank's runs
   if (root) rebuild_store(paths, manifest, rows, plan.text);
