@@ -383,8 +383,9 @@ std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
   return out;
 }
 
-Plan parse_plan(const std::string& text, const std::string& origin, const std::string& base_dir, std::size_t max_runs) {
-  const toml::table tbl = parse_toml(text, origin);
+namespace {
+
+void check_top_keys(const toml::table& tbl) {
   static const std::set<std::string> top = {"name", "base", "set", "axes", "points", "checkpoint", "continuation"};
   for (const auto& [k, v] : tbl)
     if (!top.count(std::string(k.str()))) {
@@ -393,43 +394,47 @@ Plan parse_plan(const std::string& text, const std::string& origin, const std::s
                        "unknown plan key" + (near.empty() ? std::string() : " (did you mean " + near + "?)") +
                            "; a plan has: name, base, [set], [axes], [[points]], [checkpoint], [continuation]");
     }
+}
 
-  Plan plan;
-  plan.origin = origin;
-  plan.text = text;
-  plan.name = tbl["name"].value_or(fs::path(origin).stem().string());
-  if (auto b = tbl["base"]; b && !b.is_string()) throw InputError("base", value_text(*b.node()), "must be a preset name or a scene file");
-  plan.base_spec = tbl["base"].value_or(std::string("flat"));
-
-  if (auto c = tbl["checkpoint"]) {
-    const auto* ct = c.as_table();
-    if (!ct) throw InputError("checkpoint", value_text(*c.node()), "must be a table");
-    for (const auto& [k, v] : *ct) {
-      const std::string key(k.str());
-      double x;
-      if (!value_number(v, x) || !(x >= 0)) throw InputError("checkpoint." + key, value_text(v), "must be a number >= 0");
-      if (key == "every_periods") {
-        // a period count (converted to an integer: 1e300 or inf would not fit)
-        if (x > 2e9) throw InputError("checkpoint." + key, value_text(v), "must be at most 2e9 periods");
-        plan.checkpoint.every_periods = static_cast<long long>(x);
-      }
-      else if (key == "every_wall_s") plan.checkpoint.every_wall_s = x;
-      else throw InputError("checkpoint." + key, value_text(v), "unknown key; valid: every_periods, every_wall_s");
+// [checkpoint]: every_periods, every_wall_s.
+CheckpointSettings parse_checkpoint(const toml::node_view<const toml::node> c) {
+  CheckpointSettings out;
+  if (!c) return out;
+  const auto* ct = c.as_table();
+  if (!ct) throw InputError("checkpoint", value_text(*c.node()), "must be a table");
+  for (const auto& [k, v] : *ct) {
+    const std::string key(k.str());
+    double x;
+    if (!value_number(v, x) || !(x >= 0)) throw InputError("checkpoint." + key, value_text(v), "must be a number >= 0");
+    if (key == "every_periods") {
+      // a period count (converted to an integer: 1e300 or inf would not fit)
+      if (x > 2e9) throw InputError("checkpoint." + key, value_text(v), "must be at most 2e9 periods");
+      out.every_periods = static_cast<long long>(x);
     }
+    else if (key == "every_wall_s") out.every_wall_s = x;
+    else throw InputError("checkpoint." + key, value_text(v), "unknown key; valid: every_periods, every_wall_s");
   }
+  return out;
+}
 
-  // [set]: overrides of every run, applied after the base (or geometry) scene.
-  std::vector<Leaf> set_items;
-  if (auto s = tbl["set"]) {
-    if (!s.is_table()) throw InputError("set", value_text(*s.node()), "must be a table of scene keys");
-    flatten(*s.as_table(), "", false, set_items);
-    sort_leaves(set_items);
-  }
-  auto apply_set = [&](Scene& sc) {
-    for (const auto& l : set_items) apply(sc, "set.", l.key, *l.node);
-  };
+// [set]: overrides of every run, applied after the base (or geometry) scene.
+std::vector<Leaf> parse_set(const toml::node_view<const toml::node> s) {
+  std::vector<Leaf> items;
+  if (!s) return items;
+  if (!s.is_table()) throw InputError("set", value_text(*s.node()), "must be a table of scene keys");
+  flatten(*s.as_table(), "", false, items);
+  sort_leaves(items);
+  return items;
+}
+
+void apply_set(Scene& sc, const std::vector<Leaf>& set_items) {
+  for (const auto& l : set_items) apply(sc, "set.", l.key, *l.node);
+}
+
+// The base scene with [set] applied, validated (every run starts from it or from a geometry).
+void make_base(Plan& plan, const std::vector<Leaf>& set_items, const std::string& base_dir) {
   plan.base = load_geometry(plan.base_spec, base_dir, "base");
-  apply_set(plan.base);
+  apply_set(plan.base, set_items);
   try {
     validate_scene(plan.base);
   } catch (const InputError& e) {
@@ -437,17 +442,21 @@ Plan parse_plan(const std::string& text, const std::string& origin, const std::s
   }
   plan.base_toml = scene_to_toml(plan.base);
   plan.base_hash = fnv1a(plan.base_toml);
+}
 
-  // [axes]
+std::vector<AxisValues> parse_axes(const toml::node_view<const toml::node> a, std::size_t max_runs) {
   std::vector<AxisValues> axes;
-  if (auto a = tbl["axes"]) {
-    if (!a.is_table()) throw InputError("axes", value_text(*a.node()), "must be a table: key = [values] or key = {lin|log = [a, b], n = N}");
-    std::vector<Leaf> leaves;
-    flatten(*a.as_table(), "", true, leaves);
-    sort_leaves(leaves);
-    for (const auto& l : leaves) axes.push_back(parse_axis(l, max_runs));
-  }
-  // the size of the grid (and of the points) is checked before anything is expanded
+  if (!a) return axes;
+  if (!a.is_table()) throw InputError("axes", value_text(*a.node()), "must be a table: key = [values] or key = {lin|log = [a, b], n = N}");
+  std::vector<Leaf> leaves;
+  flatten(*a.as_table(), "", true, leaves);
+  sort_leaves(leaves);
+  for (const auto& l : leaves) axes.push_back(parse_axis(l, max_runs));
+  return axes;
+}
+
+// The size of the grid (and of the points) is checked before anything is expanded.
+void check_grid_size(const std::vector<AxisValues>& axes, const toml::array* points, std::size_t max_runs) {
   std::size_t grid = axes.empty() ? 0 : 1;
   std::string grid_shape;
   for (const auto& a : axes) {
@@ -455,107 +464,154 @@ Plan parse_plan(const std::string& text, const std::string& origin, const std::s
     grid_shape += (grid_shape.empty() ? "" : " x ") + std::to_string(a.values.size());
     if (grid > max_runs) throw InputError("axes", grid_shape + " runs", too_many_runs(max_runs));
   }
-  if (const auto* pts = tbl["points"].as_array(); pts && grid + pts->size() > max_runs)
-    throw InputError("points", std::to_string(pts->size()) + " points + " + std::to_string(grid) + " grid runs", too_many_runs(max_runs));
-  // geometry axis first in application order (it replaces the scene); the rest in file order
-  std::vector<Scene> geometries;
-  int geo_axis = -1;
+  if (points && grid + points->size() > max_runs)
+    throw InputError("points", std::to_string(points->size()) + " points + " + std::to_string(grid) + " grid runs", too_many_runs(max_runs));
+}
+
+// The geometry axis (at most one) replaces the scene, so it comes first in application order.
+struct GeometryAxis {
+  int index = -1;  // into the axes; -1: none
+  std::vector<Scene> scenes;
+};
+
+GeometryAxis load_geometry_axis(const std::vector<AxisValues>& axes, const std::string& base_dir) {
+  GeometryAxis g;
   for (std::size_t i = 0; i < axes.size(); ++i) {
-    plan.axes.push_back(axes[i].axis);
     if (axes[i].axis.scene_key != "geometry") continue;
-    if (geo_axis >= 0) throw InputError("axes.geometry", "(twice)", "only one geometry axis");
-    geo_axis = static_cast<int>(i);
-    for (const auto& v : axes[i].values) geometries.push_back(load_geometry(v.as_string()->get(), base_dir, "axes.geometry"));
+    if (g.index >= 0) throw InputError("axes.geometry", "(twice)", "only one geometry axis");
+    g.index = static_cast<int>(i);
+    for (const auto& v : axes[i].values) g.scenes.push_back(load_geometry(v.as_string()->get(), base_dir, "axes.geometry"));
   }
-  // validate each axis key once, on the base, so that an unknown key fails before expansion
+  return g;
+}
+
+// Each axis key is applied once, to the base, so that an unknown key fails before expansion.
+void probe_axis_keys(const std::vector<AxisValues>& axes, const Scene& base) {
   for (const auto& a : axes) {
     if (a.axis.scene_key == "geometry") continue;
-    Scene probe = plan.base;
+    Scene probe = base;
     apply(probe, "axes.", a.axis.key, a.values[0]);
   }
+}
 
+// Adds runs to the plan, counting (and dropping) those with an id seen before.
+struct RunAdder {
+  Plan& plan;
   std::set<std::string> seen;
-  auto add = [&](PlannedRun&& r) {
+  void add(PlannedRun&& r) {
     finish_run(r);
     if (!seen.insert(r.id).second) { ++plan.duplicates; return; }
     plan.runs.push_back(std::move(r));
-  };
-
-  if (!axes.empty()) {
-    std::vector<std::size_t> idx(axes.size(), 0);
-    while (true) {
-      PlannedRun r;
-      r.scene = geo_axis >= 0 ? geometries[idx[geo_axis]] : plan.base;
-      if (geo_axis >= 0) apply_set(r.scene);
-      r.geometry = geo_axis >= 0 ? axes[geo_axis].axis.labels[idx[geo_axis]] : geometry_label(plan.base_spec);
-      for (std::size_t i = 0; i < axes.size(); ++i) {
-        const auto& v = axes[i].values[idx[i]];
-        Coord c{axes[i].axis.key, axes[i].axis.labels[idx[i]], 0, false};
-        c.numeric = value_number(v, c.number);
-        r.coords.push_back(c);
-        if (static_cast<int>(i) != geo_axis) apply(r.scene, "axes.", axes[i].axis.key, v);
-      }
-      add(std::move(r));
-      // odometer, last axis fastest
-      std::size_t d = axes.size();
-      while (d > 0) {
-        --d;
-        if (++idx[d] < axes[d].values.size()) break;
-        idx[d] = 0;
-        if (d == 0) { d = axes.size() + 1; break; }
-      }
-      if (d == axes.size() + 1) break;
-    }
   }
+};
 
+// The grid: every combination of the axes' values, the last axis fastest.
+void expand_grid(const std::vector<AxisValues>& axes, const GeometryAxis& geo, const std::vector<Leaf>& set_items, RunAdder& runs) {
+  if (axes.empty()) return;
+  const Plan& plan = runs.plan;
+  std::vector<std::size_t> idx(axes.size(), 0);
+  while (true) {
+    PlannedRun r;
+    r.scene = geo.index >= 0 ? geo.scenes[idx[geo.index]] : plan.base;
+    if (geo.index >= 0) apply_set(r.scene, set_items);
+    r.geometry = geo.index >= 0 ? axes[geo.index].axis.labels[idx[geo.index]] : geometry_label(plan.base_spec);
+    for (std::size_t i = 0; i < axes.size(); ++i) {
+      const auto& v = axes[i].values[idx[i]];
+      Coord c{axes[i].axis.key, axes[i].axis.labels[idx[i]], 0, false};
+      c.numeric = value_number(v, c.number);
+      r.coords.push_back(c);
+      if (static_cast<int>(i) != geo.index) apply(r.scene, "axes.", axes[i].axis.key, v);
+    }
+    runs.add(std::move(r));
+    // odometer, last axis fastest
+    std::size_t d = axes.size();
+    while (d > 0) {
+      --d;
+      if (++idx[d] < axes[d].values.size()) break;
+      idx[d] = 0;
+      if (d == 0) { d = axes.size() + 1; break; }
+    }
+    if (d == axes.size() + 1) break;
+  }
+}
+
+// [continuation]: the grid runs become paths.
+void add_continuation(const toml::node& c, const toml::array* points, std::size_t max_runs, RunAdder& runs) {
+  Plan& plan = runs.plan;
   const std::size_t grid_runs = plan.runs.size();
-  if (auto c = tbl["continuation"]) {
-    plan.continuation = parse_continuation(c.node(), plan.axes);
-    build_paths(plan, grid_runs, seen);
-    // direction = "both" runs every grid point twice: the cap holds for what is actually run
-    const auto* pts = tbl["points"].as_array();
-    const std::size_t n_points = pts ? pts->size() : 0;
-    if (plan.runs.size() + n_points > max_runs)
-      throw InputError("continuation.direction", "\"" + plan.continuation.direction + "\" (" + std::to_string(plan.runs.size()) + " runs on paths + " +
-                           std::to_string(n_points) + " points)", too_many_runs(max_runs));
-  }
+  plan.continuation = parse_continuation(&c, plan.axes);
+  build_paths(plan, grid_runs, runs.seen);
+  // direction = "both" runs every grid point twice: the cap holds for what is actually run
+  const std::size_t n_points = points ? points->size() : 0;
+  if (plan.runs.size() + n_points > max_runs)
+    throw InputError("continuation.direction", "\"" + plan.continuation.direction + "\" (" + std::to_string(plan.runs.size()) + " runs on paths + " +
+                         std::to_string(n_points) + " points)", too_many_runs(max_runs));
+}
 
-  if (auto p = tbl["points"]) {
-    const auto* arr = p.as_array();
-    if (!arr) throw InputError("points", value_text(*p.node()), "must be an array of tables ([[points]])");
-    for (std::size_t i = 0; i < arr->size(); ++i) {
-      const std::string where = "points[" + std::to_string(i) + "].";
-      const auto* pt = (*arr)[i].as_table();
-      if (!pt) throw InputError("points[" + std::to_string(i) + "]", value_text((*arr)[i]), "must be a table of scene keys");
-      std::vector<Leaf> leaves;
-      flatten(*pt, "", false, leaves);
-      sort_leaves(leaves);
-      PlannedRun r;
-      r.scene = plan.base;
-      r.geometry = geometry_label(plan.base_spec);
-      for (const auto& l : leaves)
-        if (l.key == "geometry") {
-          if (!l.node->is_string()) throw InputError(where + "geometry", value_text(*l.node), "must be a preset name or a scene file");
-          r.scene = load_geometry(l.node->as_string()->get(), base_dir, where + "geometry");
-          apply_set(r.scene);
-          r.geometry = geometry_label(l.node->as_string()->get());
-        }
-      for (const auto& l : leaves) {
-        Coord c{l.key, l.key == "geometry" ? r.geometry : value_text(*l.node), 0, false};
-        c.numeric = l.key != "geometry" && value_number(*l.node, c.number);
-        r.coords.push_back(c);
-        if (l.key != "geometry") apply(r.scene, where, l.key, *l.node);
+// [[points]]: single runs, each a table of scene keys on the base (or on its own geometry).
+void add_points(const toml::node& p, const std::vector<Leaf>& set_items, const std::string& base_dir, RunAdder& runs) {
+  const Plan& plan = runs.plan;
+  const auto* arr = p.as_array();
+  if (!arr) throw InputError("points", value_text(p), "must be an array of tables ([[points]])");
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const std::string where = "points[" + std::to_string(i) + "].";
+    const auto* pt = (*arr)[i].as_table();
+    if (!pt) throw InputError("points[" + std::to_string(i) + "]", value_text((*arr)[i]), "must be a table of scene keys");
+    std::vector<Leaf> leaves;
+    flatten(*pt, "", false, leaves);
+    sort_leaves(leaves);
+    PlannedRun r;
+    r.scene = plan.base;
+    r.geometry = geometry_label(plan.base_spec);
+    for (const auto& l : leaves)
+      if (l.key == "geometry") {
+        if (!l.node->is_string()) throw InputError(where + "geometry", value_text(*l.node), "must be a preset name or a scene file");
+        r.scene = load_geometry(l.node->as_string()->get(), base_dir, where + "geometry");
+        apply_set(r.scene, set_items);
+        r.geometry = geometry_label(l.node->as_string()->get());
       }
-      add(std::move(r));
+    for (const auto& l : leaves) {
+      Coord c{l.key, l.key == "geometry" ? r.geometry : value_text(*l.node), 0, false};
+      c.numeric = l.key != "geometry" && value_number(*l.node, c.number);
+      r.coords.push_back(c);
+      if (l.key != "geometry") apply(r.scene, where, l.key, *l.node);
     }
+    runs.add(std::move(r));
   }
+}
 
+}  // namespace
+
+Plan parse_plan(const std::string& text, const std::string& origin, const std::string& base_dir, std::size_t max_runs) {
+  const toml::table tbl = parse_toml(text, origin);
+  check_top_keys(tbl);
+  Plan plan;
+  plan.origin = origin;
+  plan.text = text;
+  plan.name = tbl["name"].value_or(fs::path(origin).stem().string());
+  if (auto b = tbl["base"]; b && !b.is_string()) throw InputError("base", value_text(*b.node()), "must be a preset name or a scene file");
+  plan.base_spec = tbl["base"].value_or(std::string("flat"));
+  plan.checkpoint = parse_checkpoint(tbl["checkpoint"]);
+  const std::vector<Leaf> set_items = parse_set(tbl["set"]);
+  make_base(plan, set_items, base_dir);
+
+  const std::vector<AxisValues> axes = parse_axes(tbl["axes"], max_runs);
+  const toml::array* points = tbl["points"].as_array();
+  check_grid_size(axes, points, max_runs);
+  for (const auto& a : axes) plan.axes.push_back(a.axis);
+  const GeometryAxis geo = load_geometry_axis(axes, base_dir);
+  probe_axis_keys(axes, plan.base);
+
+  RunAdder runs{plan, {}};
+  expand_grid(axes, geo, set_items, runs);
+  if (auto c = tbl["continuation"]) add_continuation(*c.node(), points, max_runs, runs);
+  if (auto p = tbl["points"]) add_points(*p.node(), set_items, base_dir, runs);
   if (plan.runs.empty() && axes.empty()) {
     // no axes, no points: the base alone is a one-run sweep
     PlannedRun r;
     r.scene = plan.base;
     r.geometry = geometry_label(plan.base_spec);
-    add(std::move(r));
+    runs.add(std::move(r));
   }
   return plan;
 }
