@@ -2,7 +2,6 @@
 
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +9,7 @@
 #include <stdexcept>
 
 #include "engine/h5.hpp"
+#include "engine/number_text.hpp"
 
 namespace gds::sweep {
 
@@ -17,12 +17,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string num_text(double v) {
-  if (std::isnan(v)) return "nan";
-  char buf[64];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
+// (NaN unsigned: "-nan" and "nan" are the same missing value in a map)
+std::string num_text(double v) { return std::isnan(v) ? "nan" : shortest_text(v); }
 
 struct Acc {
   double s = 0, s2 = 0;
