@@ -17,6 +17,10 @@ inline std::string shortest_text(double v) {
   return std::string(buf, r.ptr);
 }
 
+/// shortest_text, with every NaN written "nan" (a missing value, whatever its sign) for the
+/// stored tables: manifests, CSV maps.
+inline std::string table_text(double v) { return v != v ? "nan" : shortest_text(v); }
+
 /// `v` with `significant` significant digits, as an ostream writes it: "0.0001235", "1.235e+06".
 inline std::string significant_text(double v, int significant = 4) {
   std::ostringstream os;

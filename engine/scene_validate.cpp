@@ -3,11 +3,11 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
-#include <sstream>
 
 #include "engine/contact_law.hpp"
 #include "engine/geometry.hpp"
 #include "engine/input_error.hpp"
+#include "engine/number_text.hpp"
 #include "engine/scene_io.hpp"
 #include "engine/surfaces.hpp"
 
@@ -15,12 +15,7 @@ namespace gds {
 
 namespace {
 
-std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
+std::string fmt(double v) { return significant_text(v, 6); }
 
 double grain_mass(const Scene& s) {
   return s.particles.density_kg_per_m3 * 4.0 / 3.0 * std::numbers::pi * std::pow(s.particles.radius_m, 3);

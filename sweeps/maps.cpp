@@ -1,6 +1,5 @@
 #include "sweeps/maps.hpp"
 
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -16,9 +15,6 @@ namespace gds::sweep {
 namespace fs = std::filesystem;
 
 namespace {
-
-// (NaN unsigned: "-nan" and "nan" are the same missing value in a map)
-std::string num_text(double v) { return std::isnan(v) ? "nan" : shortest_text(v); }
 
 struct Acc {
   double s = 0, s2 = 0;
@@ -86,7 +82,7 @@ Grouping group_runs(const Manifest& m) {
   for (const auto& r : m.runs) {
     std::string name = r.geometry;
     std::vector<std::pair<std::string, std::string>> fixed;
-    for (int c : extra_num) fixed.emplace_back(m.numeric_columns[c], num_text(r.numbers[c]));
+    for (int c : extra_num) fixed.emplace_back(m.numeric_columns[c], table_text(r.numbers[c]));
     for (int c : extra_text) fixed.emplace_back(m.text_columns[c], r.texts[c]);
     for (const auto& [k, v] : fixed) name += "," + k + "=" + v;
     auto [it, fresh] = index.emplace(name, g.maps.size());
@@ -230,12 +226,12 @@ std::vector<std::string> write_maps_csv(const std::string& maps_dir, const std::
         const std::size_t c = a * mp.f.size() + b;
         out << mp.geometry;
         for (const auto& kv : mp.fixed) out << "," << kv.second;
-        out << "," << num_text(mp.U[a]) << "," << num_text(mp.U_r[a]) << "," << num_text(mp.f[b]) << "," << mp.runs[c] << "," << mp.failed[c];
+        out << "," << table_text(mp.U[a]) << "," << table_text(mp.U_r[a]) << "," << table_text(mp.f[b]) << "," << mp.runs[c] << "," << mp.failed[c];
         for (const auto& q : mp.quantities) {
-          out << "," << num_text(q.mean[c]);
-          if (!q.std.empty()) out << "," << num_text(q.std[c]);
+          out << "," << table_text(q.mean[c]);
+          if (!q.std.empty()) out << "," << table_text(q.std[c]);
         }
-        out << "," << num_text(mp.verdict[c]) << "," << mp.analysed[c] << "," << mp.chaotic[c] << "," << mp.below_validated[c] << "\n";
+        out << "," << table_text(mp.verdict[c]) << "," << mp.analysed[c] << "," << mp.chaotic[c] << "," << mp.below_validated[c] << "\n";
       }
     if (!out.flush()) throw h5::Error("cannot write " + path);
     files.push_back(path);

@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -17,6 +16,7 @@
 #include "engine/checkpoint.hpp"
 #include "engine/h5.hpp"
 #include "engine/input_error.hpp"
+#include "engine/number_text.hpp"
 #include "engine/run_output.hpp"
 #include "engine/scene_accuracy.hpp"
 #include "engine/scene_io.hpp"
@@ -37,13 +37,6 @@ bool status_is_done(const std::string& s) {
 }
 
 namespace {
-
-std::string num_text(double v) {
-  if (std::isnan(v)) return "nan";
-  char buf[64];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 
 double text_num(const std::string& s) {
   if (s == "nan") return NAN;
@@ -172,8 +165,8 @@ void write_manifest(const Paths& p, const Manifest& m) {
   if (!m.continuation_axis.empty()) os << "continuation_axis = " << quote(m.continuation_axis) << "\n";
   for (const auto& r : m.runs) {
     std::vector<std::string> nums;
-    for (double v : r.numbers) nums.push_back(num_text(v));
-    os << "\n[[runs]]\nid = " << quote(r.id) << "\ngeometry = " << quote(r.geometry) << "\ncost = " << quote(num_text(r.cost))
+    for (double v : r.numbers) nums.push_back(table_text(v));
+    os << "\n[[runs]]\nid = " << quote(r.id) << "\ngeometry = " << quote(r.geometry) << "\ncost = " << quote(table_text(r.cost))
        << "\nvalid = " << (r.valid ? "true" : "false") << "\n";
     if (!r.valid) os << "reason = " << quote(r.invalid_reason) << "\n";
     os << "numbers = " << list(nums) << "\ntexts = " << list(r.texts) << "\n";
@@ -295,7 +288,7 @@ std::optional<RunRow> read_run_row(const std::string& path) {
     const auto res = root.open_group("results");
     if (res.has_attr("failure_reason")) r.reason = res.attr_string("failure_reason");
     if (r.status == "unstable") {
-      if (res.has_attr("failure_time_s")) r.reason += " (t = " + num_text(res.attr_double("failure_time_s")) + " s)";
+      if (res.has_attr("failure_time_s")) r.reason += " (t = " + table_text(res.attr_double("failure_time_s")) + " s)";
       if (res.has_attr("hint") && !res.attr_string("hint").empty()) r.reason += "; hint: " + res.attr_string("hint");
     }
     for (std::size_t c = 0; c < kRunColumnCount; ++c) {  // every result column of the table
