@@ -1,5 +1,6 @@
 #include "engine/system.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -107,12 +108,32 @@ double System::cavity_force(double zdot_est) const {
   return 0.0;
 }
 
-void System::rebuild_neighbors() {
+void System::rebuild_neighbors() { rebuild_neighbors(scene_.neighbor.inner_skin_m); }
+
+void System::rebuild_neighbors(double near_skin) {
   builder_.build(g_.x, cav_.z, lists_);
-  builder_.refine(g_.x, cav_.z, lists_, scene_.neighbor.inner_skin_m, near_);
-  disp_bound_ = near_bound_ = 0;
+  refine_near(near_skin);
+  disp_bound_ = 0;
   ++rebuilds_;
 }
+
+void System::refine_near(double skin) {
+  near_skin_ = skin;
+  builder_.refine(g_.x, cav_.z, lists_, near_skin_, near_);
+  near_bound_ = 0;
+}
+
+namespace {
+// The near lists' skin follows the grains' speed: wide enough to last about this many steps at
+// the present largest speed, never wider than neighbor.inner_skin, never narrower than
+// kMinNearSkin_r grain radii. In a resting packing (grains creep by nanometres per step) the
+// near lists then hold little more than the touching pairs, and the contact law runs on them
+// without first sorting out the pairs that do not touch; in a fluidised bed the skin is
+// neighbor.inner_skin as before. Which pairs a list holds beyond the touching ones does not
+// change a result (the forces of a pair that does not touch are exactly zero).
+constexpr double kNearListSteps = 20;
+constexpr double kMinNearSkin_r = 1e-3;
+}  // namespace
 
 void System::refresh() {
   rebuild_neighbors();
@@ -175,11 +196,13 @@ void System::step(bool track_energy) {
   }
   disp_bound_ += moved;
   near_bound_ += moved;
-  if (2.0 * disp_bound_ > scene_.neighbor.skin_m) {
-    rebuild_neighbors();
-  } else if (2.0 * near_bound_ > scene_.neighbor.inner_skin_m) {
-    builder_.refine(g_.x, cav_.z, lists_, scene_.neighbor.inner_skin_m, near_);
-    near_bound_ = 0;
+  const bool rebuild = 2.0 * disp_bound_ > scene_.neighbor.skin_m;
+  if (rebuild || 2.0 * near_bound_ > near_skin_) {
+    // (moved > 0 is false for a NaN speed: the widest skin; the watchdogs report the NaN)
+    const double widest = scene_.neighbor.inner_skin_m;
+    const double skin = moved > 0 ? std::clamp(2.0 * kNearListSteps * moved, std::min(kMinNearSkin_r * mat_.radius_m, widest), widest) : widest;
+    if (rebuild) rebuild_neighbors(skin);
+    else refine_near(skin);
   }
 
   // Forces at the new positions, with the half-step or the predicted end-of-step velocities.

@@ -99,6 +99,10 @@ class System {
     disp_bound_ = displacement_bound;
     near_bound_ = near_bound;
     rebuilds_ = rebuilds;
+    // The near lists' skin is chosen as the run goes (step) and not part of the saved state:
+    // they are refined here from the outer lists at the widest skin. The forces do not depend
+    // on which non-touching pairs a list holds (ForcePasses, NeighborList tests).
+    refine_near(scene_.neighbor.inner_skin_m);
   }
   double near_displacement_bound() const { return near_bound_; }
 
@@ -114,7 +118,8 @@ class System {
 
   // Rebuilds neighbour lists and evaluates forces at the current state (after a state change).
   void refresh();
-  void rebuild_neighbors();
+  void rebuild_neighbors();                 // outer and near lists at the widest skins
+  void rebuild_neighbors(double near_skin);
   // One velocity-Verlet step of dt; track_energy adds the dissipation accounting.
   void step(bool track_energy);
 
@@ -123,7 +128,8 @@ class System {
   void evaluate_forces();
   void evaluate_pair_forces();
   void evaluate_boundary_forces();
-  void refine_near_lists() { builder_.refine(g_.x, cav_.z, lists_, scene_.neighbor.inner_skin_m, near_); }
+  void refine_near_lists() { refine_near(scene_.neighbor.inner_skin_m); }
+  double near_skin() const { return near_skin_; }  // the near lists' present skin (<= neighbor.inner_skin)
 
   // Device energy of §6: KE of M and grains, gravitational PE, elastic contact energy (J).
   double device_energy() const;
@@ -146,6 +152,7 @@ class System {
   void kick(double h, double inv_m, double inv_I, double g);
   void predict_velocities(double h, double inv_m, double inv_I, double g);
   double cavity_force(double zdot_estimate) const;
+  void refine_near(double skin);
 
   Scene scene_;
   CavityGeometry geo_;
@@ -161,6 +168,7 @@ class System {
   double dt_, omega_, t_ = 0;
   long long step_ = 0;
   double disp_bound_ = 0, near_bound_ = 0;
+  double near_skin_ = 0;  // the skin the near lists were refined with
   int rebuilds_ = 0;
   long long pair_candidates_ = 0, pair_contacts_ = 0;
   std::vector<int> touch_i_, touch_j_;  // grain pairs in contact this step (pass 1 of the pair loop)
