@@ -2,9 +2,12 @@
 // 2r + skin, in (i, j) order: the force loops add in that order (bit-identical results), and a
 // missing pair would be a missed contact. Checked against the all-pairs search on random
 // positions: a gas filling the cavity, a dense heap, grains beyond the grid (clamped into the
-// edge cells), several cavity heights, and a skin as wide as the cell.
+// edge cells), several cavity heights, and a skin as wide as the cell. Then, as a System steps,
+// the near lists (whose skin follows the grains' speed) must hold every touching pair and every
+// grain touching a wall, at every step, slow or fast.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <utility>
 #include <vector>
@@ -12,6 +15,8 @@
 #include "engine/geometry.hpp"
 #include "engine/neighbor_list.hpp"
 #include "engine/scene.hpp"
+#include "engine/surfaces.hpp"
+#include "engine/system.hpp"
 
 namespace gds {
 namespace {
@@ -59,6 +64,74 @@ TEST(NeighborList, OuterPairsAreExactlyThoseWithinReachInIJOrder) {
       }
   EXPECT_EQ(cases, 36);
   EXPECT_GT(pairs_seen, 10000u);  // the cases are not empty
+}
+
+// A packing in the flat box with gravity, the cavity held, and random velocities of the given
+// scale. dense: a 5 x 5 lattice per layer pressed to overlaps of ~5e-4 r against the side walls
+// (a bed whose contacts open and close slowly); else a gas at random places.
+System packing(double speed, bool dense, std::uint64_t seed) {
+  Scene s = preset_scene("flat");
+  s.particles.count = 150;
+  const double r = s.particles.radius_m, pitch = 1.9995 * r;
+  if (dense) s.box.side_m = 4 * pitch + 2 * 0.9999 * r;
+  System sys(s);
+  const CavityGeometry& geo = sys.geometry();
+  const double hs = geo.half_side_m;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0), v(-speed, speed), jitter(-2e-4 * r, 2e-4 * r);
+  auto& g = sys.grains();
+  for (int k = 0; k < g.size(); ++k) {
+    if (dense) {
+      const int layer = k / 25, a = (k % 25) / 5, b = k % 5;
+      g.x(k, 0) = -hs + 0.9999 * r + a * pitch + jitter(rng);
+      g.x(k, 1) = -hs + 0.9999 * r + b * pitch + jitter(rng);
+      g.x(k, 2) = 0.9999 * r + layer * pitch + jitter(rng);
+    } else {
+      for (bool placed = false; !placed;) {
+        g.x(k, 0) = -(hs - r) + 2 * (hs - r) * u(rng);
+        g.x(k, 1) = -(hs - r) + 2 * (hs - r) * u(rng);
+        g.x(k, 2) = r + (geo.ceiling_m - 2 * r) * u(rng);
+        placed = true;
+        for (int j = 0; j < k && placed; ++j) placed = (row3(g.x, k) - row3(g.x, j)).squaredNorm() > 4 * r * r * 1.0001;
+      }
+    }
+    for (int c = 0; c < 3; ++c) g.v(k, c) = v(rng);
+  }
+  sys.set_motion(CavityMotion::held);
+  sys.refresh();
+  return sys;
+}
+
+TEST(NeighborList, NearListsHoldEveryContactAtEveryStepSlowOrFast) {
+  for (const double speed : {0.002, 0.05, 2.0}) {
+    System sys = packing(speed, speed < 1.0, 11);
+    const double r = sys.material().radius_m;
+    const auto planes = box_planes(sys.geometry());
+    double narrowest = sys.scene().neighbor.inner_skin_m;
+    long long contacts = 0;
+    for (int step = 0; step < 3000; ++step) {
+      sys.step(false);
+      narrowest = std::min(narrowest, sys.near_skin());
+      const auto& g = sys.grains();
+      const auto& L = sys.near_lists();
+      std::vector<std::pair<int, int>> listed;
+      for (std::size_t q = 0; q < L.pair_i.size(); ++q) listed.emplace_back(L.pair_i[q], L.pair_j[q]);
+      for (const auto& pr : all_pairs_within(g.x, 2 * r)) {
+        ++contacts;
+        ASSERT_TRUE(std::binary_search(listed.begin(), listed.end(), pr))
+            << "pair " << pr.first << "-" << pr.second << " touches at step " << step << " (speed " << speed << " m/s) but is not in the near list";
+      }
+      for (int w = 0; w < kWallCount; ++w)
+        for (int i = 0; i < g.size(); ++i)
+          if (planes[w].overlap(g.x(i, 0), g.x(i, 1), g.x(i, 2) - sys.cavity().z, r) > 0) {
+            ++contacts;
+            ASSERT_TRUE(std::binary_search(L.wall[w].begin(), L.wall[w].end(), i)) << "grain " << i << " touches wall " << w << " at step " << step;
+          }
+    }
+    EXPECT_GT(contacts, 100) << "speed " << speed << ": the grains must collide for the check to mean anything";
+    // the slow gas must have used a narrower near skin than the widest one (the adaptive path)
+    if (speed < 0.01) EXPECT_LT(narrowest, 0.5 * sys.scene().neighbor.inner_skin_m);
+  }
 }
 
 }  // namespace
