@@ -3,8 +3,9 @@
 // Verlet lists (contact distance + skin) of grain pairs and of grains near each wall, the cone
 // and each obstacle, rebuilt when grains may have moved half the skin relative to the cavity.
 // Near lists (contact distance + a thin inner skin) are refined from the outer ones whenever
-// grains may have moved half the inner skin: at the paper's dt a grain moves ~1e-5 r per step,
-// so the near lists hold little more than the actual contacts and are refreshed rarely. Lists are built in
+// grains may have moved half the inner skin; the System picks that skin from the grains' speed
+// (about 20 steps between refines, at most neighbor.inner_skin), so that in a slow bed the near
+// lists hold little more than the actual contacts. Lists are built in
 // a fixed order from positions alone: the same positions give the same lists (determinism and
 // resume both rely on it).
 #include <array>

@@ -133,7 +133,7 @@ struct SettleConfig {
 
 struct NeighborConfig {
   double skin_m = 0.3 * 0.003;         // outer Verlet skin; rebuild when grains may have moved skin/2
-  double inner_skin_m = 0.03 * 0.003;  // near-list skin (<= skin); refine when moved inner_skin/2
+  double inner_skin_m = 0.03 * 0.003;  // widest near-list skin (<= skin); the run narrows it for slow grains (System::step)
 };
 
 // Signals the recorder can store (§5 and issue 2); the fundamentals need none of them.
