@@ -9,6 +9,7 @@
 
 #include "engine/atomic_file.hpp"
 #include "engine/h5.hpp"
+#include "engine/hash.hpp"
 #include "engine/scene_io.hpp"
 #include "engine/twins.hpp"
 #include "gdsweep/version.hpp"

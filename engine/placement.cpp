@@ -8,17 +8,13 @@
 
 #include "engine/atomic_file.hpp"
 #include "engine/h5.hpp"
+#include "engine/hash.hpp"
 #include "engine/input_error.hpp"
 #include "engine/rng.hpp"
 #include "engine/scene_io.hpp"
 #include "engine/surfaces.hpp"
 
 namespace gds {
-
-std::uint64_t fnv1a(const std::string& text, std::uint64_t h) {
-  for (const unsigned char c : text) { h ^= c; h *= 0x100000001b3ULL; }
-  return h;
-}
 
 double settle_dt(const Scene& s) {
   if (s.settle.dt_s > 0) return s.settle.dt_s;

@@ -40,6 +40,4 @@ void load_settled(System& sys, const SettledState& st);
 void save_settled(const SettledState& st, const std::string& path);
 SettledState read_settled(const std::string& path);
 
-std::uint64_t fnv1a(const std::string& text, std::uint64_t h = 0xcbf29ce484222325ULL);
-
 }  // namespace gds

@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "engine/hash.hpp"
 #include "engine/input_error.hpp"
 #include "engine/number_text.hpp"
 #include "engine/placement.hpp"

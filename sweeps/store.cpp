@@ -15,6 +15,7 @@
 #include "engine/atomic_file.hpp"
 #include "engine/checkpoint.hpp"
 #include "engine/h5.hpp"
+#include "engine/hash.hpp"
 #include "engine/input_error.hpp"
 #include "engine/number_text.hpp"
 #include "engine/run_output.hpp"
@@ -392,14 +393,7 @@ void remove_stale_temporaries(const Paths& p) {
 
 namespace {
 
-struct Hasher {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  void bytes(const void* p, std::size_t n) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < n; ++i) { h ^= c[i]; h *= 0x100000001b3ULL; }
-  }
-  void text(const std::string& s) { const std::uint64_t n = s.size(); bytes(&n, sizeof n); bytes(s.data(), s.size()); }
-};
+using Hasher = Fnv1a;
 
 bool excluded(const std::string& name) {
   // git_commit: the analysis records the build it ran with; a new build with the same results
