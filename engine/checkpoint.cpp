@@ -99,8 +99,6 @@ void write_system_state(const h5::Group& root, const System& sys) {
   s.attr("rebuilds", static_cast<std::int64_t>(sys.rebuild_count()));
 
   write_lists(root.create_group("lists"), sys.lists());
-  write_lists(root.create_group("near_lists"), sys.near_lists());
-  s.attr("near_displacement_bound", sys.near_displacement_bound());
 }
 
 void read_system_state(const h5::Group& root, System& sys) {
@@ -126,9 +124,7 @@ void read_system_state(const h5::Group& root, System& sys) {
   const int n = gs.size();
   const int n_obstacles = static_cast<int>(sys.geometry().obstacles.size());
   const NeighborLists L = read_lists(root.open_group("lists"), n, n_obstacles);
-  const NeighborLists N = read_lists(root.open_group("near_lists"), n, n_obstacles);
-  sys.restore_internals(L, N, {lf[0], lf[1], lf[2], lf[3]}, s.attr_double("displacement_bound"), s.attr_double("near_displacement_bound"),
-                        static_cast<int>(s.attr_int("rebuilds")));
+  sys.restore_internals(L, {lf[0], lf[1], lf[2], lf[3]}, s.attr_double("displacement_bound"), static_cast<int>(s.attr_int("rebuilds")));
   sys.set_clock(root.attr_double("time"), root.attr_int("step"));
 }
 

@@ -65,8 +65,7 @@ void continue_from(System& sys, const System& from) {
                              std::to_string(sys.scene().particles.count));
   sys.grains() = from.grains();
   sys.cavity() = from.cavity();
-  sys.restore_internals(from.lists(), from.near_lists(), from.forces(), from.displacement_bound(), from.near_displacement_bound(),
-                        from.rebuild_count());
+  sys.restore_internals(from.lists(), from.forces(), from.displacement_bound(), from.rebuild_count());
   const bool same_clock = sys.dt() == from.dt() && sys.scene().drive.frequency_Hz == from.scene().drive.frequency_Hz;
   sys.set_clock(same_clock ? from.time() : 0.0, 0);
   if (!same_forces(sys.scene(), from.scene())) sys.refresh();

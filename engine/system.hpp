@@ -88,23 +88,18 @@ class System {
   // Puts the clock at drive time t (and step index), for the start of the drive and for restore.
   void set_clock(double t, long long step) { t_ = t; step_ = step; }
   void set_displacement_bound(double b) { disp_bound_ = b; }
-  // Restores what a checkpoint holds beyond the grain and cavity state: the neighbour lists as
-  // they were (rebuilding them from other positions would change the contact order), the last
-  // force evaluation, and the list bookkeeping.
-  void restore_internals(const NeighborLists& lists, const NeighborLists& near, const StepForces& last, double displacement_bound,
-                         double near_bound, int rebuilds) {
+  // Restores what a checkpoint holds beyond the grain and cavity state: the outer neighbour
+  // lists and their bookkeeping (so that a resumed run rebuilds when the uninterrupted one
+  // would), and the last force evaluation. The near lists are not saved: their skin is chosen as
+  // the run goes (step), so they are refined here from the outer lists at the widest skin. The
+  // forces do not depend on which non-touching pairs a list holds (ForcePasses, NeighborList).
+  void restore_internals(const NeighborLists& lists, const StepForces& last, double displacement_bound, int rebuilds) {
     lists_ = lists;
-    near_ = near;
     last_ = last;
     disp_bound_ = displacement_bound;
-    near_bound_ = near_bound;
     rebuilds_ = rebuilds;
-    // The near lists' skin is chosen as the run goes (step) and not part of the saved state:
-    // they are refined here from the outer lists at the widest skin. The forces do not depend
-    // on which non-touching pairs a list holds (ForcePasses, NeighborList tests).
     refine_near(scene_.neighbor.inner_skin_m);
   }
-  double near_displacement_bound() const { return near_bound_; }
 
   // Twin runs (engine/twins.hpp): a System is copied whole (grains, cavity, lists, last forces,
   // energy account, clock; the builder holds its own copy of the geometry) and the copy is
