@@ -177,11 +177,12 @@ void System::step(bool track_energy) {
   const double inv_m = 1.0 / mat_.mass_kg, inv_I = 1.0 / mat_.inertia_kg_m2;
   const bool predicted = scene_.time.velocity_estimate == VelocityEstimate::predicted;
 
-  // Half kick with the forces of the last evaluation, then drift; one pass over the grains.
+  // Half kick with the forces of the last evaluation, drift and (predicted) the end-of-step
+  // velocity estimates; one pass over the grains.
   // The largest speed relative to the cavity bounds every grain's displacement in the cavity
   // frame, which is what the list criterion needs.
   const double zdot_drift = motion_ == CavityMotion::held ? 0.0 : (motion_ == CavityMotion::spring_mass ? cav_.zdot + h * cav_.zacc : cav_.zdot);
-  const double vmax2 = kick_drift(h, inv_m, inv_I, g, zdot_drift);
+  const double vmax2 = kick_drift(h, inv_m, inv_I, g, zdot_drift, predicted);
   if (motion_ == CavityMotion::spring_mass) {
     cav_.zdot += h * cav_.zacc;
     cav_.z += dt_ * cav_.zdot;
@@ -209,8 +210,7 @@ void System::step(bool track_energy) {
   double zdot_est = cav_.zdot;
   const SoA3* v = &g_.v;
   const SoA3* w = &g_.w;
-  if (predicted) {
-    predict_velocities(h, inv_m, inv_I, g);
+  if (predicted) {  // v_est_, w_est_ were filled by kick_drift
     v = &v_est_;
     w = &w_est_;
     if (motion_ == CavityMotion::spring_mass) zdot_est += h * cav_.zacc;
@@ -247,19 +247,28 @@ void kick_component(long n, double* __restrict v, double* __restrict w, const do
   }
 }
 
-// ve = (v + kv f) - dv, we = w + kw tau (x - 0.0 is x, so the horizontal components are exact too).
-GDS_SIMD_CLONES
-void predict_component(long n, double* __restrict ve, double* __restrict we, const double* __restrict v, const double* __restrict w,
-                       const double* __restrict f, const double* __restrict tau, double kv, double kw, double dv) {
+// The first pass of a step over one component (§4), in one sweep of the arrays instead of three:
+// the half kick with the last forces, v += kv f - dv and w += kw tau; the drift x += dt v; with
+// kPredict the end-of-step estimates ve = (v + kv f) - dv and we = w + kw tau (VelocityEstimate::
+// predicted; x - 0.0 is x, so the horizontal components are exact too). Each value is computed by
+// the same operations in the same order as in separate loops, so the results are the same bit for
+// bit. (Clearing f and tau here as well measured slower: the force loops' scalar loads of f then
+// wait on these vector stores; the separate clear before the force evaluation stays.)
+template <bool kPredict>
+GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* __restrict v, double* __restrict w,
+                                          double* __restrict f, double* __restrict tau, double* __restrict ve,
+                                          double* __restrict we, double kv, double kw, double dv, double dt) {
   for (long i = 0; i < n; ++i) {
-    ve[i] = (v[i] + kv * f[i]) - dv;
-    we[i] = w[i] + kw * tau[i];
+    const double fi = f[i], ti = tau[i];
+    const double vi = v[i] + (kv * fi - dv), wi = w[i] + kw * ti;
+    v[i] = vi;
+    w[i] = wi;
+    x[i] += dt * vi;
+    if constexpr (kPredict) {
+      ve[i] = (vi + kv * fi) - dv;
+      we[i] = wi + kw * ti;
+    }
   }
-}
-
-GDS_SIMD_CLONES
-void drift_component(long n, double* __restrict x, const double* __restrict v, double dt) {
-  for (long i = 0; i < n; ++i) x[i] += dt * v[i];
 }
 
 // max |v - zdot e_z|^2, each term s = (vx^2 + vy^2) + (vz - zdot)^2, folded as m = s > m ? s : m
@@ -297,20 +306,21 @@ double max_speed2(long n, const double* __restrict vx, const double* __restrict 
 
 }  // namespace
 
-// v += h f/m - h g e_z, w += h tau/I, x += dt v; returns max |v - zdot e_z|^2 over the grains.
-double System::kick_drift(double h, double inv_m, double inv_I, double g, double zdot) {
-  kick(h, inv_m, inv_I, g);
+// v += h f/m - h g e_z, w += h tau/I, x += dt v, with `predict` the end-of-step estimates
+// v + h f/m - h g e_z and w + h tau/I; returns max |v - zdot e_z|^2 over the grains.
+double System::kick_drift(double h, double inv_m, double inv_I, double g, double zdot, bool predict) {
   const long n = g_.size();
-  for (int c = 0; c < 3; ++c) drift_component(n, g_.x.col(c).data(), g_.v.col(c).data(), dt_);
+  for (int c = 0; c < 3; ++c) {
+    double* x = g_.x.col(c).data();
+    double* v = g_.v.col(c).data();
+    double* w = g_.w.col(c).data();
+    double* f = g_.f.col(c).data();
+    double* tau = g_.tau.col(c).data();
+    const double dv = c == 2 ? h * g : 0.0;
+    if (predict) kick_drift_component<true>(n, x, v, w, f, tau, v_est_.col(c).data(), w_est_.col(c).data(), h * inv_m, h * inv_I, dv, dt_);
+    else kick_drift_component<false>(n, x, v, w, f, tau, nullptr, nullptr, h * inv_m, h * inv_I, dv, dt_);
+  }
   return max_speed2(n, g_.v.col(0).data(), g_.v.col(1).data(), g_.v.col(2).data(), zdot);
-}
-
-// The end-of-step estimates v + h f/m - h g e_z and w + h tau/I (VelocityEstimate::predicted).
-void System::predict_velocities(double h, double inv_m, double inv_I, double g) {
-  const long n = g_.size();
-  for (int c = 0; c < 3; ++c)
-    predict_component(n, v_est_.col(c).data(), w_est_.col(c).data(), g_.v.col(c).data(), g_.w.col(c).data(), g_.f.col(c).data(),
-                      g_.tau.col(c).data(), h * inv_m, h * inv_I, c == 2 ? h * g : 0.0);
 }
 
 void System::kick(double h, double inv_m, double inv_I, double g) {

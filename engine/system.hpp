@@ -143,9 +143,8 @@ class System {
   template <bool kEnergy> void boundary_forces(const SoA3& v, const SoA3& w, double zdot);
   void collect_cavity_contacts() const;  // into cavity_ (scratch: also for elastic_energy)
   void prescribe_cavity(double t);
-  double kick_drift(double h, double inv_m, double inv_I, double g, double zdot_drift);
+  double kick_drift(double h, double inv_m, double inv_I, double g, double zdot_drift, bool predict);
   void kick(double h, double inv_m, double inv_I, double g);
-  void predict_velocities(double h, double inv_m, double inv_I, double g);
   double cavity_force(double zdot_estimate) const;
   void refine_near(double skin);
 
