@@ -36,8 +36,11 @@ endif()
 # drop side effects nobody reads: -fno-math-errno (sqrt of a negative number is NaN either way;
 # errno is not set) and -fno-trapping-math (no floating-point traps are enabled, so a comparison
 # or a division may be evaluated speculatively). Without them the loops over contacts keep a
-# library call and branches, and do not vectorise.
-add_compile_options(-fno-math-errno -fno-trapping-math)
+# library call and branches, and do not vectorise. And -ffp-contract=off: GCC's default in C++ is
+# to fuse a * b + c into one FMA wherever the target has it (AVX-512F, the first of the kernels'
+# clones in engine/system.cpp, and -march=native), which rounds once instead of twice and so
+# changes results between machines.
+add_compile_options(-fno-math-errno -fno-trapping-math -ffp-contract=off)
 if(GDSWEEP_SANITIZE)
   add_compile_options(-fsanitize=${GDSWEEP_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${GDSWEEP_SANITIZE})

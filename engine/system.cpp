@@ -10,11 +10,15 @@
 
 // The loops over grains and contacts are free functions with restrict-qualified array parameters
 // (GCC honours restrict on parameters only), so the compiler knows the arrays do not overlap.
-// GDS_SIMD_CLONES compiles a loop twice, for AVX2 and for the baseline, and picks one at load
-// time. The results are the same bit for bit: add, multiply, divide and sqrt are correctly
-// rounded in every instruction set, and FMA (which rounds once for two operations) is not enabled.
+// GDS_SIMD_CLONES compiles a loop three times, for AVX-512F, AVX2 and the baseline, and picks one
+// at load time (on the 2-core Zen 5 of the benchmarks the AVX-512 versions take 7-10 % off a
+// step, dense or fluidised). The results are the same bit for bit: add, multiply, divide and sqrt
+// are correctly rounded in every instruction set, and no a * b + c is fused into one FMA (which
+// rounds once for two operations): AVX-512F has FMA instructions, and GCC fuses into them by
+// default in C++, so the build sets -ffp-contract=off (cmake/GdsweepOptions.cmake). Without it
+// ForcePasses.BothPairPassesEqualThePlainLoopBitForBit fails and the digests change.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-#define GDS_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#define GDS_SIMD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define GDS_SIMD_CLONES
 #endif
