@@ -260,7 +260,7 @@ void kick_component(long n, double* __restrict v, double* __restrict w, const do
 // wait on these vector stores; the separate clear before the force evaluation stays.)
 template <bool kPredict>
 GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* __restrict v, double* __restrict w,
-                                          double* __restrict f, double* __restrict tau, double* __restrict ve,
+                                          const double* __restrict f, const double* __restrict tau, double* __restrict ve,
                                           double* __restrict we, double kv, double kw, double dv, double dt) {
   for (long i = 0; i < n; ++i) {
     const double fi = f[i], ti = tau[i];
@@ -318,8 +318,8 @@ double System::kick_drift(double h, double inv_m, double inv_I, double g, double
     double* x = g_.x.col(c).data();
     double* v = g_.v.col(c).data();
     double* w = g_.w.col(c).data();
-    double* f = g_.f.col(c).data();
-    double* tau = g_.tau.col(c).data();
+    const double* f = g_.f.col(c).data();
+    const double* tau = g_.tau.col(c).data();
     const double dv = c == 2 ? h * g : 0.0;
     if (predict) kick_drift_component<true>(n, x, v, w, f, tau, v_est_.col(c).data(), w_est_.col(c).data(), h * inv_m, h * inv_I, dv, dt_);
     else kick_drift_component<false>(n, x, v, w, f, tau, nullptr, nullptr, h * inv_m, h * inv_I, dv, dt_);
