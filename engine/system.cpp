@@ -242,12 +242,17 @@ namespace {
 
 // The integration loops over one Cartesian component: plain arrays with restrict-qualified
 // parameters, so the compiler vectorises them.
+// The half kick of §4 on one component, v + h f/m - dv and w + h tau/I (dv = h g on z), written
+// once for both half kicks of a step.
+inline double kicked_v(double v, double f, double kv, double dv) { return v + (kv * f - dv); }
+inline double kicked_w(double w, double tau, double kw) { return w + kw * tau; }
+
 GDS_SIMD_CLONES
 void kick_component(long n, double* __restrict v, double* __restrict w, const double* __restrict f, const double* __restrict tau,
                     double kv, double kw, double dv) {
   for (long i = 0; i < n; ++i) {
-    v[i] += kv * f[i] - dv;
-    w[i] += kw * tau[i];
+    v[i] = kicked_v(v[i], f[i], kv, dv);
+    w[i] = kicked_w(w[i], tau[i], kw);
   }
 }
 
@@ -264,7 +269,7 @@ GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* 
                                           double* __restrict we, double kv, double kw, double dv, double dt) {
   for (long i = 0; i < n; ++i) {
     const double fi = f[i], ti = tau[i];
-    const double vi = v[i] + (kv * fi - dv), wi = w[i] + kw * ti;
+    const double vi = kicked_v(v[i], fi, kv, dv), wi = kicked_w(w[i], ti, kw);
     v[i] = vi;
     w[i] = wi;
     x[i] += dt * vi;
