@@ -341,11 +341,9 @@ void System::kick(double h, double inv_m, double inv_I, double g) {
 
 template <bool kEnergy>
 void System::compute_forces(const SoA3& v, const SoA3& w, double zdot) {
-  g_.f.setZero();
-  g_.tau.setZero();
   acc_Fpart_ = acc_D_ = acc_overlap_ = 0;
-  grain_pair_forces<kEnergy>(v, w);
-  boundary_forces<kEnergy>(v, w, zdot);
+  grain_pair_forces<kEnergy>(v, w);  // sets f and tau to the pair sums
+  boundary_forces<kEnergy>(v, w, zdot);  // adds to them
   last_.F_part = acc_Fpart_;
   last_.dissipation_W = kEnergy ? acc_D_ : 0.0;
   last_.max_overlap_m = acc_overlap_;
@@ -354,8 +352,6 @@ void System::compute_forces(const SoA3& v, const SoA3& w, double zdot) {
 void System::evaluate_forces() { compute_forces<true>(g_.v, g_.w, cav_.zdot); }
 
 void System::evaluate_pair_forces() {
-  g_.f.setZero();
-  g_.tau.setZero();
   grain_pair_forces<true>(g_.v, g_.w);
 }
 
@@ -366,7 +362,6 @@ void System::evaluate_boundary_forces() {
 }
 
 namespace {
-
 
 // Pass 1 (when few candidates touch): the candidate pairs that touch, compacted without
 // branches (a branch per pair would mispredict when about half of them touch).
@@ -429,13 +424,22 @@ void pair_contact_law(std::size_t n, double r, double k, const ContactLaw law, c
 // Pass 3: adds the contacts' forces and torques to the grains in contact order (the order fixes
 // the round-off). The pairs come sorted by i, with j > i: grain i's sums stay in registers over
 // its run of contacts, which does the same additions in the same order as adding to memory.
+// Written twice, for two places of the sums that give the same numbers:
+// - scatter_to_arrays: the six arrays of f and tau;
+// - scatter_to_blocks: one 64-byte block per grain (force 0-2, torque 3-5, 2 unused), copied into
+//   f and tau after. With one pointer and fixed offsets the loop has registers enough; with six
+//   destination arrays besides its eight sources GCC reloads the pointers from the stack for
+//   every contact. Used when the contacts outnumber the grains (resting packing: 6-8 % of a step);
+//   in a fluidised bed clearing and copying the blocks costs more than it saves (+1.5-2 ns on a
+//   4 ns particle-step). One template for both compiled 25 % slower (GCC paired the block
+//   updates into 16-byte moves that the next contact's loads of the same block then wait on).
 template <bool kEnergy>
-void scatter_pair_forces(std::size_t nt, const int* __restrict ti, const int* __restrict tj, const double* __restrict Fx,
-                         const double* __restrict Fy, const double* __restrict Fz, const double* __restrict Tx,
-                         const double* __restrict Ty, const double* __restrict Tz, const double* __restrict A,
-                         const double* __restrict P, double* __restrict f0, double* __restrict f1, double* __restrict f2,
-                         double* __restrict t0, double* __restrict t1, double* __restrict t2, double& D, double& amax,
-                         std::size_t& touching) {
+void scatter_to_arrays(std::size_t nt, const int* __restrict ti, const int* __restrict tj, const double* __restrict Fx,
+                       const double* __restrict Fy, const double* __restrict Fz, const double* __restrict Tx,
+                       const double* __restrict Ty, const double* __restrict Tz, const double* __restrict A,
+                       const double* __restrict P, double* __restrict f0, double* __restrict f1, double* __restrict f2,
+                       double* __restrict t0, double* __restrict t1, double* __restrict t2, double& D, double& amax,
+                       std::size_t& touching) {
   std::size_t q = 0;
   while (q < nt) {
     const int i = ti[q];
@@ -455,10 +459,48 @@ void scatter_pair_forces(std::size_t nt, const int* __restrict ti, const int* __
   }
 }
 
+constexpr long kBlock = 8;  // doubles per grain in scatter_to_blocks
+
+template <bool kEnergy>
+void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __restrict tj, const double* __restrict Fx,
+                       const double* __restrict Fy, const double* __restrict Fz, const double* __restrict Tx,
+                       const double* __restrict Ty, const double* __restrict Tz, const double* __restrict A,
+                       const double* __restrict P, double* __restrict acc, double& D, double& amax, std::size_t& touching) {
+  std::size_t q = 0;
+  while (q < nt) {
+    const int i = ti[q];
+    double* a = acc + kBlock * i;
+    double fx = a[0], fy = a[1], fz = a[2], tx = a[3], ty = a[4], tz = a[5];
+    do {
+      double* b = acc + kBlock * tj[q];
+      fx += Fx[q]; fy += Fy[q]; fz += Fz[q];
+      tx += Tx[q]; ty += Ty[q]; tz += Tz[q];
+      b[0] -= Fx[q]; b[1] -= Fy[q]; b[2] -= Fz[q];
+      b[3] += Tx[q]; b[4] += Ty[q]; b[5] += Tz[q];
+      amax = std::max(amax, A[q]);
+      touching += A[q] > 0.0 ? 1 : 0;
+      if constexpr (kEnergy) D += P[q];
+    } while (++q < nt && ti[q] == i);
+    a[0] = fx; a[1] = fy; a[2] = fz;
+    a[3] = tx; a[4] = ty; a[5] = tz;
+  }
+}
+
+// The grains' blocks of pass 3 into the force and torque arrays.
+void copy_grain_blocks(long n, const double* __restrict acc, double* __restrict f0, double* __restrict f1, double* __restrict f2,
+                       double* __restrict t0, double* __restrict t1, double* __restrict t2) {
+  for (long k = 0; k < n; ++k) {
+    const double* a = acc + kBlock * k;
+    f0[k] = a[0]; f1[k] = a[1]; f2[k] = a[2];
+    t0[k] = a[3]; t1[k] = a[4]; t2[k] = a[5];
+  }
+}
+
 }  // namespace
 
 // Grain-grain contacts over the near list, in the passes above: find the touching pairs, gather
-// their velocities, evaluate the law, add the forces to the grains. (Evaluating the law and adding
+// their velocities, evaluate the law, add the forces to the grains: sets f and tau to the sums of
+// the pair forces and torques (overwriting them). (Evaluating the law and adding
 // its force inside one loop made each contact wait for the one before through the shared grain's
 // force: about 30 ns per contact in a resting packing; the passes take about a third of that.)
 template <bool kEnergy>
@@ -489,9 +531,20 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
                    C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data());
   double D = 0, amax = acc_overlap_;
   std::size_t touching = 0;
-  scatter_pair_forces<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
-                               C[6].data(), C[7].data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(),
-                               g_.tau.col(0).data(), g_.tau.col(1).data(), g_.tau.col(2).data(), D, amax, touching);
+  const long ng = g_.size();
+  double* f0 = g_.f.col(0).data(); double* f1 = g_.f.col(1).data(); double* f2 = g_.f.col(2).data();
+  double* t0 = g_.tau.col(0).data(); double* t1 = g_.tau.col(1).data(); double* t2 = g_.tau.col(2).data();
+  if (n > static_cast<std::size_t>(ng)) {
+    pair_acc_.assign(kBlock * ng, 0.0);
+    scatter_to_blocks<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
+                               C[6].data(), C[7].data(), pair_acc_.data(), D, amax, touching);
+    copy_grain_blocks(ng, pair_acc_.data(), f0, f1, f2, t0, t1, t2);
+  } else {
+    g_.f.setZero();
+    g_.tau.setZero();
+    scatter_to_arrays<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
+                               C[6].data(), C[7].data(), f0, f1, f2, t0, t1, t2, D, amax, touching);
+  }
   last_touching_ = touching;
   pair_candidates_ += static_cast<long long>(np);
   pair_contacts_ += static_cast<long long>(touching);

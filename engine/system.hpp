@@ -139,7 +139,7 @@ class System {
 
  private:
   template <bool kEnergy> void compute_forces(const SoA3& v, const SoA3& w, double zdot);
-  template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);
+  template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);  // sets f, tau
   template <bool kEnergy> void boundary_forces(const SoA3& v, const SoA3& w, double zdot);
   void collect_cavity_contacts() const;  // into cavity_ (scratch: also for elastic_energy)
   void prescribe_cavity(double t);
@@ -177,6 +177,7 @@ class System {
     std::array<std::size_t, kWallCount + 2> segment_end{};
   };
   mutable CavityContacts cavity_;
+  std::vector<double> pair_acc_;  // per grain: force (3), torque (3), 2 unused (pass 3)
   std::array<std::vector<double>, 8> contact_;  // per pair: F (3), torque (3), overlap, dissipation (pass 2)
   // accumulators of the force loops (per step)
   double acc_Fpart_ = 0, acc_D_ = 0, acc_overlap_ = 0;
