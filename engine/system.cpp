@@ -342,8 +342,9 @@ void System::kick(double h, double inv_m, double inv_I, double g) {
 template <bool kEnergy>
 void System::compute_forces(const SoA3& v, const SoA3& w, double zdot) {
   acc_Fpart_ = acc_D_ = acc_overlap_ = 0;
-  grain_pair_forces<kEnergy>(v, w);  // sets f and tau to the pair sums
-  boundary_forces<kEnergy>(v, w, zdot);  // adds to them
+  grain_pair_forces<kEnergy>(v, w);      // the grains' sums start with the pair forces
+  boundary_forces<kEnergy>(v, w, zdot);  // and go on with the cavity's contacts
+  finish_grain_sums();
   last_.F_part = acc_Fpart_;
   last_.dissipation_W = kEnergy ? acc_D_ : 0.0;
   last_.max_overlap_m = acc_overlap_;
@@ -353,11 +354,13 @@ void System::evaluate_forces() { compute_forces<true>(g_.v, g_.w, cav_.zdot); }
 
 void System::evaluate_pair_forces() {
   grain_pair_forces<true>(g_.v, g_.w);
+  finish_grain_sums();
 }
 
 void System::evaluate_boundary_forces() {
   g_.f.setZero();
   g_.tau.setZero();
+  sums_in_blocks_ = false;
   boundary_forces<true>(g_.v, g_.w, cav_.zdot);
 }
 
@@ -532,18 +535,18 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   double D = 0, amax = acc_overlap_;
   std::size_t touching = 0;
   const long ng = g_.size();
-  double* f0 = g_.f.col(0).data(); double* f1 = g_.f.col(1).data(); double* f2 = g_.f.col(2).data();
-  double* t0 = g_.tau.col(0).data(); double* t1 = g_.tau.col(1).data(); double* t2 = g_.tau.col(2).data();
   if (n > static_cast<std::size_t>(ng)) {
     pair_acc_.assign(kBlock * ng, 0.0);
     scatter_to_blocks<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
                                C[6].data(), C[7].data(), pair_acc_.data(), D, amax, touching);
-    copy_grain_blocks(ng, pair_acc_.data(), f0, f1, f2, t0, t1, t2);
+    sums_in_blocks_ = true;  // copied into f and tau by finish_grain_sums, after the cavity's contacts
   } else {
+    sums_in_blocks_ = false;
     g_.f.setZero();
     g_.tau.setZero();
     scatter_to_arrays<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
-                               C[6].data(), C[7].data(), f0, f1, f2, t0, t1, t2, D, amax, touching);
+                               C[6].data(), C[7].data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(),
+                               g_.tau.col(0).data(), g_.tau.col(1).data(), g_.tau.col(2).data(), D, amax, touching);
   }
   last_touching_ = touching;
   pair_candidates_ += static_cast<long long>(np);
@@ -636,6 +639,43 @@ void cavity_contact_law(std::size_t n, double r, double zdot, const ContactLaw l
   }
 }
 
+// The grains' sums where the cavity's contacts add to them: f and tau, or the blocks of pass 3.
+struct GrainArrays {
+  double* col[6];  // f (3), tau (3)
+  double& at(int i, int k) const { return col[k][i]; }
+};
+struct GrainBlocks {
+  double* acc;
+  double& at(int i, int k) const { return acc[kBlock * i + k]; }
+};
+
+// Adds the cavity contacts' forces and torques to the grains in contact order; F_part and D summed
+// per surface (per obstacle set), then added.
+template <bool kEnergy, class Sums>
+void add_cavity_contacts(const std::size_t* segment_end, std::size_t segments, const int* __restrict idx,
+                         const double* __restrict Fx, const double* __restrict Fy, const double* __restrict Fz,
+                         const double* __restrict Tx, const double* __restrict Ty, const double* __restrict Tz,
+                         const double* __restrict A, const double* __restrict P, const Sums sums, double& F_part,
+                         double& D_total, double& amax) {
+  double a_max = amax;
+  std::size_t q = 0;
+  for (std::size_t seg = 0; seg < segments; ++seg) {
+    const std::size_t end = segment_end[seg];
+    double Fp = 0, D = 0;
+    for (; q < end; ++q) {
+      const int i = idx[q];
+      const double F[6] = {Fx[q], Fy[q], Fz[q], Tx[q], Ty[q], Tz[q]};
+      for (int k = 0; k < 6; ++k) sums.at(i, k) += F[k];
+      Fp -= F[2];
+      a_max = std::max(a_max, A[q]);
+      if constexpr (kEnergy) D += P[q];
+    }
+    F_part += Fp;
+    D_total += D;
+  }
+  amax = a_max;
+}
+
 }  // namespace
 
 template <bool kEnergy>
@@ -652,31 +692,27 @@ void System::boundary_forces(const SoA3& v, const SoA3& w, double zdot) {
     Vx[q] = v(i, 0); Vy[q] = v(i, 1); Vz[q] = v(i, 2);
     Wx[q] = w(i, 0); Wy[q] = w(i, 1); Wz[q] = w(i, 2);
   }
-  const double* Fx = c.col[C::kFx].data(); const double* Fy = c.col[C::kFy].data(); const double* Fz = c.col[C::kFz].data();
-  const double* Tx = c.col[C::kTx].data(); const double* Ty = c.col[C::kTy].data(); const double* Tz = c.col[C::kTz].data();
-  const double* P = c.col[C::kP].data();
-  const double* A = c.col[C::kA].data();
-  cavity_contact_law(n, mat_.radius_m, zdot, mat_.law, c.col[C::kNx].data(), c.col[C::kNy].data(), c.col[C::kNz].data(), A,
+  cavity_contact_law(n, mat_.radius_m, zdot, mat_.law, c.col[C::kNx].data(), c.col[C::kNy].data(), c.col[C::kNz].data(), c.col[C::kA].data(),
                      c.col[C::kK].data(), Vx, Vy, Vz, Wx, Wy, Wz, c.col[C::kFx].data(), c.col[C::kFy].data(),
                      c.col[C::kFz].data(), c.col[C::kTx].data(), c.col[C::kTy].data(), c.col[C::kTz].data(),
                      c.col[C::kP].data());
-  // In contact order; F_part and D summed per surface (per obstacle set), then added.
-  double amax = acc_overlap_;
-  std::size_t q = 0;
-  for (const std::size_t end : c.segment_end) {
-    double Fpart = 0, D = 0;
-    for (; q < end; ++q) {
-      const int i = idx[q];
-      g_.f(i, 0) += Fx[q]; g_.f(i, 1) += Fy[q]; g_.f(i, 2) += Fz[q];
-      g_.tau(i, 0) += Tx[q]; g_.tau(i, 1) += Ty[q]; g_.tau(i, 2) += Tz[q];
-      Fpart -= Fz[q];
-      amax = std::max(amax, A[q]);
-      if constexpr (kEnergy) D += P[q];
-    }
-    acc_Fpart_ += Fpart;
-    acc_D_ += D;
-  }
-  acc_overlap_ = amax;
+  // the same contacts in the same order, into wherever the pair forces left the grains' sums
+  const auto add = [&](auto sums) {
+    add_cavity_contacts<kEnergy>(c.segment_end.data(), c.segment_end.size(), c.grain.data(), c.col[C::kFx].data(),
+                                 c.col[C::kFy].data(), c.col[C::kFz].data(), c.col[C::kTx].data(), c.col[C::kTy].data(),
+                                 c.col[C::kTz].data(), c.col[C::kA].data(), c.col[C::kP].data(), sums, acc_Fpart_, acc_D_,
+                                 acc_overlap_);
+  };
+  if (sums_in_blocks_) add(GrainBlocks{pair_acc_.data()});
+  else add(GrainArrays{{g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(), g_.tau.col(0).data(), g_.tau.col(1).data(),
+                        g_.tau.col(2).data()}});
+}
+
+void System::finish_grain_sums() {
+  if (!sums_in_blocks_) return;
+  copy_grain_blocks(g_.size(), pair_acc_.data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(), g_.tau.col(0).data(),
+                    g_.tau.col(1).data(), g_.tau.col(2).data());
+  sums_in_blocks_ = false;
 }
 
 double System::kinetic_energy_grains() const {

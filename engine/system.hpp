@@ -141,6 +141,7 @@ class System {
   template <bool kEnergy> void compute_forces(const SoA3& v, const SoA3& w, double zdot);
   template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);  // sets f, tau
   template <bool kEnergy> void boundary_forces(const SoA3& v, const SoA3& w, double zdot);
+  void finish_grain_sums();  // the sums into f and tau, if they are in pair_acc_
   void collect_cavity_contacts() const;  // into cavity_ (scratch: also for elastic_energy)
   void prescribe_cavity(double t);
   double kick_drift(double h, double inv_m, double inv_I, double g, double zdot_drift, bool predict);
@@ -178,6 +179,7 @@ class System {
   };
   mutable CavityContacts cavity_;
   std::vector<double> pair_acc_;  // per grain: force (3), torque (3), 2 unused (pass 3)
+  bool sums_in_blocks_ = false;   // this evaluation's sums are in pair_acc_, not yet in f and tau
   std::array<std::vector<double>, 8> contact_;  // per pair: F (3), torque (3), overlap, dissipation (pass 2)
   // accumulators of the force loops (per step)
   double acc_Fpart_ = 0, acc_D_ = 0, acc_overlap_ = 0;
