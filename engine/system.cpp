@@ -490,6 +490,7 @@ void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __re
 }
 
 // The grains' blocks of pass 3 into the force and torque arrays.
+GDS_SIMD_CLONES
 void copy_grain_blocks(long n, const double* __restrict acc, double* __restrict f0, double* __restrict f1, double* __restrict f2,
                        double* __restrict t0, double* __restrict t1, double* __restrict t2) {
   for (long k = 0; k < n; ++k) {
@@ -535,7 +536,7 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   double D = 0, amax = acc_overlap_;
   std::size_t touching = 0;
   const long ng = g_.size();
-  if (n > static_cast<std::size_t>(ng)) {
+  if (grain_sums_ == GrainSums::blocks || (grain_sums_ == GrainSums::adaptive && n > static_cast<std::size_t>(ng))) {
     pair_acc_.assign(kBlock * ng, 0.0);
     scatter_to_blocks<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
                                C[6].data(), C[7].data(), pair_acc_.data(), D, amax, touching);

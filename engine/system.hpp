@@ -82,6 +82,10 @@ class System {
   // adaptive picks from the last step's share of touching pairs.
   enum class PairPass { adaptive, all_near, touching_only };
   void set_pair_pass(PairPass p) { pair_pass_ = p; }
+  // Where the force loops add up each grain's sums (same results bit for bit; the tests check
+  // both): adaptive takes one 64-byte block per grain when the contacts outnumber the grains.
+  enum class GrainSums { adaptive, arrays, blocks };
+  void set_grain_sums(GrainSums s) { grain_sums_ = s; }
 
   void set_motion(CavityMotion m) { motion_ = m; }
   CavityMotion motion() const { return motion_; }
@@ -169,6 +173,7 @@ class System {
   std::vector<int> touch_i_, touch_j_;  // grain pairs in contact this step (pass 1 of the pair loop)
   std::size_t last_touching_ = 0;       // touching grain pairs of the last evaluation
   PairPass pair_pass_ = PairPass::adaptive;
+  GrainSums grain_sums_ = GrainSums::adaptive;
   // The touching grain-surface contacts of this step, per surface in a fixed order: the six
   // walls, the cone, the obstacles (segment_end: where each one's contacts end).
   struct CavityContacts {

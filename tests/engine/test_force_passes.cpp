@@ -9,6 +9,7 @@
 
 #include <cstring>
 #include <random>
+#include <string>
 
 #include "engine/contact_law.hpp"
 #include "engine/scene_io.hpp"
@@ -139,15 +140,19 @@ TEST(ForcePasses, BothPairPassesEqualThePlainLoopBitForBit) {
     ASSERT_GT(ref.touching, 100) << "the packing must be dense for the check to mean anything";
     ASSERT_FALSE(sys.near_lists().cone.empty());
     ASSERT_FALSE(sys.near_lists().obstacle.empty());
-    for (const auto pass : {System::PairPass::all_near, System::PairPass::touching_only, System::PairPass::adaptive}) {
-      sys.set_pair_pass(pass);
-      sys.evaluate_forces();
-      EXPECT_TRUE(same_bits(sys.grains().f, ref.f)) << "seed " << seed << ", pass " << static_cast<int>(pass);
-      EXPECT_TRUE(same_bits(sys.grains().tau, ref.tau)) << "seed " << seed << ", pass " << static_cast<int>(pass);
-      EXPECT_EQ(sys.forces().F_part, ref.F_part);
-      EXPECT_EQ(sys.forces().dissipation_W, ref.D);
-      EXPECT_EQ(sys.forces().max_overlap_m, ref.amax);
-    }
+    for (const auto pass : {System::PairPass::all_near, System::PairPass::touching_only, System::PairPass::adaptive})
+      for (const auto sums : {System::GrainSums::arrays, System::GrainSums::blocks, System::GrainSums::adaptive}) {
+        sys.set_pair_pass(pass);
+        sys.set_grain_sums(sums);
+        sys.evaluate_forces();
+        const std::string where = "seed " + std::to_string(seed) + ", pass " + std::to_string(static_cast<int>(pass)) +
+                                  ", sums " + std::to_string(static_cast<int>(sums));
+        EXPECT_TRUE(same_bits(sys.grains().f, ref.f)) << where;
+        EXPECT_TRUE(same_bits(sys.grains().tau, ref.tau)) << where;
+        EXPECT_EQ(sys.forces().F_part, ref.F_part) << where;
+        EXPECT_EQ(sys.forces().dissipation_W, ref.D) << where;
+        EXPECT_EQ(sys.forces().max_overlap_m, ref.amax) << where;
+      }
   }
 }
 
