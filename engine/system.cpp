@@ -489,14 +489,16 @@ void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __re
   }
 }
 
-// The grains' blocks of pass 3 into the force and torque arrays.
+// The grains' blocks of pass 3 into the force and torque arrays, clearing the blocks for the next
+// evaluation on the way (one pass instead of a copy and a clear).
 GDS_SIMD_CLONES
-void copy_grain_blocks(long n, const double* __restrict acc, double* __restrict f0, double* __restrict f1, double* __restrict f2,
+void move_grain_blocks(long n, double* __restrict acc, double* __restrict f0, double* __restrict f1, double* __restrict f2,
                        double* __restrict t0, double* __restrict t1, double* __restrict t2) {
   for (long k = 0; k < n; ++k) {
-    const double* a = acc + kBlock * k;
+    double* a = acc + kBlock * k;
     f0[k] = a[0]; f1[k] = a[1]; f2[k] = a[2];
     t0[k] = a[3]; t1[k] = a[4]; t2[k] = a[5];
+    for (int c = 0; c < kBlock; ++c) a[c] = 0.0;
   }
 }
 
@@ -537,7 +539,7 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   std::size_t touching = 0;
   const long ng = g_.size();
   if (grain_sums_ == GrainSums::blocks || (grain_sums_ == GrainSums::adaptive && n > static_cast<std::size_t>(ng))) {
-    pair_acc_.assign(kBlock * ng, 0.0);
+    if (pair_acc_.size() != static_cast<std::size_t>(kBlock * ng)) pair_acc_.assign(kBlock * ng, 0.0);  // zero between evaluations
     scatter_to_blocks<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
                                C[6].data(), C[7].data(), pair_acc_.data(), D, amax, touching);
     sums_in_blocks_ = true;  // copied into f and tau by finish_grain_sums, after the cavity's contacts
@@ -711,7 +713,7 @@ void System::boundary_forces(const SoA3& v, const SoA3& w, double zdot) {
 
 void System::finish_grain_sums() {
   if (!sums_in_blocks_) return;
-  copy_grain_blocks(g_.size(), pair_acc_.data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(), g_.tau.col(0).data(),
+  move_grain_blocks(g_.size(), pair_acc_.data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(), g_.tau.col(0).data(),
                     g_.tau.col(1).data(), g_.tau.col(2).data());
   sums_in_blocks_ = false;
 }

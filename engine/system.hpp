@@ -183,7 +183,7 @@ class System {
     std::array<std::size_t, kWallCount + 2> segment_end{};
   };
   mutable CavityContacts cavity_;
-  std::vector<double> pair_acc_;  // per grain: force (3), torque (3), 2 unused (pass 3)
+  std::vector<double> pair_acc_;  // per grain: force (3), torque (3), 2 unused (pass 3); zero between evaluations
   bool sums_in_blocks_ = false;   // this evaluation's sums are in pair_acc_, not yet in f and tau
   std::array<std::vector<double>, 8> contact_;  // per pair: F (3), torque (3), overlap, dissipation (pass 2)
   // accumulators of the force loops (per step)
