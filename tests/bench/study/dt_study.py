@@ -18,6 +18,12 @@ only runs what is missing, so it can be interrupted and resumed.
 
     /usr/bin/python3 tests/bench/study/dt_study.py --gdsweep build/gdsweep            # full study
     /usr/bin/python3 tests/bench/study/dt_study.py --gdsweep build/gdsweep --quick    # smoke run (~1 min)
+    /usr/bin/python3 tests/bench/study/dt_study.py --gdsweep build/gdsweep --regime dense   # dense beds
+
+--regime dense measures the same errors in barely lifted beds (f = 10 Hz, A_G/g = 1.2-2.1, where
+the packaged chaos map spends half its time), `predicted` only, without the variations: what a
+larger step would cost there (issue 14: a step that follows the run's own stability bound).
+Its outputs go to dense/ in this folder.
 """
 import argparse
 import csv
@@ -70,6 +76,20 @@ def make_plan(quick):
     return runs, seeds, base
 
 
+def make_dense_plan():
+    """Barely lifted beds at f = 10 Hz (the chaos map's slowest cells), 4 seeds, the same 1.2 s /
+    0.2 s runs (10 measured periods after 2), steps up to 4e-6 s with `predicted`."""
+    seeds = [1, 2, 3, 4]
+    base = dict(duration=1.2, transient=0.2, f=10.0)
+    runs = []
+    for preset, U in (("flat", 0.5), ("flat", 1.0), ("cone", 0.5)):
+        for seed in seeds:
+            runs.append(dict(group="grid", preset=preset, U_r=U, dt=PAPER_DT, vel=REF_VEL, seed=seed, skin_r="", **base))
+            for dt in (1e-6, 2e-6, 3e-6, 4e-6):
+                runs.append(dict(group="grid", preset=preset, U_r=U, dt=dt, vel="predicted", seed=seed, skin_r="", **base))
+    return runs, seeds, base
+
+
 def variation_plan(quick, seeds, base, dt, vel):
     """Skin and run-length variation at the chosen step (flat, U = 0.75r)."""
     runs = []
@@ -84,9 +104,14 @@ def variation_plan(quick, seeds, base, dt, vel):
     return runs
 
 
+def frequency(r):
+    return float(r.get("f", 15.0))
+
+
 def run_id(r):
     skin = f"_skin{r['skin_r']}" if r["skin_r"] != "" else ""
-    return (f"{r['preset']}_U{r['U_r']}_dt{r['dt']:.3g}_{r['vel']}_s{r['seed']}{skin}"
+    f = f"_f{frequency(r):g}" if frequency(r) != 15.0 else ""  # 15 Hz ids as before (the cache)
+    return (f"{r['preset']}_U{r['U_r']}{f}_dt{r['dt']:.3g}_{r['vel']}_s{r['seed']}{skin}"
             f"_d{r['duration']}_t{r['transient']}")
 
 
@@ -99,13 +124,15 @@ def settled_path(work, preset, seed):
 
 def make_settled(gdsweep, work, preset, seed):
     """One cheap run per (preset, seed) that saves the settled packing (settle.dt automatic, which
-    does not depend on U here: t_c(1 m/s)/20 is below half the stability bound for U <= 1r)."""
+    does not depend on U here: t_c(1 m/s)/20 is below half the stability bound for U <= 1r). Its
+    short driven part is thrown away; it runs at the validated 1e-6 s (at 2e-6 s the cone's went
+    unstable, exit 3, after the settled state was saved)."""
     path = settled_path(work, preset, seed)
     if os.path.exists(path):
         return
     out = os.path.join(work, f"settle_{preset}_seed{seed}.h5")
     cmd = [gdsweep, "run", preset, "-o", out, "--force", "-q", "--save-settled", path,
-           "--set", f"seed={seed}", "--set", "time.dt=2e-6", "--set", "time.duration=0.14",
+           "--set", f"seed={seed}", "--set", "time.dt=1e-6", "--set", "time.duration=0.14",
            "--set", "time.transient=0.06", "--set", "record.signals=\"none\""]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
 
@@ -115,7 +142,7 @@ def command(gdsweep, work, r):
     cmd = [gdsweep, "run", r["preset"], "-o", out, "--force", "-q",
            "--settled", settled_path(work, r["preset"], r["seed"]),
            "--set", f"seed={r['seed']}",
-           "--set", f"drive.amplitude_r={r['U_r']}", "--set", "drive.frequency=15",
+           "--set", f"drive.amplitude_r={r['U_r']}", "--set", f"drive.frequency={frequency(r):g}",
            "--set", f"time.dt={r['dt']!r}", "--set", f"time.velocity_estimate=\"{r['vel']}\"",
            "--set", f"time.duration={r['duration']}", "--set", f"time.transient={r['transient']}",
            "--set", "record.signals=\"none\"", "--set", "record.energy_balance=true"]
@@ -299,6 +326,24 @@ def fmt(x, p=4):
     return "" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.{p}g}"
 
 
+def grid_table(grid, keys):
+    """The markdown table of the step grid: each setting against the reference of its cell."""
+    L = []
+    L.append("| preset | U/r | dt (s) | velocity estimate | ok/runs | wall (s) | ns/p-step | mean abs rel. residual | A_G/g | eta (mean ± se) | Δeta (± se) | m/m_p (mean ± se) | Δm/m_p (± se) | within tol. |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for k in keys:
+        s = grid[k]
+        ref = float(k[2]) == PAPER_DT and k[3] == REF_VEL
+        okflag = "reference" if ref else ("yes" if s["eta_ok"] and s["mr_ok"] else
+                                          ("unstable/refused" if s["completed"] < s["runs"] else
+                                           "no (" + ", ".join(n for n, q in (("eta", "eta_ok"), ("m/m_p", "mr_ok")) if not s[q]) + ")"))
+        L.append(f"| {k[0]} | {k[1]} | {float(k[2]):.3g} | {k[3]} | {s['completed']}/{s['runs']} | {fmt(s['wall'], 3)} | {fmt(s['ns_pps'], 3)} | "
+                 f"{fmt(s['abs_res'], 2)} | {fmt(s['AG'], 3)} | {fmt(s['eta'])} ± {fmt(s['eta_se'], 2)} | "
+                 + ("" if ref else f"{fmt(s['d_eta'], 2)} ± {fmt(s['d_eta_se'], 2)}") + f" | {fmt(s['mr'])} ± {fmt(s['mr_se'], 2)} | "
+                 + ("" if ref else f"{fmt(s['d_mr'], 2)} ± {fmt(s['d_mr_se'], 2)}") + f" | {okflag} |")
+    return "\n".join(L)
+
+
 def write_outputs(out, grid, var_skin, var_len, rows, rec, lengths_ref, converged):
     dt_rec, vel_rec, best = rec
     keys = sorted(grid, key=lambda k: (k[0], float(k[1]), k[3] != REF_VEL, float(k[2])))
@@ -314,20 +359,7 @@ def write_outputs(out, grid, var_skin, var_len, rows, rec, lengths_ref, converge
             for k in sorted(st):
                 w.writerow([name] + [st[k].get(f, "") for f in fields] + [k])
 
-    L = []
-    L.append("| preset | U/r | dt (s) | velocity estimate | ok/runs | wall (s) | ns/p-step | mean abs rel. residual | A_G/g | eta (mean ± se) | Δeta (± se) | m/m_p (mean ± se) | Δm/m_p (± se) | within tol. |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for k in keys:
-        s = grid[k]
-        ref = float(k[2]) == PAPER_DT and k[3] == REF_VEL
-        okflag = "reference" if ref else ("yes" if s["eta_ok"] and s["mr_ok"] else
-                                          ("unstable/refused" if s["completed"] < s["runs"] else
-                                           "no (" + ", ".join(n for n, q in (("eta", "eta_ok"), ("m/m_p", "mr_ok")) if not s[q]) + ")"))
-        L.append(f"| {k[0]} | {k[1]} | {float(k[2]):.3g} | {k[3]} | {s['completed']}/{s['runs']} | {fmt(s['wall'], 3)} | {fmt(s['ns_pps'], 3)} | "
-                 f"{fmt(s['abs_res'], 2)} | {fmt(s['AG'], 3)} | {fmt(s['eta'])} ± {fmt(s['eta_se'], 2)} | "
-                 + ("" if ref else f"{fmt(s['d_eta'], 2)} ± {fmt(s['d_eta_se'], 2)}") + f" | {fmt(s['mr'])} ± {fmt(s['mr_se'], 2)} | "
-                 + ("" if ref else f"{fmt(s['d_mr'], 2)} ± {fmt(s['d_mr_se'], 2)}") + f" | {okflag} |")
-    table = "\n".join(L)
+    table = grid_table(grid, keys)
 
     V = []
     V.append("| variation | value | ok/runs | wall (s) | ns/p-step | mean abs rel. residual | eta (mean ± se) | Δeta (± se) | m/m_p (mean ± se) | Δm/m_p (± se) | within tol. |")
@@ -353,6 +385,24 @@ def write_outputs(out, grid, var_skin, var_len, rows, rec, lengths_ref, converge
 
     plot(out, grid, keys)
     return table, vtable
+
+
+def write_dense_outputs(out, grid, base):
+    """table.md: the grid at f = 10 Hz; per cell the largest step whose every run completed and
+    whose eta and m/m_p are within tolerance of the reference (no claim for the other cells)."""
+    keys = sorted(grid, key=lambda k: (k[0], float(k[1]), k[3] != REF_VEL, float(k[2])))
+    table = grid_table(grid, keys)
+    lines = []
+    for cell in sorted({(k[0], float(k[1])) for k in keys}):
+        passing = [float(k[2]) for k in keys if (k[0], float(k[1])) == cell and k[3] == "predicted"
+                   and grid[k]["eta_ok"] and grid[k]["mr_ok"]]
+        lines.append(f"- {cell[0]}, U = {cell[1]:g}r: largest passing dt (predicted) "
+                     + (f"{max(passing):.3g} s" if passing else "none"))
+    with open(os.path.join(out, "table.md"), "w") as fh:
+        fh.write(f"## Time step in barely lifted beds (f = {base['f']:g} Hz, duration {base['duration']} s, transient "
+                 f"{base['transient']} s; against dt = 8.75e-8 s, half_step)\n\n" + table + "\n\n" + "\n".join(lines) + "\n")
+    print(table)
+    print("\n".join(lines))
 
 
 def plot(out, grid, keys):
@@ -403,17 +453,19 @@ def main():
     ap.add_argument("--quick", action="store_true", help="smoke run: flat only, 2 seeds, short runs")
     ap.add_argument("--jobs", type=int, default=2, help="processes at once (default 2)")
     ap.add_argument("--work", default=None, help="folder for the run files (default: /tmp/gdsweep-dt-study[-quick])")
-    ap.add_argument("--out", default=None, help="folder for the outputs (default: this folder; --quick: the work folder)")
+    ap.add_argument("--out", default=None, help="folder for the outputs (default: this folder, dense/ for --regime dense; --quick: the work folder)")
+    ap.add_argument("--regime", choices=["driven", "dense"], default="driven",
+                    help="driven: the presets at 15 Hz with the variations (default); dense: barely lifted beds at 10 Hz")
     a = ap.parse_args()
     gdsweep = os.path.abspath(a.gdsweep)
     work = a.work or ("/tmp/gdsweep-dt-study" + ("-quick" if a.quick else ""))
-    out = a.out or (work if a.quick else HERE)
+    out = a.out or (work if a.quick else (os.path.join(HERE, "dense") if a.regime == "dense" else HERE))
     os.makedirs(work, exist_ok=True)
     os.makedirs(out, exist_ok=True)
     csv_path = os.path.join(out, "runs.csv")
     t0 = time.time()
 
-    runs, seeds, base = make_plan(a.quick)
+    runs, seeds, base = make_dense_plan() if a.regime == "dense" else make_plan(a.quick)
     pairs = sorted({(r["preset"], r["seed"]) for r in runs})
     with ThreadPoolExecutor(max_workers=a.jobs) as ex:
         list(ex.map(lambda p: make_settled(gdsweep, work, *p), pairs))
@@ -423,6 +475,10 @@ def main():
     for r in rows:
         r["dt"] = str(float(r["dt"]))
     grid = summarise(rows, ("preset", "U_r", "dt", "vel"), lambda k: (k[0], k[1], str(PAPER_DT), REF_VEL), lambda k: (k[0], k[1]))
+    if a.regime == "dense":
+        write_dense_outputs(out, grid, base)
+        print(f"total wall time of the study: {time.time() - t0:.0f} s")
+        return
     rec = recommend(grid)
     dt_rec, vel_rec, _ = rec
     print(f"recommended: dt = {dt_rec:.3g} s, {vel_rec}", flush=True)
