@@ -433,8 +433,8 @@ void pair_contact_law(std::size_t n, double r, double k, const ContactLaw law, c
 //   f and tau after. With one pointer and fixed offsets the loop has registers enough; with six
 //   destination arrays besides its eight sources GCC reloads the pointers from the stack for
 //   every contact. Used when the contacts outnumber the grains (resting packing: 6-8 % of a step);
-//   in a fluidised bed clearing and copying the blocks costs more than it saves (+1.5-2 ns on a
-//   4 ns particle-step). One template for both compiled 25 % slower (GCC paired the block
+//   in a fluidised bed clearing and copying the blocks costs more than it saves (measured with a
+//   plain copy: +1.5-2 ns on a 4 ns particle-step). One template for both compiled 25 % slower (GCC paired the block
 //   updates into 16-byte moves that the next contact's loads of the same block then wait on).
 template <bool kEnergy>
 void scatter_to_arrays(std::size_t nt, const int* __restrict ti, const int* __restrict tj, const double* __restrict Fx,
@@ -505,8 +505,9 @@ void move_grain_blocks(long n, double* __restrict acc, double* __restrict f0, do
 }  // namespace
 
 // Grain-grain contacts over the near list, in the passes above: find the touching pairs, gather
-// their velocities, evaluate the law, add the forces to the grains: sets f and tau to the sums of
-// the pair forces and torques (overwriting them). (Evaluating the law and adding
+// their velocities, evaluate the law, add the forces to the grains. The grains' sums start here,
+// from zero: in f and tau, or in the blocks of pass 3 (sums_in_blocks_), which the cavity's
+// contacts then add to and finish_grain_sums moves into f and tau. (Evaluating the law and adding
 // its force inside one loop made each contact wait for the one before through the shared grain's
 // force: about 30 ns per contact in a resting packing; the passes take about a third of that.)
 template <bool kEnergy>

@@ -143,7 +143,7 @@ class System {
 
  private:
   template <bool kEnergy> void compute_forces(const SoA3& v, const SoA3& w, double zdot);
-  template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);  // sets f, tau
+  template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);  // starts the sums
   template <bool kEnergy> void boundary_forces(const SoA3& v, const SoA3& w, double zdot);
   void finish_grain_sums();  // the sums into f and tau, if they are in pair_acc_
   void collect_cavity_contacts() const;  // into cavity_ (scratch: also for elastic_energy)
