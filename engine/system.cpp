@@ -53,6 +53,10 @@ Material derive_material(const Scene& s, const CavityGeometry& geo) {
   return m;
 }
 
+namespace {
+constexpr long kBlock = 8;  // doubles per grain in the blocks of the grains' sums (scatter_to_blocks)
+}  // namespace
+
 System::System(const Scene& scene)
     : scene_(scene),
       geo_(build_geometry(scene)),
@@ -60,7 +64,8 @@ System::System(const Scene& scene)
       g_(scene.particles.count),
       builder_(geo_, scene.particles.radius_m, scene.neighbor.skin_m),
       dt_(effective_dt(scene)),
-      omega_(2.0 * std::numbers::pi * scene.drive.frequency_Hz) {
+      omega_(2.0 * std::numbers::pi * scene.drive.frequency_Hz),
+      pair_acc_(kBlock * g_.size(), 0.0) {
   if (scene.time.velocity_estimate == VelocityEstimate::predicted) {
     v_est_.setZero(g_.size(), 3);
     w_est_.setZero(g_.size(), 3);
@@ -360,7 +365,6 @@ void System::evaluate_pair_forces() {
 void System::evaluate_boundary_forces() {
   g_.f.setZero();
   g_.tau.setZero();
-  sums_in_blocks_ = false;
   boundary_forces<true>(g_.v, g_.w, cav_.zdot);
 }
 
@@ -462,8 +466,6 @@ void scatter_to_arrays(std::size_t nt, const int* __restrict ti, const int* __re
   }
 }
 
-constexpr long kBlock = 8;  // doubles per grain in scatter_to_blocks
-
 template <bool kEnergy>
 void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __restrict tj, const double* __restrict Fx,
                        const double* __restrict Fy, const double* __restrict Fz, const double* __restrict Tx,
@@ -540,7 +542,6 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   std::size_t touching = 0;
   const long ng = g_.size();
   if (grain_sums_ == GrainSums::blocks || (grain_sums_ == GrainSums::adaptive && n > static_cast<std::size_t>(ng))) {
-    if (pair_acc_.size() != static_cast<std::size_t>(kBlock * ng)) pair_acc_.assign(kBlock * ng, 0.0);  // zero between evaluations
     scatter_to_blocks<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
                                C[6].data(), C[7].data(), pair_acc_.data(), D, amax, touching);
     sums_in_blocks_ = true;  // copied into f and tau by finish_grain_sums, after the cavity's contacts

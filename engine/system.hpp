@@ -184,7 +184,7 @@ class System {
   };
   mutable CavityContacts cavity_;
   std::vector<double> pair_acc_;  // per grain: force (3), torque (3), 2 unused (pass 3); zero between evaluations
-  bool sums_in_blocks_ = false;   // this evaluation's sums are in pair_acc_, not yet in f and tau
+  bool sums_in_blocks_ = false;   // this evaluation's sums are in pair_acc_, not yet in f and tau (false between evaluations)
   std::array<std::vector<double>, 8> contact_;  // per pair: F (3), torque (3), overlap, dissipation (pass 2)
   // accumulators of the force loops (per step)
   double acc_Fpart_ = 0, acc_D_ = 0, acc_overlap_ = 0;
