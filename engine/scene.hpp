@@ -91,6 +91,14 @@ enum class VelocityEstimate {
   predicted   // v(t+dt) ~ v(t+dt/2) + dt/2 a(t): second order for the dissipative forces
 };
 
+// How the step is chosen (issue 14). `impact`: time.dt is the step for impacts as fast as those
+// of the cells the fast protocol was validated in, and it is stretched by the ratio of Hertz
+// contact times where the drive's impacts are slower, eq. (7) of MODEL.md (nominal_dt).
+enum class StepRule {
+  fixed,  // dt = time.dt
+  impact  // dt = time.dt x min(2, max(1, (v_ref / v_drive)^(1/5))), eq. (7)
+};
+
 enum class StartState {
   rigid_steady_state,  // z, z' (and the grains) on the steady state of the rigid device, M + m_p
   rest                 // the mass at static equilibrium, at rest, when the drive starts
@@ -104,6 +112,7 @@ enum class StartState {
 struct TimeConfig {
   std::string protocol = "fast";
   double dt_s = 1.0e-6;
+  StepRule step_rule = StepRule::fixed;
   double duration_s = 1.2;    // driven time after settling (transient included)
   double transient_s = 0.2;   // discarded before the fundamentals are measured
   // Counted in drive periods instead (0: use the seconds above): one plan can then sweep the

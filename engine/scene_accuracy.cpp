@@ -9,7 +9,10 @@ namespace gds {
 
 std::string outside_validated_protocol(const Scene& s) {
   if (s.drive.mode != DriveMode::spring_mass || s.drive.frequency_Hz <= 0) return {};
-  const double dt = effective_dt(s);
+  // Under the impact rule the study validated the stretch (tests/bench/study/rule/) on top of the
+  // fast step: time.dt is what must lie within the validated step.
+  const bool stretched = s.time.step_rule == StepRule::impact && s.time.velocity_estimate == VelocityEstimate::predicted;
+  const double dt = stretched ? s.time.dt_s : effective_dt(s);
   const long long measured = last_measured_period(s) - first_measured_period(s);  // as the recorder measures
   const bool predicted = s.time.velocity_estimate == VelocityEstimate::predicted;
   const double dt_max = predicted ? ValidatedProtocol::max_dt_predicted_s : ValidatedProtocol::max_dt_half_step_s;

@@ -17,6 +17,13 @@ struct ValidatedProtocol {
   // 8.75e-8 s, its reference (at 5e-7 and 1e-6 m/m_p already left the tolerance in the flat cavity).
   static constexpr double max_dt_predicted_s = 1.0e-6;
   static constexpr double max_dt_half_step_s = 8.75e-8;
+  // time.step_rule = "impact", eq. (7): the drive impact speed of the slowest-impact cell the
+  // driven study validated the fast step in (flat, U = 0.5r, 15 Hz: 3.53 m/s), and the largest
+  // stretch, 2x: the dense study (f = 10 Hz) completed every run up to 3e-6 s and kept eta and
+  // m/m_p within tolerance up to 3-4e-6 s; its energy residual at 2e-6 s in the barely lifted
+  // beds is that of 1e-6 s in the fluidised presets.
+  static constexpr double impact_rule_reference_speed_m_per_s = 3.5;
+  static constexpr double impact_rule_max_stretch = 2.0;
 };
 
 // Empty if the scene's run length and step are within what the study validated (spring-mass

@@ -76,6 +76,7 @@ constexpr EnumName<DriveMode> kDriveModes[] = {{DriveMode::spring_mass, "spring_
 constexpr EnumName<ConeOrientation> kConeOrient[] = {{ConeOrientation::apex_up, "apex_up"}, {ConeOrientation::funnel, "funnel"}};
 constexpr EnumName<ObstacleLayout> kLayouts[] = {{ObstacleLayout::none, "none"}, {ObstacleLayout::layered, "layered"}, {ObstacleLayout::list, "list"}};
 constexpr EnumName<StartState> kStart[] = {{StartState::rigid_steady_state, "rigid_steady_state"}, {StartState::rest, "rest"}};
+constexpr EnumName<StepRule> kStepRule[] = {{StepRule::fixed, "fixed"}, {StepRule::impact, "impact"}};
 constexpr EnumName<VelocityEstimate> kVelEst[] = {{VelocityEstimate::half_step, "half_step"}, {VelocityEstimate::predicted, "predicted"}};
 
 const std::vector<Key>& schema() {
@@ -120,6 +121,8 @@ const std::vector<Key>& schema() {
     k.push_back(text("time", "protocol", [](const Scene& s) { return s.time.protocol; },
                      [](Scene& s, const std::string& v, const std::string&) { apply_time_protocol(s.time, v); }));
     k.push_back(num("time", "dt", "s", Rule::positive, [](Scene& s) -> double& { return s.time.dt_s; }));
+    k.push_back(text("time", "step_rule", [](const Scene& s) { return enum_to(kStepRule, s.time.step_rule); },
+                     [](Scene& s, const std::string& v, const std::string& key) { s.time.step_rule = enum_from(kStepRule, v, key); }));
     k.push_back(num("time", "duration", "s", Rule::positive, [](Scene& s) -> double& { return s.time.duration_s; }));
     k.push_back(num("time", "transient", "s", Rule::nonnegative, [](Scene& s) -> double& { return s.time.transient_s; }));
     k.push_back(integer("time", "periods", Rule::nonnegative, [](const Scene& s) { return s.time.periods; },
@@ -466,6 +469,11 @@ std::string scene_to_toml(const Scene& s) {
       const bool top = std::string(k.section).empty();
       if ((pass == 0) != top) continue;
       if (twins_default && std::string(k.section) == "twins") continue;
+      // time.step_rule (added after sweeps were stored) likewise only when it is not "fixed"; then
+      // the step it resolves to is written beside it (a comment, but part of the text the run id
+      // and checkpoint hash are taken of: a later change of the rule changes them too).
+      const bool step_rule = std::string(k.section) == "time" && std::string(k.name) == "step_rule";
+      if (step_rule && s.time.step_rule == StepRule::fixed) continue;
       section(k.section);
       os << k.name << " = ";
       switch (k.kind) {
@@ -475,6 +483,7 @@ std::string scene_to_toml(const Scene& s) {
         case Kind::text: os << toml::value<std::string>(k.get_text(copy)); break;
       }
       os << "\n";
+      if (step_rule) os << "# the step rule's dt (before time.align_dt_to_period): " << format_double(nominal_dt(s)) << "\n";
       if (std::string(k.section) == "obstacles" && std::string(k.name) == "corner_offset" && s.obstacles.layout == ObstacleLayout::list) {
         os << "positions = [";
         for (std::size_t i = 0; i < s.obstacles.list.size(); ++i) {

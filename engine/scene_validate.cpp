@@ -1,5 +1,6 @@
 // The rules a runnable scene obeys (beyond the per-key rules of the parser): geometry that
 // holds together, grains that fit, a time step below the stability bound the scene implies.
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -8,6 +9,7 @@
 #include "engine/geometry.hpp"
 #include "engine/input_error.hpp"
 #include "engine/number_text.hpp"
+#include "engine/scene_accuracy.hpp"
 #include "engine/scene_io.hpp"
 #include "engine/surfaces.hpp"
 
@@ -35,6 +37,26 @@ double reference_impact_speed(const Scene& s) {
     cavity_amplitude *= std::abs(num) / std::abs(den);
   }
   return std::sqrt(2.0 * s.gravity_m_per_s2 * H) + 2.0 * w * cavity_amplitude;
+}
+
+double rigid_device_gain(const Scene& s) {
+  if (s.drive.mode != DriveMode::spring_mass) return 1.0;
+  const double w = 2.0 * std::numbers::pi * s.drive.frequency_Hz;
+  const auto& p = s.primary;
+  const double M = p.mass_kg + s.particles.count * grain_mass(s), K = p.stiffness_N_per_m, C = p.damping_N_s_per_m;
+  return std::hypot(K, C * w) / std::hypot(K - M * w * w, C * w);
+}
+
+double drive_impact_speed(const Scene& s) {
+  return 2.0 * (2.0 * std::numbers::pi * s.drive.frequency_Hz) * s.drive.amplitude_m * rigid_device_gain(s);
+}
+
+double nominal_dt(const Scene& s) {
+  if (s.time.step_rule == StepRule::fixed) return s.time.dt_s;
+  // eq. (7): the Hertz contact time goes as v^(-1/5); keep the impacts resolved by as many steps
+  // as at the validated reference speed, never below time.dt and at most the validated stretch.
+  const double stretch = std::pow(ValidatedProtocol::impact_rule_reference_speed_m_per_s / drive_impact_speed(s), 0.2);
+  return s.time.dt_s * std::clamp(stretch, 1.0, ValidatedProtocol::impact_rule_max_stretch);
 }
 
 double hertz_contact_time(const Scene& s, double v) {
@@ -138,23 +160,26 @@ void validate_scene(const Scene& s) {
                                         : "must be shorter than time.duration = " + duration_shown + " s");
   if (std::floor(duration / T + 1e-9) - std::ceil(transient / T - 1e-9) < 1)
     throw InputError(duration_key, duration_shown, "leaves no whole drive period (T = " + fmt(T) + " s) after the transient");
+  // The step checked is the one the run takes: time.dt, or what time.step_rule makes of it.
+  const double dt = nominal_dt(s);
+  const std::string dt_shown = s.time.step_rule == StepRule::fixed ? fmt(dt) : fmt(s.time.dt_s) + " (stretched to " + fmt(dt) + " s by time.step_rule = \"impact\")";
   // (a frequency near 0 with time.periods, or a huge duration: the fuzzer's f = 1.5e-299 Hz)
-  if (!(duration / s.time.dt_s <= 1e12))
-    throw InputError(duration_key, duration_shown, "gives " + fmt(duration / s.time.dt_s) + " steps of " + fmt(s.time.dt_s) +
+  if (!(duration / dt <= 1e12))
+    throw InputError(duration_key, duration_shown, "gives " + fmt(duration / dt) + " steps of " + fmt(dt) +
                      " s; at most 1e12 steps (the paper's run is 1e8)");
-  if (s.time.dt_s > 0.05 * T)
-    throw InputError("time.dt", fmt(s.time.dt_s), "must be below T/20 = " + fmt(0.05 * T) + " s (drive period resolution)");
+  if (dt > 0.05 * T)
+    throw InputError("time.dt", dt_shown, "must be below T/20 = " + fmt(0.05 * T) + " s (drive period resolution)");
   if (s.particles.count > 0) {
     const double bound = stability_dt_bound(s);
-    if (s.time.dt_s > bound)
-      throw InputError("time.dt", fmt(s.time.dt_s), "exceeds the stability bound " + fmt(bound) +
+    if (dt > bound)
+      throw InputError("time.dt", dt_shown, "exceeds the stability bound " + fmt(bound) +
                        " s of the stiffest Hertz contact at the scene's largest impact speed " + fmt(reference_impact_speed(s)) + " m/s");
   }
   if (s.neighbor.inner_skin_m > s.neighbor.skin_m)
     throw InputError("neighbor.inner_skin", fmt(s.neighbor.inner_skin_m), "must not exceed neighbor.skin = " + fmt(s.neighbor.skin_m) + " m");
   if (s.neighbor.skin_m > 4.0 * r) throw InputError("neighbor.skin", fmt(s.neighbor.skin_m), "must be at most 4 grain radii");
-  if (s.record.sample_rate_Hz * s.time.dt_s > 1.0 + 1e-9)
-    throw InputError("record.sample_rate", fmt(s.record.sample_rate_Hz), "must not exceed 1/dt = " + fmt(1.0 / s.time.dt_s) + " Hz");
+  if (s.record.sample_rate_Hz * dt > 1.0 + 1e-9)
+    throw InputError("record.sample_rate", fmt(s.record.sample_rate_Hz), "must not exceed 1/dt = " + fmt(1.0 / dt) + " Hz");
 
   validate_twins(s);
 }

@@ -8,6 +8,8 @@
 #include <emmintrin.h>
 #endif
 
+#include "engine/scene_io.hpp"
+
 // The loops over grains and contacts are free functions with restrict-qualified array parameters
 // (GCC honours restrict on parameters only), so the compiler knows the arrays do not overlap.
 // GDS_SIMD_CLONES compiles a loop three times, for AVX-512F, AVX2 and the baseline, and picks one
@@ -26,15 +28,15 @@
 namespace gds {
 
 double effective_dt(const Scene& s) {
-  if (!s.time.align_dt_to_period || s.drive.frequency_Hz <= 0) return s.time.dt_s;
+  if (!s.time.align_dt_to_period || s.drive.frequency_Hz <= 0) return nominal_dt(s);
   const double T = 1.0 / s.drive.frequency_Hz;
-  return T / static_cast<double>(std::max(1LL, std::llround(T / s.time.dt_s)));
+  return T / static_cast<double>(std::max(1LL, std::llround(T / nominal_dt(s))));
 }
 
 long long steps_per_period(const Scene& s) {
   if (!s.time.align_dt_to_period || s.drive.frequency_Hz <= 0) return 0;
   const double T = 1.0 / s.drive.frequency_Hz;
-  return std::max(1LL, std::llround(T / s.time.dt_s));
+  return std::max(1LL, std::llround(T / nominal_dt(s)));
 }
 
 Material derive_material(const Scene& s, const CavityGeometry& geo) {

@@ -31,19 +31,16 @@ std::string continued_run_id(const Scene& scene, const std::string& predecessor_
 }
 
 double expected_cost(const Scene& s) {
-  const double steps = driven_time_s(s) / s.time.dt_s;
+  const double steps = driven_time_s(s) / nominal_dt(s);
   double factor = 1.0;
   if (s.cone.enabled) factor += 0.5;
   if (s.obstacles.layout != ObstacleLayout::none) factor += 0.25;
   // A dense, barely fluidised packing (scaled acceleration below ~2) has many lasting contacts
-  // and costs several times a fluidised one: estimate the acceleration from the empty-cavity
-  // linear response of the mass plus grains.
+  // and costs several times a fluidised one: estimate the acceleration from the linear response
+  // of the rigid device (mass plus grains).
   if (s.drive.mode == DriveMode::spring_mass) {
     const double w = 2.0 * M_PI * s.drive.frequency_Hz;
-    const double m_p = s.particles.count * s.particles.density_kg_per_m3 * 4.0 / 3.0 * M_PI * std::pow(s.particles.radius_m, 3);
-    const double M = s.primary.mass_kg + m_p, K = s.primary.stiffness_N_per_m, C = s.primary.damping_N_s_per_m;
-    const double gain = std::hypot(K, C * w) / std::hypot(K - M * w * w, C * w);
-    const double gamma = s.drive.amplitude_m * w * w * gain / std::max(s.gravity_m_per_s2, 1e-9);
+    const double gamma = s.drive.amplitude_m * w * w * rigid_device_gain(s) / std::max(s.gravity_m_per_s2, 1e-9);
     factor *= 1.0 + 3.0 / (1.0 + std::pow(gamma / 1.5, 4));
   }
   return steps * std::max(s.particles.count, 1) * factor;

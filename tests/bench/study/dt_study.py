@@ -24,6 +24,11 @@ only runs what is missing, so it can be interrupted and resumed.
 the packaged chaos map spends half its time), `predicted` only, without the variations: what a
 larger step would cost there (issue 14: a step that follows the run's own stability bound).
 Its outputs go to dense/ in this folder.
+
+--regime rule tests time.step_rule = "impact" (MODEL.md eq. 7): in cells across the drive's impact
+speeds (f = 10-20 Hz, A_G/g 1.2-3), the rule's stretched step and the fixed default 1e-6 s against
+the paper's step, the same tolerance test. References already measured by the driven or dense
+study are taken from their runs.csv. Outputs in rule/.
 """
 import argparse
 import csv
@@ -90,6 +95,34 @@ def make_dense_plan():
     return runs, seeds, base
 
 
+RULE_CELLS = [  # (preset, U/r, f, seeds): stretch 1.3-2 (eq. 7), from a bed at rest to A_G/g ~ 3
+    ("flat", 0.5, 10.0, 4), ("cone", 0.5, 10.0, 4), ("obstacles", 0.5, 10.0, 4),
+    # 8 seeds: with 4 the rule's m/m_p was 0.0100 off the reference against a tolerance of
+    # 0.0096 (2 se), while the dense study's steps 1e-6 to 3e-6 s were off by 0.0047, 0.008 and
+    # 0.0035, no trend with dt; 4 more seeds (README, "The impact step rule")
+    ("flat", 1.0, 10.0, 8), ("cone", 1.0, 10.0, 4),
+    ("flat", 0.5, 12.5, 4), ("flat", 0.5, 20.0, 4), ("flat", 0.1, 15.0, 4),
+    ("flat", 0.1, 10.0, 4)]  # a bed at rest (A_G/g ~ 0.2): the largest stretch, 2
+
+
+def make_rule_plan():
+    """Per cell and seed: the reference, the fixed default (1e-6 s) and the impact rule on the
+    default (time.dt = 1e-6 s stretched), 1.2 s / 0.2 s, `predicted`. One more run at a cell
+    where the rule does not stretch (flat, U = 0.75r, 15 Hz): it must equal the default's."""
+    seeds = [1, 2, 3, 4]
+    base = dict(duration=1.2, transient=0.2)
+    runs = []
+    for preset, U, f, n in RULE_CELLS:
+        for seed in range(1, n + 1):
+            cell = dict(group="grid", preset=preset, U_r=U, seed=seed, skin_r="", f=f, **base)
+            runs.append(dict(cell, dt=PAPER_DT, vel=REF_VEL))
+            runs.append(dict(cell, dt=1e-6, vel="predicted"))
+            runs.append(dict(cell, dt=1e-6, vel="predicted", rule="impact"))
+    for rule in ("", "impact"):
+        runs.append(dict(group="unstretched", preset="flat", U_r=0.75, seed=1, skin_r="", f=15.0, dt=1e-6, vel="predicted", rule=rule, **base))
+    return runs, seeds, base
+
+
 def variation_plan(quick, seeds, base, dt, vel):
     """Skin and run-length variation at the chosen step (flat, U = 0.75r)."""
     runs = []
@@ -111,7 +144,8 @@ def frequency(r):
 def run_id(r):
     skin = f"_skin{r['skin_r']}" if r["skin_r"] != "" else ""
     f = f"_f{frequency(r):g}" if frequency(r) != 15.0 else ""  # 15 Hz ids as before (the cache)
-    return (f"{r['preset']}_U{r['U_r']}{f}_dt{r['dt']:.3g}_{r['vel']}_s{r['seed']}{skin}"
+    rule = f"_rule-{r['rule']}" if r.get("rule") else ""
+    return (f"{r['preset']}_U{r['U_r']}{f}_dt{r['dt']:.3g}_{r['vel']}{rule}_s{r['seed']}{skin}"
             f"_d{r['duration']}_t{r['transient']}")
 
 
@@ -146,6 +180,8 @@ def command(gdsweep, work, r):
            "--set", f"time.dt={r['dt']!r}", "--set", f"time.velocity_estimate=\"{r['vel']}\"",
            "--set", f"time.duration={r['duration']}", "--set", f"time.transient={r['transient']}",
            "--set", "record.signals=\"none\"", "--set", "record.energy_balance=true"]
+    if r.get("rule"):
+        cmd += ["--set", f"time.step_rule=\"{r['rule']}\""]
     if r["skin_r"] != "":
         cmd += ["--set", f"neighbor.skin_r={r['skin_r']}",
                 "--set", f"neighbor.inner_skin_r={min(0.03, float(r['skin_r']))}"]
@@ -177,13 +213,23 @@ def read_result(out, rc):
     return row
 
 
-def execute(gdsweep, work, runs, jobs, csv_path):
-    """Runs what is not in csv_path yet (longest first), appending rows as they finish."""
+def execute(gdsweep, work, runs, jobs, csv_path, other_csvs=(), borrow=lambda row: True):
+    """Runs what is not in csv_path yet (longest first), appending rows as they finish. Rows of
+    other_csvs (another regime's runs of the same ids) for which borrow(row) holds count as done
+    and are copied over."""
     done = {}
     if os.path.exists(csv_path):
         with open(csv_path) as fh:
             for row in csv.DictReader(fh):
                 done[row["id"]] = row
+    wanted = {run_id(r) for r in runs}
+    borrowed = []
+    for path in other_csvs:
+        with open(path) as fh:
+            for row in csv.DictReader(fh):
+                if row["id"] in wanted and row["id"] not in done and borrow(row):
+                    done[row["id"]] = row
+                    borrowed.append(row)
     todo = [r for r in runs if run_id(r) not in done]
     todo.sort(key=lambda r: -r["duration"] / r["dt"])
     fields = ["id", "group", "preset", "U_r", "dt", "vel", "seed", "skin_r", "duration", "transient",
@@ -191,9 +237,11 @@ def execute(gdsweep, work, runs, jobs, csv_path):
               "wall_time_s", "ns_per_particle_step", "dt_s", "steps", "failure_reason"]
     new_file = not os.path.exists(csv_path)
     fh = open(csv_path, "a", newline="")
-    w = csv.DictWriter(fh, fieldnames=fields)
+    w = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
     if new_file:
         w.writeheader()
+    for row in borrowed:
+        w.writerow(row)
     t0 = time.time()
 
     def one(r):
@@ -215,7 +263,7 @@ def execute(gdsweep, work, runs, jobs, csv_path):
             print(f"[{n}/{len(todo)} {time.time() - t0:6.0f}s] {row['id']}: {row['status']} eta={row['eta']} "
                   f"m/mp={row['mass_ratio']} res={row['relative_residual']} wall={row['wall_time_s']}", flush=True)
     fh.close()
-    return [dict(done[run_id(r)], group=r["group"]) for r in runs]
+    return [dict(done[run_id(r)], group=r["group"], f=frequency(r), rule=r.get("rule", "")) for r in runs]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -405,6 +453,73 @@ def write_dense_outputs(out, grid, base):
     print("\n".join(lines))
 
 
+def rule_study(gdsweep, work, out, jobs):
+    """--regime rule: the impact rule against the paper's step and against the fixed default."""
+    runs, seeds, base = make_rule_plan()
+    pairs = sorted({(r["preset"], r["seed"]) for r in runs})
+    with ThreadPoolExecutor(max_workers=jobs) as ex:
+        list(ex.map(lambda p: make_settled(gdsweep, work, *p), pairs))
+    # Only the references (hours of the paper's step) are taken over; every other run is run here,
+    # so that the wall times compared were measured in one run of the study.
+    others = [os.path.join(HERE, "runs.csv"), os.path.join(HERE, "dense", "runs.csv")]
+    rows = execute(gdsweep, work, runs, jobs, os.path.join(out, "runs.csv"), others,
+                   borrow=lambda row: float(row["dt"]) == PAPER_DT)
+    # The settled packings are made again whenever the work folder is new: the fixed-step runs the
+    # dense study holds too must come out the same to the last digit, or its references would not
+    # be of the same packings.
+    cached = {}
+    with open(os.path.join(HERE, "dense", "runs.csv")) as fh:
+        for row in csv.DictReader(fh):
+            cached[row["id"]] = row
+    same = [(r["id"], r["eta"] == cached[r["id"]]["eta"] and r["mass_ratio"] == cached[r["id"]]["mass_ratio"])
+            for r in rows if r["id"] in cached and float(r["dt"]) != PAPER_DT]
+    for r in rows:
+        r["setting"] = "reference" if float(r["dt"]) == PAPER_DT else ("impact rule" if r["rule"] else "fixed 1e-6 s")
+        r["f"] = str(r["f"])
+    grid = summarise([r for r in rows if r["group"] == "grid"], ("preset", "U_r", "f", "setting"),
+                     lambda k: (k[0], k[1], k[2], "reference"), lambda k: (k[0], k[1], k[2]))
+    dts = {}
+    for r in rows:
+        if r["group"] == "grid" and r["status"] in ("completed", "converged_early"):
+            dts.setdefault((r["preset"], r["U_r"], r["f"], r["setting"]), set()).add(float(r["dt_s"]))
+    order = {"reference": 0, "fixed 1e-6 s": 1, "impact rule": 2}
+    keys = sorted(grid, key=lambda k: (float(k[2]), k[0], float(k[1]), order[k[3]]))
+    L = ["| preset | U/r | f (Hz) | step | dt (s) | ok/runs | wall (s) | ns/p-step | mean abs rel. residual | A_G/g | eta (mean ± se) | Δeta (± se) | m/m_p (mean ± se) | Δm/m_p (± se) | within tol. |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for k in keys:
+        g = grid[k]
+        ref = k[3] == "reference"
+        ok = "reference" if ref else ("yes" if g["eta_ok"] and g["mr_ok"] else
+                                      ("unstable/refused" if g["completed"] < g["runs"] else
+                                       "no (" + ", ".join(n for n, q in (("eta", "eta_ok"), ("m/m_p", "mr_ok")) if not g[q]) + ")"))
+        dt = "/".join(f"{d:.4g}" for d in sorted(dts.get(k, [])))
+        L.append(f"| {k[0]} | {k[1]} | {float(k[2]):g} | {k[3]} | {dt} | {g['completed']}/{g['runs']} | {fmt(g['wall'], 3)} | {fmt(g['ns_pps'], 3)} | "
+                 f"{fmt(g['abs_res'], 2)} | {fmt(g['AG'], 3)} | {fmt(g['eta'])} ± {fmt(g['eta_se'], 2)} | "
+                 + ("" if ref else f"{fmt(g['d_eta'], 2)} ± {fmt(g['d_eta_se'], 2)}") + f" | {fmt(g['mr'])} ± {fmt(g['mr_se'], 2)} | "
+                 + ("" if ref else f"{fmt(g['d_mr'], 2)} ± {fmt(g['d_mr_se'], 2)}") + f" | {ok} |")
+    lines = []
+    for cell in sorted({k[:3] for k in keys}, key=lambda c: (float(c[2]), c[0], float(c[1]))):
+        fx, rl = grid.get(cell + ("fixed 1e-6 s",)), grid.get(cell + ("impact rule",))
+        if fx and rl:
+            lines.append(f"- {cell[0]}, U = {float(cell[1]):g}r, {float(cell[2]):g} Hz: rule "
+                         + ("within tolerance" if rl["eta_ok"] and rl["mr_ok"] else "OUTSIDE tolerance or unstable")
+                         + f", fixed 1e-6 s " + ("within" if fx["eta_ok"] and fx["mr_ok"] else "outside")
+                         + f"; wall time fixed / rule = {fx['wall'] / rl['wall']:.2f}")
+    un = sorted((r for r in rows if r["group"] == "unstretched"), key=lambda r: r["rule"])
+    if len(un) == 2:
+        equal = un[0]["eta"] == un[1]["eta"] and un[0]["mass_ratio"] == un[1]["mass_ratio"]
+        lines.append(f"- flat, U = 0.75r, 15 Hz (drive impact speed above the reference: no stretch): rule dt = {fnum(un[1]['dt_s']):.6g} s; "
+                     f"eta and m/m_p {'equal to' if equal else 'DIFFERENT FROM'} the fixed step's to the last digit ({un[1]['eta']}, {un[1]['mass_ratio']})")
+    if same:
+        lines.append(f"- fixed-step runs equal to the dense study's to the last digit (same packings as its references): "
+                     f"{sum(ok for _, ok in same)} of {len(same)}")
+    with open(os.path.join(out, "table.md"), "w") as fh:
+        fh.write(f"## The impact step rule (time.step_rule = \"impact\", time.dt = 1e-6 s, predicted; duration {base['duration']} s, "
+                 f"transient {base['transient']} s; against dt = 8.75e-8 s, half_step)\n\n" + "\n".join(L) + "\n\n" + "\n".join(lines) + "\n")
+    print("\n".join(L))
+    print("\n".join(lines))
+
+
 def plot(out, grid, keys):
     import matplotlib
     matplotlib.use("Agg")
@@ -454,16 +569,21 @@ def main():
     ap.add_argument("--jobs", type=int, default=2, help="processes at once (default 2)")
     ap.add_argument("--work", default=None, help="folder for the run files (default: /tmp/gdsweep-dt-study[-quick])")
     ap.add_argument("--out", default=None, help="folder for the outputs (default: this folder, dense/ for --regime dense; --quick: the work folder)")
-    ap.add_argument("--regime", choices=["driven", "dense"], default="driven",
-                    help="driven: the presets at 15 Hz with the variations (default); dense: barely lifted beds at 10 Hz")
+    ap.add_argument("--regime", choices=["driven", "dense", "rule"], default="driven",
+                    help="driven: the presets at 15 Hz with the variations (default); dense: barely lifted beds at 10 Hz; "
+                         "rule: time.step_rule = impact across impact speeds")
     a = ap.parse_args()
     gdsweep = os.path.abspath(a.gdsweep)
     work = a.work or ("/tmp/gdsweep-dt-study" + ("-quick" if a.quick else ""))
-    out = a.out or (work if a.quick else (os.path.join(HERE, "dense") if a.regime == "dense" else HERE))
+    out = a.out or (work if a.quick else (os.path.join(HERE, a.regime) if a.regime != "driven" else HERE))
     os.makedirs(work, exist_ok=True)
     os.makedirs(out, exist_ok=True)
     csv_path = os.path.join(out, "runs.csv")
     t0 = time.time()
+    if a.regime == "rule":
+        rule_study(gdsweep, work, out, a.jobs)
+        print(f"total wall time of the study: {time.time() - t0:.0f} s")
+        return
 
     runs, seeds, base = make_dense_plan() if a.regime == "dense" else make_plan(a.quick)
     pairs = sorted({(r["preset"], r["seed"]) for r in runs})

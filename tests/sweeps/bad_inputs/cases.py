@@ -94,6 +94,8 @@ CASES = [
          ["time.transient = 0.5", "must be shorter than", "time.duration = 0.2"]),
     case("scene_dt_above_stability_bound", f"run {S}dt_above_stability_bound.toml {OUT}", 2,
          ["time.dt = 5e-05", "exceeds the stability bound"]),
+    case("scene_stretched_dt_above_stability_bound", f"run {S}stretched_dt_above_stability_bound.toml {OUT}", 2,
+         ["time.dt = 5e-06 (stretched to 1e-05 s by time.step_rule = \"impact\")", "exceeds the stability bound"]),
     case("scene_sample_rate_above_step_rate", f"scene {S}sample_rate_above_step_rate.toml", 2,
          ["record.sample_rate = 2e+06", "must not exceed 1/dt"]),
 
@@ -104,6 +106,7 @@ CASES = [
     case("scene_unknown_preset_on_command_line", f"run flatt {OUT}", 2,
          ['scene = "flatt"', "neither a preset", "did you mean flat?"]),
     case("scene_enum_value_unknown", f"scene {S}enum_value_unknown.toml", 2, ['cone.orientation = "sideways"', "apex_up, funnel"]),
+    case("scene_step_rule_unknown", f"scene {S}step_rule_unknown.toml", 2, ['time.step_rule = "auto"', "fixed, impact"]),
     case("scene_unknown_signal", f"scene {S}unknown_signal.toml", 2, ['record.signals = "zz"', "unknown signal"]),
 
     # ---- --set -------------------------------------------------------------------------------------------
