@@ -101,7 +101,7 @@ RULE_CELLS = [  # (preset, U/r, f, seeds): stretch 1.3-2 (eq. 7), from a bed at 
     # 0.0096 (2 se), while the dense study's steps 1e-6 to 3e-6 s were off by 0.0047, 0.008 and
     # 0.0035, no trend with dt; 4 more seeds (README, "The impact step rule")
     ("flat", 1.0, 10.0, 8), ("cone", 1.0, 10.0, 4),
-    ("flat", 0.5, 12.5, 4), ("flat", 0.5, 20.0, 4), ("flat", 0.1, 15.0, 4),
+    ("flat", 0.5, 12.5, 4), ("flat", 0.5, 17.5, 4), ("flat", 1.5, 17.5, 4), ("flat", 0.5, 20.0, 4), ("flat", 0.1, 15.0, 4),
     ("flat", 0.1, 10.0, 4)]  # a bed at rest (A_G/g ~ 0.2): the largest stretch, 2
 
 
