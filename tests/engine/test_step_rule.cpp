@@ -158,7 +158,7 @@ TEST(StepRule, RunTakesTheStretchedStep) {
   const RunResult r = run_scene(s);
   ASSERT_EQ(r.status, RunStatus::completed);
   EXPECT_EQ(r.provenance.dt_s, effective_dt(s));
-  EXPECT_NEAR(r.provenance.dt_s, nominal_dt(s), 1e-4 * nominal_dt(s));  // aligned: 63000 steps per period
+  EXPECT_NEAR(r.provenance.dt_s, nominal_dt(s), 1e-4 * nominal_dt(s));  // aligned to whole steps per period
   EXPECT_GT(r.provenance.dt_s, 1.5e-6);
   EXPECT_EQ(r.provenance.steps, std::llround(0.3 / r.provenance.dt_s));
   EXPECT_NEAR(r.fundamentals.apparent_mass_kg, 0.0, 1e-10);
