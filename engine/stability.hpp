@@ -22,7 +22,10 @@ class StabilityWatch {
     energy_scale_ = m_p * s.gravity_m_per_s2 * sys.geometry().ceiling_m;
     const double v_ref = reference_impact_speed(s);
     hint_ = "try time.dt <= " + significant_text(hertz_contact_time(s, std::max(v_ref, 0.1)) / 50.0, 3) +
-            " s (50 steps per grain-grain contact at " + significant_text(v_ref, 3) + " m/s)";
+            " s (50 steps per grain-grain contact at " + significant_text(v_ref, 3) + " m/s)" +
+            (s.time.step_rule == StepRule::impact ? ", with time.step_rule = \"fixed\" (\"impact\" stretched time.dt to " +
+                                                        significant_text(nominal_dt(s), 3) + " s)"
+                                                  : "");
   }
 
   // Returns an empty string while the state is sound.
