@@ -76,6 +76,11 @@ case_ "refused|unstable"  "20 grains, hard E=1e13, dt 2e-6"    "${few[@]}" --set
 case_ "completed"         "one grain, U=2r"                    --set particles.count=1 --set drive.amplitude_r=2 --set time.dt=2e-6
 case_ "completed"         "no grains"                          --set particles.count=0 --set time.dt=2e-6
 case_ "refused"           "dt = nan"                           "${few[@]}" --set time.dt=nan
+# time.step_rule = "impact" doubles the step in a bed at rest (MODEL.md eq. 7): near the bound it
+# must hold or be flagged, past it (the stretched step) be refused.
+rest=(--set drive.frequency=10 --set drive.amplitude_r=0.1 --set time.duration=0.3 --set time.transient=0.1 --set 'time.step_rule="impact"')
+case_ "completed|unstable" "20 grains at rest, impact rule, dt 4e-6 (8e-6)"   "${few[@]}" "${rest[@]}" --set time.dt=4e-6
+case_ "refused"           "20 grains at rest, impact rule, dt 5e-6 (1e-5)"    "${few[@]}" "${rest[@]}" --set time.dt=5e-6
 
 echo "tally: runs $n, completed $completed, flagged unstable $unstable, refused $refused, failed (crash or garbage) $failed"
 [ $failed -eq 0 ]
