@@ -75,9 +75,21 @@ std::string read_text(const std::string& path) {
 
 namespace {
 
-bool folder_is_empty_but_lock(const std::string& dir) {
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().filename() != fs::path(FolderLock::path_in(dir)).filename()) return false;
+// A folder a sweep may start in without --force: empty but for its lock, or what prepare_dir
+// writes before the manifest, which it writes last. A sweep killed before its manifest leaves
+// only that (its three folders, still empty, the plan and base-scene copies, a temporary file of
+// one of them), and rerunning the same command must start over there, not refuse the folder.
+bool folder_is_empty_or_an_unfinished_start(const Paths& p) {
+  const auto name_of = [](const std::string& path) { return fs::path(path).filename().string(); };
+  const std::string lock = name_of(FolderLock::path_in(p.dir)), plan = name_of(p.plan_copy()), base = name_of(p.base_scene());
+  for (const auto& e : fs::directory_iterator(p.dir)) {
+    const std::string n = e.path().filename().string();
+    if (n == lock || n == plan || n == base) continue;
+    if (n.rfind(plan + ".tmp.", 0) == 0 || n.rfind(base + ".tmp.", 0) == 0) continue;  // replace_file's temporary
+    const bool own_folder = n == name_of(p.runs_dir()) || n == name_of(p.checkpoints_dir()) || n == name_of(p.settled_dir());
+    if (own_folder && e.is_directory() && fs::is_empty(e.path())) continue;
+    return false;
+  }
   return true;
 }
 
@@ -116,7 +128,7 @@ void prepare_dir(const Plan& plan, const Paths& p, bool force) {
                              "); choose another output folder, or pass --force to run this plan into it (the runs of the old plan stay in runs/ "
                              "but leave the summary)");
       }
-    } else if (!folder_is_empty_but_lock(p.dir) && !force) {
+    } else if (!folder_is_empty_or_an_unfinished_start(p) && !force) {
       throw InputError("-o", shown, "exists and is not a gdsweep sweep folder (no sweep.toml); choose another folder or pass --force");
     }
   }

@@ -238,6 +238,28 @@ TEST_F(SweepCli, SigkillAtSeveralPointsNeverLeavesAnUnreadableFile) {
   EXPECT_EQ(store_digest(Paths{dir}.store()), reference_digest);
 }
 
+// A sweep killed while it prepares its folder, before it writes the manifest (sweep.toml, last),
+// leaves empty runs/ checkpoints/ settled/, the plan and base-scene copies and perhaps a temporary
+// of one of them. The same command must then run (the SIGKILL test hit this window once, under
+// ASan on a busy machine, and the rerun was refused); a folder with anything else stays refused.
+TEST_F(SweepCli, AFolderLeftByAKillBeforeTheManifestIsResumed) {
+  const std::string dir = tiny::fresh_dir("cli_killed_start");
+  const Paths p{dir};
+  for (const auto& d : {p.runs_dir(), p.checkpoints_dir(), p.settled_dir()}) fs::create_directories(d);
+  std::ofstream(p.plan_copy()) << "half a plan";
+  std::ofstream(p.base_scene() + ".tmp.12345") << "half a scene";
+  const auto r = run({"sweep", plan_path, "-o", dir, "--threads", "2", "--progress", "none"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(store_digest(p.store()), reference_digest);
+
+  const std::string foreign = tiny::fresh_dir("cli_killed_start_foreign");
+  fs::create_directories(Paths{foreign}.runs_dir());
+  std::ofstream(Paths{foreign}.runs_dir() + "/mine.h5") << "not ours";
+  const auto f = run({"sweep", plan_path, "-o", foreign, "--threads", "2", "--progress", "none"});
+  EXPECT_EQ(f.code, 2);
+  EXPECT_NE(f.err.find("not a gdsweep sweep folder"), std::string::npos) << f.err;
+}
+
 TEST_F(SweepCli, ConflictingBaseIsRefusedWithAClearMessage) {
   const std::string dir = tiny::fresh_dir("cli_conflict");
   fs::copy(reference, dir, fs::copy_options::recursive);
