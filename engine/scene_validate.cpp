@@ -2,7 +2,6 @@
 // holds together, grains that fit, a time step below the stability bound the scene implies.
 #include <algorithm>
 #include <cmath>
-#include <complex>
 #include <numbers>
 
 #include "engine/contact_law.hpp"
@@ -23,29 +22,25 @@ double grain_mass(const Scene& s) {
   return s.particles.density_kg_per_m3 * 4.0 / 3.0 * std::numbers::pi * std::pow(s.particles.radius_m, 3);
 }
 
+// |Z / U| of a body of mass m on the spring and damper, driven through them: eq. (1) with
+// F_part = (m - M) z'', |K + jwC| / |K - m w^2 + jwC|; 1 for a prescribed drive (Z = U).
+double spring_gain(const Scene& s, double m) {
+  if (s.drive.mode != DriveMode::spring_mass) return 1.0;
+  const double w = 2.0 * std::numbers::pi * s.drive.frequency_Hz;
+  const double K = s.primary.stiffness_N_per_m, C = s.primary.damping_N_s_per_m;
+  return std::hypot(K, C * w) / std::hypot(K - m * w * w, C * w);
+}
+
 }  // namespace
 
 double reference_impact_speed(const Scene& s) {
   const double w = 2.0 * std::numbers::pi * s.drive.frequency_Hz;
   const double H = build_geometry(s).ceiling_m;
-  double cavity_amplitude = s.drive.amplitude_m;  // prescribed: Z itself
-  if (s.drive.mode == DriveMode::spring_mass) {
-    // Empty-cavity steady state |Z/U| = |K + jwC| / |K - M w^2 + jwC|.
-    const auto& p = s.primary;
-    const std::complex<double> num(p.stiffness_N_per_m, w * p.damping_N_s_per_m);
-    const std::complex<double> den(p.stiffness_N_per_m - p.mass_kg * w * w, w * p.damping_N_s_per_m);
-    cavity_amplitude *= std::abs(num) / std::abs(den);
-  }
+  const double cavity_amplitude = s.drive.amplitude_m * spring_gain(s, s.primary.mass_kg);  // the empty cavity's
   return std::sqrt(2.0 * s.gravity_m_per_s2 * H) + 2.0 * w * cavity_amplitude;
 }
 
-double rigid_device_gain(const Scene& s) {
-  if (s.drive.mode != DriveMode::spring_mass) return 1.0;
-  const double w = 2.0 * std::numbers::pi * s.drive.frequency_Hz;
-  const auto& p = s.primary;
-  const double M = p.mass_kg + s.particles.count * grain_mass(s), K = p.stiffness_N_per_m, C = p.damping_N_s_per_m;
-  return std::hypot(K, C * w) / std::hypot(K - M * w * w, C * w);
-}
+double rigid_device_gain(const Scene& s) { return spring_gain(s, s.primary.mass_kg + s.particles.count * grain_mass(s)); }
 
 double drive_impact_speed(const Scene& s) {
   return 2.0 * (2.0 * std::numbers::pi * s.drive.frequency_Hz) * s.drive.amplitude_m * rigid_device_gain(s);
