@@ -48,7 +48,7 @@ std::uint64_t settle_key(const Scene& s) {
   k.stop = StopConfig{};
   k.twins = TwinsConfig{};
   k.name.clear();
-  return fnv1a(scene_to_toml(k));
+  return fnv1a(scene_identity_text(k));
 }
 
 void place_grains(const Scene& s, const CavityGeometry& geo, SoA3& x) {

@@ -33,6 +33,12 @@ void apply_scene_table(Scene& scene, const toml::table& table, const std::string
 void apply_scene_override(Scene& scene, const std::string& dotted_key, const toml::node& value);
 
 std::string scene_to_toml(const Scene& scene);
+// The text a run's results are identified by: scene_to_toml with the keys that change no result,
+// only the speed (neighbor.skin, neighbor.inner_skin), written at fixed values. Run ids, a plan's
+// base hash and settle keys are taken from it, so a sweep resumes under another skin and keeps
+// its stored runs. A checkpoint's scene hash is taken from the full text: the neighbour lists it
+// holds were built with the scene's skin.
+std::string scene_identity_text(const Scene& scene);
 
 // The rules a runnable scene obeys (throws InputError). Run after every change.
 void validate_scene(const Scene& scene);

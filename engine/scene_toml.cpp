@@ -6,6 +6,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <limits>
 #include <sstream>
 
 #include "engine/input_error.hpp"
@@ -32,7 +33,20 @@ struct Key {
   std::function<bool&(Scene&)> flag;           // boolean
   std::function<std::string(const Scene&)> get_text;
   std::function<void(Scene&, const std::string&, const std::string&)> set_text;  // (scene, value, key) may throw
+  // A key that changes no result, only the speed (the neighbour lists' reach: which pairs a list
+  // holds beyond the touching ones changes no force, NeighborList.*, SkinsChangeNoResult). The
+  // identity text (scene_identity_text: run ids, plan base hashes, settle keys) writes it at this
+  // value instead of its own; NaN for every other key.
+  double identity_value = std::numeric_limits<double>::quiet_NaN();
 };
+
+// neighbor.skin and neighbor.inner_skin in the identity text: the defaults with which every
+// sweep stored before they were marked (0.3 and 0.03 radii of the 3 mm grain), so that those
+// sweeps keep their run ids and resume under any skin.
+Key performance_only(Key k, double identity_value) {
+  k.identity_value = identity_value;
+  return k;
+}
 
 Key num(const char* sec, const char* name, const char* unit, Rule rule, std::function<double&(Scene&)> f, bool length = false) {
   Key k{sec, name, length ? Kind::length : Kind::number, unit, rule, std::move(f), {}, {}, {}, {}, {}};
@@ -138,8 +152,9 @@ const std::vector<Key>& schema() {
     k.push_back(num("settle", "gamma_n", "kg s-1 m-1/2", Rule::nonnegative, [](Scene& s) -> double& { return s.settle.gamma_n; }));
     k.push_back(num("settle", "max_time", "s", Rule::positive, [](Scene& s) -> double& { return s.settle.max_time_s; }));
     k.push_back(num("settle", "kinetic_energy_per_grain", "J", Rule::positive, [](Scene& s) -> double& { return s.settle.kinetic_energy_per_grain_J; }));
-    k.push_back(len("neighbor", "skin", Rule::positive, [](Scene& s) -> double& { return s.neighbor.skin_m; }));
-    k.push_back(len("neighbor", "inner_skin", Rule::positive, [](Scene& s) -> double& { return s.neighbor.inner_skin_m; }));
+    k.push_back(performance_only(len("neighbor", "skin", Rule::positive, [](Scene& s) -> double& { return s.neighbor.skin_m; }), 0.3 * 0.003));
+    k.push_back(performance_only(len("neighbor", "inner_skin", Rule::positive, [](Scene& s) -> double& { return s.neighbor.inner_skin_m; }),
+                                 0.03 * 0.003));
     k.push_back(num("record", "sample_rate", "Hz", Rule::positive, [](Scene& s) -> double& { return s.record.sample_rate_Hz; }));
     k.push_back(flag("record", "strobe", [](Scene& s) -> bool& { return s.record.strobe; }));
     k.push_back(flag("record", "record_transient", [](Scene& s) -> bool& { return s.record.record_transient; }));
@@ -448,7 +463,10 @@ std::string nearest_name(const std::string& word, const std::vector<std::string>
   return best;
 }
 
-std::string scene_to_toml(const Scene& s) {
+namespace {
+
+// identity: performance-only keys at their identity values (Key::identity_value).
+std::string write_scene(const Scene& s, bool identity) {
   std::ostringstream os;
   os << "# resolved gdsweep scene: every key, SI units\n";
   std::string current = "\x01";
@@ -477,7 +495,9 @@ std::string scene_to_toml(const Scene& s) {
       section(k.section);
       os << k.name << " = ";
       switch (k.kind) {
-        case Kind::number: case Kind::length: os << format_double(k.num(copy)); break;
+        case Kind::number: case Kind::length:
+          os << format_double(identity && !std::isnan(k.identity_value) ? k.identity_value : k.num(copy));
+          break;
         case Kind::integer: os << k.get_int(copy); break;
         case Kind::boolean: os << (k.flag(copy) ? "true" : "false"); break;
         case Kind::text: os << toml::value<std::string>(k.get_text(copy)); break;
@@ -500,6 +520,11 @@ std::string scene_to_toml(const Scene& s) {
     }
   return os.str();
 }
+
+}  // namespace
+
+std::string scene_to_toml(const Scene& s) { return write_scene(s, false); }
+std::string scene_identity_text(const Scene& s) { return write_scene(s, true); }
 
 std::vector<SceneEntry> scene_entries(const Scene& s) {
   std::vector<SceneEntry> out;

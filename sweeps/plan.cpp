@@ -21,13 +21,13 @@ namespace gds::sweep {
 
 namespace fs = std::filesystem;
 
-std::string run_id(const Scene& scene) { return hex64(fnv1a(scene_to_toml(scene))); }
+std::string run_id(const Scene& scene) { return hex64(fnv1a(scene_identity_text(scene))); }
 
 std::string continued_run_id(const Scene& scene, const std::string& predecessor_id) {
   // the predecessor's id carries its own predecessor's, and so on: a point is reused only when
   // its whole path up to it is unchanged
   const std::string from = predecessor_id.empty() ? "settled packing" : predecessor_id;
-  return hex64(fnv1a(scene_to_toml(scene) + "\n[continuation]\nfrom = \"" + from + "\"\n"));
+  return hex64(fnv1a(scene_identity_text(scene) + "\n[continuation]\nfrom = \"" + from + "\"\n"));
 }
 
 double expected_cost(const Scene& s) {
@@ -439,7 +439,7 @@ void make_base(Plan& plan, const std::vector<Leaf>& set_items, const std::string
     throw InputError("base", "\"" + plan.base_spec + "\"", std::string("with [set] applied: ") + e.what());
   }
   plan.base_toml = scene_to_toml(plan.base);
-  plan.base_hash = fnv1a(plan.base_toml);
+  plan.base_hash = fnv1a(scene_identity_text(plan.base));
 }
 
 std::vector<AxisValues> parse_axes(const toml::node_view<const toml::node> a, std::size_t max_runs) {

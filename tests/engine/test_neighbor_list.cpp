@@ -14,6 +14,8 @@
 
 #include "engine/geometry.hpp"
 #include "engine/neighbor_list.hpp"
+#include "engine/run.hpp"
+#include "engine/scene_io.hpp"
 #include "engine/scene.hpp"
 #include "engine/surfaces.hpp"
 #include "engine/system.hpp"
@@ -134,5 +136,47 @@ TEST(NeighborList, NearListsHoldEveryContactAtEveryStepSlowOrFast) {
   }
 }
 
+
+// The law that lets the skins out of a run's identity (scene_identity_text): which pairs a list
+// holds beyond the touching ones changes no force, so whole runs under different skins give the
+// same results bit for bit, while they rebuild their lists at different steps. A fluidised bed
+// (many rebuilds) and a barely lifted one (the adaptive near skin narrows), in the cone cavity
+// (grain pairs, walls and the cone surface all go through the lists); 60 grains to keep it short.
+TEST(NeighborList, SkinsChangeNoResult) {
+  for (const double U_r : {1.5, 0.1}) {
+    Scene s = preset_scene("cone");
+    s.particles.count = 60;
+    s.drive.amplitude_m = U_r * s.particles.radius_m;
+    s.time.duration_s = 0.2;
+    s.time.transient_s = 2.0 / 30.0;
+    s.record.signals = {Signal::z, Signal::F, Signal::Gamma};
+    s.record.sample_rate_Hz = 2000.0;
+    validate_scene(s);
+    const RunResult ref = run_scene(s);
+    ASSERT_EQ(ref.status, RunStatus::completed);
+    const double r = s.particles.radius_m;
+    for (const auto& [skin_r, inner_r] : {std::pair{0.3, 0.03}, std::pair{1.5, 0.3}, std::pair{0.05, 0.01}}) {
+      Scene o = s;
+      o.neighbor.skin_m = skin_r * r;
+      o.neighbor.inner_skin_m = inner_r * r;
+      validate_scene(o);
+      RunOptions opt;
+      opt.settled = ref.settled;  // the settle key does not see the skins either
+      const RunResult b = run_scene(o, opt);
+      SCOPED_TRACE("U = " + std::to_string(U_r) + "r, skin " + std::to_string(skin_r) + "r, inner skin " + std::to_string(inner_r) + "r");
+      ASSERT_EQ(b.status, RunStatus::completed);
+      EXPECT_EQ(b.fundamentals.eta, ref.fundamentals.eta);
+      EXPECT_EQ(b.fundamentals.mass_ratio, ref.fundamentals.mass_ratio);
+      EXPECT_EQ(b.fundamentals.A_G, ref.fundamentals.A_G);
+      EXPECT_EQ(b.energy.dissipated_J, ref.energy.dissipated_J);
+      EXPECT_EQ(b.energy.residual_J, ref.energy.residual_J);
+      EXPECT_EQ(b.provenance.max_overlap_m, ref.provenance.max_overlap_m);
+      for (const Signal k : s.record.signals) EXPECT_EQ(b.signals[static_cast<int>(k)], ref.signals[static_cast<int>(k)]) << signal_name(k);
+      EXPECT_NE(b.provenance.rebuilds, ref.provenance.rebuilds);  // the lists did differ
+      EXPECT_EQ(scene_identity_text(o), scene_identity_text(s));
+      EXPECT_NE(scene_to_toml(o), scene_to_toml(s));  // the full text (checkpoint hash) does see them
+    }
+  }
+}
 }  // namespace
 }  // namespace gds

@@ -62,6 +62,8 @@ duration = 0.4
 transient = 0.05
 [record]
 signals = "none"   # checkpoints of a constant size (~31 KB; the output ~38 KB)
+[neighbor]
+skin_r = 0.3       # the lists a checkpoint holds grow with the skin; the limits below are set for this one
 SCENE
 
 # ---- the mechanism ------------------------------------------------------------------------------

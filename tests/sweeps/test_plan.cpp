@@ -115,6 +115,27 @@ TEST(Plan, IdsAreStableAcrossAxisOrderAndPlans) {
   for (const auto& id : ids(d)) EXPECT_FALSE(ids(a).count(id));
 }
 
+// The run id is taken from the identity text, where the skins (which change no result) stand at
+// the defaults every stored sweep was run with: the presets keep the ids they had when the id was
+// the hash of the full text (FNV-1a of `gdsweep scene PRESET` before the skins were marked), and
+// no skin changes them; any other key does.
+TEST(Plan, SkinsAreNotPartOfTheRunId) {
+  const std::pair<const char*, const char*> before[] = {{"flat", "dad6d15ff6c7445c"}, {"cone", "0cad56b2d4a6544f"}, {"obstacles", "fcaf1789e8489d2b"}};
+  for (const auto& [preset, id] : before) {
+    Scene s = preset_scene(preset);
+    const double r = s.particles.radius_m;
+    s.neighbor.skin_m = 0.3 * r;
+    s.neighbor.inner_skin_m = 0.03 * r;
+    EXPECT_EQ(run_id(s), id) << preset;
+    EXPECT_EQ(run_id(preset_scene(preset)), id) << preset << " at the default skins";
+    s.neighbor.skin_m = 1.7 * r;
+    s.neighbor.inner_skin_m = 0.4 * r;
+    EXPECT_EQ(run_id(s), id) << preset;
+    s.contact.mu += 0.01;
+    EXPECT_NE(run_id(s), id) << preset;
+  }
+}
+
 TEST(Plan, NoAxesIsTheBaseAlone) {
   const Plan p = parse_plan(std::string("base = \"cone\"\n") + tiny::kSet);
   ASSERT_EQ(p.runs.size(), 1u);

@@ -209,6 +209,28 @@ TEST_F(Sweep, AddedPointsRunExistingOnesAreReused) {
   EXPECT_EQ(eta[0], column(Paths{reference_dir}.store(), "eta")[0]);
 }
 
+// neighbor.skin and neighbor.inner_skin change no result (NeighborList.SkinsChangeNoResult), so a
+// sweep folder resumes under other skins without --force and reuses every stored run, and the
+// store it leaves holds the same results.
+TEST_F(Sweep, ResumeUnderOtherSkinsReusesEveryRun) {
+  const std::string dir = tiny::fresh_dir("other_skins");
+  fs::copy(reference_dir, dir, fs::copy_options::recursive);
+  // in [set]: the base scene differs in its skins, which must not count as another base
+  std::string wider = tiny::plan();
+  wider.replace(wider.find("[set]\n"), 6, "[set]\n\"neighbor.skin_r\" = 1.2\n\"neighbor.inner_skin_r\" = 0.2\n");
+  const Plan p = parse_plan(wider);
+  EXPECT_NO_THROW(prepare_dir(p, Paths{dir}, false));
+  const Plan ref = parse_plan(tiny::plan());
+  ASSERT_EQ(p.runs.size(), ref.runs.size());
+  EXPECT_DOUBLE_EQ(p.runs[0].scene.neighbor.skin_m, 1.2 * p.runs[0].scene.particles.radius_m);
+  for (std::size_t i = 0; i < p.runs.size(); ++i) EXPECT_EQ(p.runs[i].id, ref.runs[i].id);
+  const auto rep = run_sweep(p, tiny::quiet(dir, 2));
+  EXPECT_TRUE(rep.complete);
+  EXPECT_EQ(rep.reused, ref.runs.size());
+  EXPECT_EQ(rep.ran, 0u);
+  EXPECT_EQ(column(Paths{dir}.store(), "eta"), column(Paths{reference_dir}.store(), "eta"));
+}
+
 TEST_F(Sweep, ConflictingBaseIsRefusedUnlessForced) {
   const std::string dir = tiny::fresh_dir("conflict");
   fs::copy(reference_dir, dir, fs::copy_options::recursive);
