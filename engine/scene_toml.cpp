@@ -16,6 +16,8 @@ namespace gds {
 
 namespace {
 
+std::string format_double(double v);  // the text of a double in the resolved scene (below)
+
 // ---- the schema: every key a scene file may hold --------------------------------------------
 
 enum class Kind { number, length, integer, boolean, text };
@@ -38,6 +40,13 @@ struct Key {
   // identity text (scene_identity_text: run ids, plan base hashes, settle keys) writes it at this
   // value instead of its own; NaN for every other key.
   double identity_value = std::numeric_limits<double>::quiet_NaN();
+  // Written only when this holds (empty: always). For keys added after sweeps were stored: left
+  // out at their defaults, so the text of every scene that does not use them, and with it its run
+  // id, settle key and checkpoint hash, stays what it was before the key existed.
+  std::function<bool(const Scene&)> written = nullptr;
+  // Lines written right after the key: what belongs beside it in the resolved text (a value with
+  // a layout of its own, a resolved quantity as a comment). Empty: none.
+  std::function<std::string(const Scene&)> followed_by = nullptr;
 };
 
 // neighbor.skin and neighbor.inner_skin in the identity text: the defaults with which every
@@ -46,6 +55,20 @@ struct Key {
 Key performance_only(Key k, double identity_value) {
   k.identity_value = identity_value;
   return k;
+}
+Key written_when(Key k, std::function<bool(const Scene&)> when) {
+  k.written = std::move(when);
+  return k;
+}
+Key followed_by(Key k, std::function<std::string(const Scene&)> lines) {
+  k.followed_by = std::move(lines);
+  return k;
+}
+
+// [twins] as a whole: written when any of its keys differs from its default (off).
+bool twins_set(const Scene& s) {
+  const TwinsConfig off;
+  return !(s.twins.pairs == off.pairs && s.twins.periods == off.periods && s.twins.epsilon == off.epsilon);
 }
 
 Key num(const char* sec, const char* name, const char* unit, Rule rule, std::function<double&(Scene&)> f, bool length = false) {
@@ -120,7 +143,17 @@ const std::vector<Key>& schema() {
     k.push_back(integer("obstacles", "layers", Rule::at_least_one, [](const Scene& s) { return s.obstacles.layers; },
                         [](Scene& s, long long v) { s.obstacles.layers = static_cast<int>(v); }));
     k.push_back(len("obstacles", "radius", Rule::positive, [](Scene& s) -> double& { return s.obstacles.radius_m; }));
-    k.push_back(len("obstacles", "corner_offset", Rule::positive, [](Scene& s) -> double& { return s.obstacles.corner_offset_m; }));
+    // the explicit obstacle centres (obstacles.positions, read apart from the table) follow the offset
+    k.push_back(followed_by(len("obstacles", "corner_offset", Rule::positive, [](Scene& s) -> double& { return s.obstacles.corner_offset_m; }),
+                            [](const Scene& s) {
+                              if (s.obstacles.layout != ObstacleLayout::list) return std::string();
+                              std::string line = "positions = [";
+                              for (std::size_t i = 0; i < s.obstacles.list.size(); ++i) {
+                                const auto& c = s.obstacles.list[i].centre_m;
+                                line += (i ? ", [" : "[") + format_double(c[0]) + ", " + format_double(c[1]) + ", " + format_double(c[2]) + "]";
+                              }
+                              return line + "]\n";
+                            }));
     k.push_back(integer("particles", "count", Rule::nonnegative, [](const Scene& s) { return s.particles.count; },
                         [](Scene& s, long long v) { s.particles.count = static_cast<int>(v); }));
     k.push_back(num("particles", "radius", "m", Rule::positive, [](Scene& s) -> double& { return s.particles.radius_m; }));
@@ -135,8 +168,13 @@ const std::vector<Key>& schema() {
     k.push_back(text("time", "protocol", [](const Scene& s) { return s.time.protocol; },
                      [](Scene& s, const std::string& v, const std::string&) { apply_time_protocol(s.time, v); }));
     k.push_back(num("time", "dt", "s", Rule::positive, [](Scene& s) -> double& { return s.time.dt_s; }));
-    k.push_back(text("time", "step_rule", [](const Scene& s) { return enum_to(kStepRule, s.time.step_rule); },
-                     [](Scene& s, const std::string& v, const std::string& key) { s.time.step_rule = enum_from(kStepRule, v, key); }));
+    // written when not "fixed", with the step it resolves to (a comment, but part of the text the
+    // run id and the checkpoint hash are taken of: a later change of the rule changes them too)
+    k.push_back(followed_by(
+        written_when(text("time", "step_rule", [](const Scene& s) { return enum_to(kStepRule, s.time.step_rule); },
+                          [](Scene& s, const std::string& v, const std::string& key) { s.time.step_rule = enum_from(kStepRule, v, key); }),
+                     [](const Scene& s) { return s.time.step_rule != StepRule::fixed; }),
+        [](const Scene& s) { return "# the step rule's dt (before time.align_dt_to_period): " + format_double(nominal_dt(s)) + "\n"; }));
     k.push_back(num("time", "duration", "s", Rule::positive, [](Scene& s) -> double& { return s.time.duration_s; }));
     k.push_back(num("time", "transient", "s", Rule::nonnegative, [](Scene& s) -> double& { return s.time.transient_s; }));
     k.push_back(integer("time", "periods", Rule::nonnegative, [](const Scene& s) { return s.time.periods; },
@@ -155,7 +193,14 @@ const std::vector<Key>& schema() {
     k.push_back(performance_only(len("neighbor", "skin", Rule::positive, [](Scene& s) -> double& { return s.neighbor.skin_m; }), 0.3 * 0.003));
     k.push_back(performance_only(len("neighbor", "inner_skin", Rule::positive, [](Scene& s) -> double& { return s.neighbor.inner_skin_m; }),
                                  0.03 * 0.003));
-    k.push_back(num("record", "sample_rate", "Hz", Rule::positive, [](Scene& s) -> double& { return s.record.sample_rate_Hz; }));
+    // the recorded signals (record.signals, read apart from the table) follow the sample rate
+    k.push_back(followed_by(num("record", "sample_rate", "Hz", Rule::positive, [](Scene& s) -> double& { return s.record.sample_rate_Hz; }),
+                            [](const Scene& s) {
+                              std::string line = "signals = [";
+                              for (std::size_t i = 0; i < s.record.signals.size(); ++i)
+                                line += std::string(i ? ", " : "") + '"' + signal_name(s.record.signals[i]) + '"';
+                              return line + "]\n";
+                            }));
     k.push_back(flag("record", "strobe", [](Scene& s) -> bool& { return s.record.strobe; }));
     k.push_back(flag("record", "record_transient", [](Scene& s) -> bool& { return s.record.record_transient; }));
     k.push_back(flag("record", "energy_balance", [](Scene& s) -> bool& { return s.record.energy_balance; }));
@@ -168,11 +213,13 @@ const std::vector<Key>& schema() {
     k.push_back(num("checks", "max_overlap_fraction", "1", Rule::fraction, [](Scene& s) -> double& { return s.checks.max_overlap_fraction; }));
     k.push_back(integer("checks", "check_interval_steps", Rule::at_least_one, [](const Scene& s) { return s.checks.check_interval_steps; },
                         [](Scene& s, long long v) { s.checks.check_interval_steps = static_cast<int>(v); }));
-    k.push_back(integer("twins", "pairs", Rule::nonnegative, [](const Scene& s) { return s.twins.pairs; },
-                        [](Scene& s, long long v) { s.twins.pairs = static_cast<int>(v); }));
-    k.push_back(integer("twins", "periods", Rule::at_least_one, [](const Scene& s) { return s.twins.periods; },
-                        [](Scene& s, long long v) { s.twins.periods = static_cast<int>(v); }));
-    k.push_back(num("twins", "epsilon", "1", Rule::positive, [](Scene& s) -> double& { return s.twins.epsilon; }));
+    k.push_back(written_when(integer("twins", "pairs", Rule::nonnegative, [](const Scene& s) { return s.twins.pairs; },
+                                     [](Scene& s, long long v) { s.twins.pairs = static_cast<int>(v); }),
+                             twins_set));
+    k.push_back(written_when(integer("twins", "periods", Rule::at_least_one, [](const Scene& s) { return s.twins.periods; },
+                                     [](Scene& s, long long v) { s.twins.periods = static_cast<int>(v); }),
+                             twins_set));
+    k.push_back(written_when(num("twins", "epsilon", "1", Rule::positive, [](Scene& s) -> double& { return s.twins.epsilon; }), twins_set));
     return k;
   }();
   return keys;
@@ -476,22 +523,12 @@ std::string write_scene(const Scene& s, bool identity) {
     if (!sec.empty()) os << "\n[" << sec << "]\n";
   };
   Scene copy = s;
-  // [twins] (added after sweeps were stored) is written only when it differs from its defaults
-  // (off): the text of every scene without twins, and so its run id, settle key and checkpoint
-  // hash, stays what it was before the section existed.
-  const TwinsConfig no_twins;
-  const bool twins_default = s.twins.pairs == no_twins.pairs && s.twins.periods == no_twins.periods && s.twins.epsilon == no_twins.epsilon;
   // top-level keys must come before any table
   for (int pass = 0; pass < 2; ++pass)
     for (const auto& k : schema()) {
       const bool top = std::string(k.section).empty();
       if ((pass == 0) != top) continue;
-      if (twins_default && std::string(k.section) == "twins") continue;
-      // time.step_rule (added after sweeps were stored) likewise only when it is not "fixed"; then
-      // the step it resolves to is written beside it (a comment, but part of the text the run id
-      // and checkpoint hash are taken of: a later change of the rule changes them too).
-      const bool step_rule = std::string(k.section) == "time" && std::string(k.name) == "step_rule";
-      if (step_rule && s.time.step_rule == StepRule::fixed) continue;
+      if (k.written && !k.written(s)) continue;
       section(k.section);
       os << k.name << " = ";
       switch (k.kind) {
@@ -503,20 +540,7 @@ std::string write_scene(const Scene& s, bool identity) {
         case Kind::text: os << toml::value<std::string>(k.get_text(copy)); break;
       }
       os << "\n";
-      if (step_rule) os << "# the step rule's dt (before time.align_dt_to_period): " << format_double(nominal_dt(s)) << "\n";
-      if (std::string(k.section) == "obstacles" && std::string(k.name) == "corner_offset" && s.obstacles.layout == ObstacleLayout::list) {
-        os << "positions = [";
-        for (std::size_t i = 0; i < s.obstacles.list.size(); ++i) {
-          const auto& c = s.obstacles.list[i].centre_m;
-          os << (i ? ", " : "") << "[" << format_double(c[0]) << ", " << format_double(c[1]) << ", " << format_double(c[2]) << "]";
-        }
-        os << "]\n";
-      }
-      if (std::string(k.section) == "record" && std::string(k.name) == "sample_rate") {
-        os << "signals = [";
-        for (std::size_t i = 0; i < s.record.signals.size(); ++i) os << (i ? ", " : "") << '"' << signal_name(s.record.signals[i]) << '"';
-        os << "]\n";
-      }
+      if (k.followed_by) os << k.followed_by(s);
     }
   return os.str();
 }
