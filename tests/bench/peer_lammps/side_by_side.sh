@@ -14,8 +14,9 @@
 # Regimes (issue 14):  resting packing  Z = 2e-4 m (Gamma = Z w^2/g = 0.18), 1e6 steps;
 #                      fluidised        Z = 2e-2 m (Gamma = 18),            4e6 steps.
 # Prints a markdown table: ns per particle-step of each code (wall time of the driven phase per
-# grain and step; LAMMPS's "Loop time", gdsweep's ns_per_particle_step) and the ratio, with the
-# load average before and after each pair of runs. Needs the Debian package lammps (run_peer.sh
+# grain and step; LAMMPS's "Loop time", gdsweep's ns_per_particle_step) and the ratio, for gdsweep
+# as it runs by default and without its energy account (which LAMMPS's input does not compute),
+# with the load average before and after each round. Needs the Debian package lammps (run_peer.sh
 # installs it if missing).
 set -euo pipefail
 
@@ -46,8 +47,8 @@ dt=8.75e-8
 regimes=("resting_packing 2e-4 1000000" "fluidised 2e-2 4000000")
 loadavg() { cut -d' ' -f1 /proc/loadavg; }
 
-echo "| regime | cavity amplitude | steps | round | LAMMPS ns/particle-step | gdsweep | ratio | gdsweep contacts/step | load before/after |"
-echo "|---|---|---|---|---|---|---|---|---|"
+echo "| regime | cavity amplitude | steps | round | LAMMPS ns/particle-step | gdsweep | ratio | gdsweep, no energy account | ratio | gdsweep contacts/step | load before/after |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|"
 for spec in "${regimes[@]}"; do
   read -r name Z steps <<<"$spec"
   steps="$(awk -v n="$steps" -v s="$scale" 'BEGIN{printf "%d", n*s}')"
@@ -67,6 +68,10 @@ align_dt_to_period = false
 [record]
 signals = "none"
 EOF
+  # the same without the energy account of MODEL.md §6 (the dissipated power of every contact and
+  # the work of F, summed each step): LAMMPS's input computes neither, so this is the like-for-like
+  # figure; the first is gdsweep's default
+  sed 's/^signals = "none"$/signals = "none"\nenergy_balance = false/' "$scene" >"$workdir/${name}_no_energy.toml"
   for ((k = 1; k <= rounds; ++k)); do
     before="$(loadavg)"
     lout="$("$here/run_peer.sh" --steps "$steps" --var "U=$Z" --workdir "$workdir/lammps_${name}_$k" 2>"$workdir/lammps_${name}_$k.err")" \
@@ -79,9 +84,15 @@ EOF
     g_steps="$(sed -nE 's/^steps = ([0-9]+).*/\1/p' "$gout")"
     g_contacts="$(sed -nE 's/^grain pairs per step: .*, ([0-9]+) in contact.*/\1/p' "$gout")"
     [[ -n "$g_ns" ]] || die "no ns_per_particle_step in $gout"
+    nout="$workdir/gdsweep_${name}_no_energy_$k.txt"
+    OMP_NUM_THREADS=1 "$gdsweep" run "$workdir/${name}_no_energy.toml" -o "$workdir/gdsweep_${name}_no_energy_$k.h5" >"$nout" 2>"$nout.err" \
+      || die "gdsweep run failed ($name without the energy account, round $k; $nout.err)"
+    n_ns="$(sed -n 's/^ns_per_particle_step = //p' "$nout")"
+    [[ -n "$n_ns" ]] || die "no ns_per_particle_step in $nout"
     after="$(loadavg)"
     ratio="$(awk -v l="$l_ns" -v g="$g_ns" 'BEGIN{printf "%.2f", l/g}')"
-    echo "| $name | $Z m | $steps | $k | $l_ns | $g_ns | ${ratio}x | ${g_contacts:-?} | $before / $after |"
+    n_ratio="$(awk -v l="$l_ns" -v g="$n_ns" 'BEGIN{printf "%.2f", l/g}')"
+    echo "| $name | $Z m | $steps | $k | $l_ns | $g_ns | ${ratio}x | $n_ns | ${n_ratio}x | ${g_contacts:-?} | $before / $after |"
   done
 done
 echo
