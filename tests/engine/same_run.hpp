@@ -7,7 +7,9 @@
 
 namespace gds::test {
 
-inline void expect_same_run(const RunResult& a, const RunResult& b) {
+// same_lists = false: runs whose neighbour lists differ (other skins), which must still give the
+// same results but rebuild their lists at other steps.
+inline void expect_same_run(const RunResult& a, const RunResult& b, bool same_lists = true) {
   EXPECT_EQ(a.status, b.status);
   EXPECT_EQ(a.fundamentals.A_F, b.fundamentals.A_F);
   EXPECT_EQ(a.fundamentals.phi_F, b.fundamentals.phi_F);
@@ -28,7 +30,7 @@ inline void expect_same_run(const RunResult& a, const RunResult& b) {
     EXPECT_EQ(a.strobe[i].zdot, b.strobe[i].zdot);
   }
   EXPECT_EQ(a.provenance.steps, b.provenance.steps);
-  EXPECT_EQ(a.provenance.rebuilds, b.provenance.rebuilds);
+  if (same_lists) EXPECT_EQ(a.provenance.rebuilds, b.provenance.rebuilds);
   EXPECT_EQ(a.provenance.max_overlap_m, b.provenance.max_overlap_m);
 }
 

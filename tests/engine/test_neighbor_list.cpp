@@ -19,6 +19,7 @@
 #include "engine/scene.hpp"
 #include "engine/surfaces.hpp"
 #include "engine/system.hpp"
+#include "same_run.hpp"
 
 namespace gds {
 namespace {
@@ -165,18 +166,13 @@ TEST(NeighborList, SkinsChangeNoResult) {
       const RunResult b = run_scene(o, opt);
       SCOPED_TRACE("U = " + std::to_string(U_r) + "r, skin " + std::to_string(skin_r) + "r, inner skin " + std::to_string(inner_r) + "r");
       ASSERT_EQ(b.status, RunStatus::completed);
-      EXPECT_EQ(b.fundamentals.eta, ref.fundamentals.eta);
-      EXPECT_EQ(b.fundamentals.mass_ratio, ref.fundamentals.mass_ratio);
-      EXPECT_EQ(b.fundamentals.A_G, ref.fundamentals.A_G);
-      EXPECT_EQ(b.energy.dissipated_J, ref.energy.dissipated_J);
-      EXPECT_EQ(b.energy.residual_J, ref.energy.residual_J);
-      EXPECT_EQ(b.provenance.max_overlap_m, ref.provenance.max_overlap_m);
-      for (const Signal k : s.record.signals) EXPECT_EQ(b.signals[static_cast<int>(k)], ref.signals[static_cast<int>(k)]) << signal_name(k);
+      test::expect_same_run(ref, b, /*same_lists=*/false);
       EXPECT_NE(b.provenance.rebuilds, ref.provenance.rebuilds);  // the lists did differ
       EXPECT_EQ(scene_identity_text(o), scene_identity_text(s));
       EXPECT_NE(scene_to_toml(o), scene_to_toml(s));  // the full text (checkpoint hash) does see them
     }
   }
 }
+
 }  // namespace
 }  // namespace gds
