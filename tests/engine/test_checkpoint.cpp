@@ -77,6 +77,30 @@ TEST(Checkpoint, DamagedNewestCheckpointFallsBackAndStaysIdentical) {
   test::expect_same_run(reference, resumed);
 }
 
+// A checkpoint holds the neighbour lists, built with its scene's skins, so its scene hash is taken
+// from the full text (skins included), not from the identity text the run id comes from. Resumed
+// under other skins (a sweep may now be), it is set aside and the run starts again; the result is
+// the uninterrupted run's, since the skins change no result (NeighborList.SkinsChangeNoResult).
+TEST(Checkpoint, CheckpointOfOtherSkinsIsSetAsideAndTheRunStartsAgain) {
+  const Scene s = small_scene();
+  Tmp tmp;
+  RunOptions o;
+  o.checkpoint_path = (tmp.dir / "run").string();
+  o.checkpoint_every_periods = 2;
+  int polls = 0;
+  o.stop_requested = [&] { return ++polls == 60; };
+  const RunResult first = run_scene(s, o);
+  ASSERT_EQ(first.status, RunStatus::interrupted);
+  ASSERT_TRUE(fs::exists(o.checkpoint_path + ".a") || fs::exists(o.checkpoint_path + ".b"));
+
+  Scene wider = s;
+  wider.neighbor.skin_m = 1.2 * s.particles.radius_m;
+  o.stop_requested = nullptr;
+  const RunResult again = run_scene(wider, o);
+  EXPECT_EQ(again.provenance.resumed_from_step, -1) << "a checkpoint of other skins must not be resumed";
+  test::expect_same_run(run_scene(s), again, /*same_lists=*/false);
+}
+
 TEST(Checkpoint, ForeignOrGarbageCheckpointIsIgnored) {
   const Scene s = small_scene();
   Tmp tmp;
