@@ -98,7 +98,9 @@ void write_system_state(const h5::Group& root, const System& sys) {
   s.attr("displacement_bound", sys.displacement_bound());
   s.attr("rebuilds", static_cast<std::int64_t>(sys.rebuild_count()));
 
-  write_lists(root.create_group("lists"), sys.lists());
+  const auto l = root.create_group("lists");
+  l.attr("skin", sys.scene().neighbor.skin_m);  // the lists hold the pairs within 2r + this
+  write_lists(l, sys.lists());
 }
 
 void read_system_state(const h5::Group& root, System& sys) {
@@ -123,8 +125,14 @@ void read_system_state(const h5::Group& root, System& sys) {
 
   const int n = gs.size();
   const int n_obstacles = static_cast<int>(sys.geometry().obstacles.size());
-  const NeighborLists L = read_lists(root.open_group("lists"), n, n_obstacles);
+  const auto l = root.open_group("lists");
+  const NeighborLists L = read_lists(l, n, n_obstacles);
   sys.restore_internals(L, {lf[0], lf[1], lf[2], lf[3]}, s.attr_double("displacement_bound"), static_cast<int>(s.attr_int("rebuilds")));
+  // Lists built with another skin (a run file's final state read back for a continued point under
+  // other skins, or a state written before the skin was recorded) are not valid for this scene's
+  // rebuild criterion: rebuilt at the present positions. The skins change no result, so neither
+  // does this rebuild (NeighborList.SkinsChangeNoResult); only the rebuild count shows it.
+  if (!l.has_attr("skin") || l.attr_double("skin") != sys.scene().neighbor.skin_m) sys.rebuild_neighbors();
   sys.set_clock(root.attr_double("time"), root.attr_int("step"));
 }
 

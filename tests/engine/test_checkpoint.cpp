@@ -7,6 +7,8 @@
 #include <fstream>
 
 #include "engine/checkpoint.hpp"
+#include "engine/h5.hpp"
+#include "engine/neighbor_list.hpp"
 #include "engine/run.hpp"
 #include "engine/scene_io.hpp"
 #include "same_run.hpp"
@@ -99,6 +101,42 @@ TEST(Checkpoint, CheckpointOfOtherSkinsIsSetAsideAndTheRunStartsAgain) {
   const RunResult again = run_scene(wider, o);
   EXPECT_EQ(again.provenance.resumed_from_step, -1) << "a checkpoint of other skins must not be resumed";
   test::expect_same_run(run_scene(s), again, /*same_lists=*/false);
+}
+
+// A state read back into a System of other skins (a continued point's predecessor from its run
+// file, resumed under other skins): the lists it holds were built for the writer's skin, so the
+// reader rebuilds them for its own; read with the same skin, they are taken as they are.
+TEST(Checkpoint, StateOfOtherSkinsIsReadWithListsForTheReadersSkin) {
+  Scene s = small_scene();
+  s.neighbor.skin_m = 0.3 * s.particles.radius_m;
+  RunOptions keep;
+  keep.keep_final_state = true;
+  const RunResult r = run_scene(s, keep);
+  ASSERT_EQ(r.status, RunStatus::completed);
+  ASSERT_TRUE(r.final_state);
+  Tmp tmp;
+  const std::string path = (tmp.dir / "state.h5").string();
+  {
+    const h5::File f(path, h5::File::Mode::truncate);
+    write_system_state(f.root().create_group("state"), *r.final_state);
+  }
+  const h5::File f(path, h5::File::Mode::read);
+  System same(s);
+  read_system_state(f.root().open_group("state"), same);
+  EXPECT_EQ(same.rebuild_count(), r.final_state->rebuild_count());
+  EXPECT_EQ(same.lists().pair_j, r.final_state->lists().pair_j);
+
+  Scene wider = s;
+  wider.neighbor.skin_m = 1.2 * s.particles.radius_m;
+  System other(wider);
+  read_system_state(f.root().open_group("state"), other);
+  EXPECT_EQ(other.rebuild_count(), r.final_state->rebuild_count() + 1);
+  NeighborLists fresh;
+  NeighborBuilder(other.geometry(), s.particles.radius_m, wider.neighbor.skin_m).build(other.grains().x, other.cavity().z, fresh);
+  EXPECT_EQ(other.lists().pair_i, fresh.pair_i);
+  EXPECT_EQ(other.lists().pair_j, fresh.pair_j);
+  EXPECT_GT(fresh.pair_count(), r.final_state->lists().pair_count());  // the wider lists hold more pairs
+  EXPECT_EQ(other.displacement_bound(), 0.0);
 }
 
 TEST(Checkpoint, ForeignOrGarbageCheckpointIsIgnored) {
