@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 #include "engine/checkpoint.hpp"
 #include "engine/h5.hpp"
@@ -35,17 +36,22 @@ struct Tmp {
   ~Tmp() { fs::remove_all(dir); }
 };
 
+// Checkpoints every 2 periods into tmp, and a stop request part-way (polled every 4096 steps).
+RunOptions checkpointed_and_stopped_part_way(const Tmp& tmp) {
+  RunOptions o;
+  o.checkpoint_path = (tmp.dir / "run").string();
+  o.checkpoint_every_periods = 2;
+  o.stop_requested = [polls = std::make_shared<int>(0)] { return ++*polls == 60; };
+  return o;
+}
+
 TEST(Checkpoint, InterruptedAndResumedRunIsBitIdentical) {
   const Scene s = small_scene();
   const RunResult reference = run_scene(s);
   ASSERT_EQ(reference.status, RunStatus::completed);
 
   Tmp tmp;
-  RunOptions o;
-  o.checkpoint_path = (tmp.dir / "run").string();
-  o.checkpoint_every_periods = 2;
-  int polls = 0;
-  o.stop_requested = [&] { return ++polls == 60; };  // stop part-way (polled every 4096 steps)
+  RunOptions o = checkpointed_and_stopped_part_way(tmp);
   const RunResult first = run_scene(s, o);
   ASSERT_EQ(first.status, RunStatus::interrupted);
   EXPECT_LT(first.provenance.steps, reference.provenance.steps);
@@ -86,11 +92,7 @@ TEST(Checkpoint, DamagedNewestCheckpointFallsBackAndStaysIdentical) {
 TEST(Checkpoint, CheckpointOfOtherSkinsIsSetAsideAndTheRunStartsAgain) {
   const Scene s = small_scene();
   Tmp tmp;
-  RunOptions o;
-  o.checkpoint_path = (tmp.dir / "run").string();
-  o.checkpoint_every_periods = 2;
-  int polls = 0;
-  o.stop_requested = [&] { return ++polls == 60; };
+  RunOptions o = checkpointed_and_stopped_part_way(tmp);
   const RunResult first = run_scene(s, o);
   ASSERT_EQ(first.status, RunStatus::interrupted);
   ASSERT_TRUE(fs::exists(o.checkpoint_path + ".a") || fs::exists(o.checkpoint_path + ".b"));
