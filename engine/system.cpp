@@ -7,6 +7,9 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "engine/scene_io.hpp"
 
@@ -357,6 +360,15 @@ void System::compute_forces(const SoA3& v, const SoA3& w, double zdot) {
   last_.max_overlap_m = acc_overlap_;
 }
 
+bool System::block_rows_supported() {
+#if GDS_HAVE_ROW_SCATTER
+  static const bool yes = __builtin_cpu_supports("avx512f");
+  return yes;
+#else
+  return false;
+#endif
+}
+
 void System::evaluate_forces() { compute_forces<true>(g_.v, g_.w, cav_.zdot); }
 
 void System::evaluate_pair_forces() {
@@ -493,6 +505,80 @@ void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __re
   }
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#define GDS_HAVE_ROW_SCATTER 1
+// scatter_to_blocks with one 8-wide register per contact (GrainSums::block_rows): the contacts'
+// six force and torque columns, eight contacts at a time, transposed into rows (force 0-2, torque
+// 3-5, 0, 0); grain i's run adds its rows to one register, and grain j's block takes the row with
+// the force negated in one load, add and store. Lane by lane these are the additions of
+// scatter_to_blocks in the same order (b - F is b + (-F) in IEEE arithmetic, and the unused lanes
+// stay 0 + 0 = 0), so the sums are the same bit for bit; the overlap, the count and the power are
+// folded as there. In the resting packing this takes 12 % off a step with the energy account
+// (25.0 -> 21.8 ns per particle-step), where the scalar loop's six stores per contact into
+// the block of j, with seven running totals besides, had become the bound. (The rows are stored
+// whole: a masked store of the six lanes would make the next load of the same block wait.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12's own intrinsic headers (_mm512_undefined_pd)
+__attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, const int* __restrict ti, const int* __restrict tj,
+                                                            const double* const* __restrict col, double* __restrict acc,
+                                                            double& D_out, double& amax_out, std::size_t& touching_out,
+                                                            bool energy) {
+  double D = D_out, amax = amax_out;
+  std::size_t touching = touching_out;
+  const double* A = col[6];
+  const double* P = col[7];
+  const __m512i flip = _mm512_castpd_si512(_mm512_set_pd(0.0, 0.0, 0.0, 0.0, 0.0, -0.0, -0.0, -0.0));  // lanes 0-2: the force on j
+  int cur = -1;
+  __m512d sum_i = _mm512_setzero_pd();
+  for (std::size_t base = 0; base < nt; base += 8) {
+    const std::size_t m = std::min<std::size_t>(8, nt - base);
+    const __mmask8 live = static_cast<__mmask8>((1u << m) - 1u);
+    __m512d c[8];
+    for (int k = 0; k < 6; ++k) c[k] = _mm512_maskz_loadu_pd(live, col[k] + base);
+    c[6] = c[7] = _mm512_setzero_pd();  // lanes 6-7 of the rows: 0, so whole blocks are added and stored
+    // 8 x 8 transpose: row q holds contact base + q's (Fx, Fy, Fz, Tx, Ty, Tz, A, P)
+    __m512d t[8], u[8];
+    for (int k = 0; k < 4; ++k) {
+      t[2 * k] = _mm512_unpacklo_pd(c[2 * k], c[2 * k + 1]);
+      t[2 * k + 1] = _mm512_unpackhi_pd(c[2 * k], c[2 * k + 1]);
+    }
+    for (int k = 0; k < 2; ++k) {
+      u[4 * k + 0] = _mm512_shuffle_f64x2(t[4 * k + 0], t[4 * k + 2], 0x88);
+      u[4 * k + 1] = _mm512_shuffle_f64x2(t[4 * k + 1], t[4 * k + 3], 0x88);
+      u[4 * k + 2] = _mm512_shuffle_f64x2(t[4 * k + 0], t[4 * k + 2], 0xDD);
+      u[4 * k + 3] = _mm512_shuffle_f64x2(t[4 * k + 1], t[4 * k + 3], 0xDD);
+    }
+    __m512d row[8];
+    row[0] = _mm512_shuffle_f64x2(u[0], u[4], 0x88);
+    row[1] = _mm512_shuffle_f64x2(u[1], u[5], 0x88);
+    row[2] = _mm512_shuffle_f64x2(u[2], u[6], 0x88);
+    row[3] = _mm512_shuffle_f64x2(u[3], u[7], 0x88);
+    row[4] = _mm512_shuffle_f64x2(u[0], u[4], 0xDD);
+    row[5] = _mm512_shuffle_f64x2(u[1], u[5], 0xDD);
+    row[6] = _mm512_shuffle_f64x2(u[2], u[6], 0xDD);
+    row[7] = _mm512_shuffle_f64x2(u[3], u[7], 0xDD);
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t q = base + k;
+      const int i = ti[q];
+      if (i != cur) {
+        if (cur >= 0) _mm512_storeu_pd(acc + kBlock * cur, sum_i);
+        cur = i;
+        sum_i = _mm512_loadu_pd(acc + kBlock * i);
+      }
+      sum_i = _mm512_add_pd(sum_i, row[k]);
+      double* b = acc + kBlock * tj[q];
+      _mm512_storeu_pd(b, _mm512_add_pd(_mm512_loadu_pd(b), _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(row[k]), flip))));
+      amax = std::max(amax, A[q]);
+      touching += A[q] > 0.0 ? 1 : 0;
+      if (energy) D += P[q];
+    }
+  }
+  if (cur >= 0) _mm512_storeu_pd(acc + kBlock * cur, sum_i);
+  D_out = D, amax_out = amax, touching_out = touching;
+}
+#pragma GCC diagnostic pop
+#endif
+
 // The grains' blocks of pass 3 into the force and torque arrays, clearing the blocks for the next
 // evaluation on the way (one pass instead of a copy and a clear).
 GDS_SIMD_CLONES
@@ -543,7 +629,14 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   double D = 0, amax = acc_overlap_;
   std::size_t touching = 0;
   const long ng = g_.size();
-  if (grain_sums_ == GrainSums::blocks || (grain_sums_ == GrainSums::adaptive && n > static_cast<std::size_t>(ng))) {
+  if (grain_sums_ == GrainSums::blocks || grain_sums_ == GrainSums::block_rows ||
+      (grain_sums_ == GrainSums::adaptive && n > static_cast<std::size_t>(ng))) {
+#if GDS_HAVE_ROW_SCATTER
+    if (grain_sums_ != GrainSums::blocks && block_rows_supported()) {
+      const double* cols[8] = {C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data()};
+      scatter_rows_avx512(n, pi, pj, cols, pair_acc_.data(), D, amax, touching, kEnergy);
+    } else
+#endif
     scatter_to_blocks<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
                                C[6].data(), C[7].data(), pair_acc_.data(), D, amax, touching);
     sums_in_blocks_ = true;  // copied into f and tau by finish_grain_sums, after the cavity's contacts

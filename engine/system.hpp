@@ -83,8 +83,11 @@ class System {
   enum class PairPass { adaptive, all_near, touching_only };
   void set_pair_pass(PairPass p) { pair_pass_ = p; }
   // Where the force loops add up each grain's sums (same results bit for bit; the tests check
-  // both): adaptive takes one 64-byte block per grain when the contacts outnumber the grains.
-  enum class GrainSums { adaptive, arrays, blocks };
+  // every one): adaptive takes one 64-byte block per grain when the contacts outnumber the grains,
+  // added to one contact at a time in 8-wide rows where the CPU has AVX-512F (block_rows; on
+  // other CPUs block_rows is blocks).
+  enum class GrainSums { adaptive, arrays, blocks, block_rows };
+  static bool block_rows_supported();
   void set_grain_sums(GrainSums s) { grain_sums_ = s; }
 
   void set_motion(CavityMotion m) { motion_ = m; }

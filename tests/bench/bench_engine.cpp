@@ -81,10 +81,10 @@ System& prescribed(double Z) {
   return *slot;
 }
 
-void BM_Regime(benchmark::State& state, double Z, System::PairPass pass) {
+void BM_Regime(benchmark::State& state, double Z, System::PairPass pass, bool energy) {
   System& sys = prescribed(Z);
   sys.set_pair_pass(pass);
-  for (auto _ : state) sys.step(false);
+  for (auto _ : state) sys.step(energy);
   sys.set_pair_pass(System::PairPass::adaptive);
   per_particle(state, sys);
   state.counters["contacts"] = static_cast<double>(sys.near_lists().pair_count());
@@ -155,9 +155,10 @@ int register_all() {
   using PP = System::PairPass;
   for (const auto& [name, Z] : {std::pair{"resting_packing", 2e-4}, std::pair{"fluidised", 2e-2}}) {
     const std::string b = std::string("regime/") + name + "/flat";
-    benchmark::RegisterBenchmark(b.c_str(), BM_Regime, Z, PP::adaptive)->MinTime(1.0);
-    benchmark::RegisterBenchmark((b + "/law_on_all_near_pairs").c_str(), BM_Regime, Z, PP::all_near)->MinTime(0.5);
-    benchmark::RegisterBenchmark((b + "/law_on_touching_pairs").c_str(), BM_Regime, Z, PP::touching_only)->MinTime(0.5);
+    benchmark::RegisterBenchmark(b.c_str(), BM_Regime, Z, PP::adaptive, false)->MinTime(1.0);
+    benchmark::RegisterBenchmark((b + "/energy").c_str(), BM_Regime, Z, PP::adaptive, true)->MinTime(1.0);
+    benchmark::RegisterBenchmark((b + "/law_on_all_near_pairs").c_str(), BM_Regime, Z, PP::all_near, false)->MinTime(0.5);
+    benchmark::RegisterBenchmark((b + "/law_on_touching_pairs").c_str(), BM_Regime, Z, PP::touching_only, false)->MinTime(0.5);
   }
   benchmark::RegisterBenchmark("regime/resting_packing/pair_forces", BM_RestingKernel, 0)->MinTime(0.5);
   benchmark::RegisterBenchmark("regime/resting_packing/boundary_forces", BM_RestingKernel, 1)->MinTime(0.5);

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <iostream>
 #include <random>
 #include <string>
 
@@ -134,6 +135,7 @@ System dense_system(std::uint64_t seed) {
 }
 
 TEST(ForcePasses, BothPairPassesEqualThePlainLoopBitForBit) {
+  if (!System::block_rows_supported()) std::cout << "note: this CPU has no AVX-512F; GrainSums::block_rows ran as blocks\n";
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     System sys = dense_system(seed);
     const Reference ref = reference_forces(sys);
@@ -141,7 +143,8 @@ TEST(ForcePasses, BothPairPassesEqualThePlainLoopBitForBit) {
     ASSERT_FALSE(sys.near_lists().cone.empty());
     ASSERT_FALSE(sys.near_lists().obstacle.empty());
     for (const auto pass : {System::PairPass::all_near, System::PairPass::touching_only, System::PairPass::adaptive})
-      for (const auto sums : {System::GrainSums::arrays, System::GrainSums::blocks, System::GrainSums::adaptive}) {
+      for (const auto sums : {System::GrainSums::arrays, System::GrainSums::blocks, System::GrainSums::block_rows,
+                              System::GrainSums::adaptive}) {
         sys.set_pair_pass(pass);
         sys.set_grain_sums(sums);
         sys.evaluate_forces();
