@@ -7,8 +7,11 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
-#if defined(__x86_64__)
+#if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
+#define GDS_HAVE_ROW_SCATTER 1  // the grains' sums in AVX-512F rows (scatter_rows_avx512), chosen at run time
+#else
+#define GDS_HAVE_ROW_SCATTER 0
 #endif
 
 #include "engine/scene_io.hpp"
@@ -505,8 +508,7 @@ void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __re
   }
 }
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#define GDS_HAVE_ROW_SCATTER 1
+#if GDS_HAVE_ROW_SCATTER
 // scatter_to_blocks with one 8-wide register per contact (GrainSums::block_rows): the contacts'
 // six force and torque columns, eight contacts at a time, transposed into rows (force 0-2, torque
 // 3-5, 0, 0); grain i's run adds its rows to one register, and grain j's block takes the row with
@@ -519,6 +521,33 @@ void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __re
 // whole: a masked store of the six lanes would make the next load of the same block wait.)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12's own intrinsic headers (_mm512_undefined_pd)
+// Contacts base .. base + m - 1 (m <= 8) of six columns as rows: row[k] = (col[0..5][base + k], 0, 0).
+__attribute__((target("avx512f"))) inline void contact_rows(const double* const* col, std::size_t base, std::size_t m,
+                                                            __m512d row[8]) {
+  const __mmask8 live = static_cast<__mmask8>((1u << m) - 1u);
+  __m512d c[8], t[8], u[8];
+  for (int k = 0; k < 6; ++k) c[k] = _mm512_maskz_loadu_pd(live, col[k] + base);
+  c[6] = c[7] = _mm512_setzero_pd();
+  for (int k = 0; k < 4; ++k) {  // 8 x 8 transpose in three rounds of shuffles
+    t[2 * k] = _mm512_unpacklo_pd(c[2 * k], c[2 * k + 1]);
+    t[2 * k + 1] = _mm512_unpackhi_pd(c[2 * k], c[2 * k + 1]);
+  }
+  for (int k = 0; k < 2; ++k) {
+    u[4 * k + 0] = _mm512_shuffle_f64x2(t[4 * k + 0], t[4 * k + 2], 0x88);
+    u[4 * k + 1] = _mm512_shuffle_f64x2(t[4 * k + 1], t[4 * k + 3], 0x88);
+    u[4 * k + 2] = _mm512_shuffle_f64x2(t[4 * k + 0], t[4 * k + 2], 0xDD);
+    u[4 * k + 3] = _mm512_shuffle_f64x2(t[4 * k + 1], t[4 * k + 3], 0xDD);
+  }
+  for (int k = 0; k < 4; ++k) {
+    row[k] = _mm512_shuffle_f64x2(u[k], u[k + 4], 0x88);
+    row[k + 4] = _mm512_shuffle_f64x2(u[k], u[k + 4], 0xDD);
+  }
+}
+
+__attribute__((target("avx512f"))) inline void add_row(double* block, __m512d row) {
+  _mm512_storeu_pd(block, _mm512_add_pd(_mm512_loadu_pd(block), row));
+}
+
 __attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, const int* __restrict ti, const int* __restrict tj,
                                                             const double* const* __restrict col, double* __restrict acc,
                                                             double& D_out, double& amax_out, std::size_t& touching_out,
@@ -532,31 +561,8 @@ __attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, cons
   __m512d sum_i = _mm512_setzero_pd();
   for (std::size_t base = 0; base < nt; base += 8) {
     const std::size_t m = std::min<std::size_t>(8, nt - base);
-    const __mmask8 live = static_cast<__mmask8>((1u << m) - 1u);
-    __m512d c[8];
-    for (int k = 0; k < 6; ++k) c[k] = _mm512_maskz_loadu_pd(live, col[k] + base);
-    c[6] = c[7] = _mm512_setzero_pd();  // lanes 6-7 of the rows: 0, so whole blocks are added and stored
-    // 8 x 8 transpose: row q holds contact base + q's (Fx, Fy, Fz, Tx, Ty, Tz, A, P)
-    __m512d t[8], u[8];
-    for (int k = 0; k < 4; ++k) {
-      t[2 * k] = _mm512_unpacklo_pd(c[2 * k], c[2 * k + 1]);
-      t[2 * k + 1] = _mm512_unpackhi_pd(c[2 * k], c[2 * k + 1]);
-    }
-    for (int k = 0; k < 2; ++k) {
-      u[4 * k + 0] = _mm512_shuffle_f64x2(t[4 * k + 0], t[4 * k + 2], 0x88);
-      u[4 * k + 1] = _mm512_shuffle_f64x2(t[4 * k + 1], t[4 * k + 3], 0x88);
-      u[4 * k + 2] = _mm512_shuffle_f64x2(t[4 * k + 0], t[4 * k + 2], 0xDD);
-      u[4 * k + 3] = _mm512_shuffle_f64x2(t[4 * k + 1], t[4 * k + 3], 0xDD);
-    }
     __m512d row[8];
-    row[0] = _mm512_shuffle_f64x2(u[0], u[4], 0x88);
-    row[1] = _mm512_shuffle_f64x2(u[1], u[5], 0x88);
-    row[2] = _mm512_shuffle_f64x2(u[2], u[6], 0x88);
-    row[3] = _mm512_shuffle_f64x2(u[3], u[7], 0x88);
-    row[4] = _mm512_shuffle_f64x2(u[0], u[4], 0xDD);
-    row[5] = _mm512_shuffle_f64x2(u[1], u[5], 0xDD);
-    row[6] = _mm512_shuffle_f64x2(u[2], u[6], 0xDD);
-    row[7] = _mm512_shuffle_f64x2(u[3], u[7], 0xDD);
+    contact_rows(col, base, m, row);
     for (std::size_t k = 0; k < m; ++k) {
       const std::size_t q = base + k;
       const int i = ti[q];
@@ -566,8 +572,7 @@ __attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, cons
         sum_i = _mm512_loadu_pd(acc + kBlock * i);
       }
       sum_i = _mm512_add_pd(sum_i, row[k]);
-      double* b = acc + kBlock * tj[q];
-      _mm512_storeu_pd(b, _mm512_add_pd(_mm512_loadu_pd(b), _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(row[k]), flip))));
+      add_row(acc + kBlock * tj[q], _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(row[k]), flip)));
       amax = std::max(amax, A[q]);
       touching += A[q] > 0.0 ? 1 : 0;
       if (energy) D += P[q];
@@ -576,6 +581,7 @@ __attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, cons
   if (cur >= 0) _mm512_storeu_pd(acc + kBlock * cur, sum_i);
   D_out = D, amax_out = amax, touching_out = touching;
 }
+
 #pragma GCC diagnostic pop
 #endif
 

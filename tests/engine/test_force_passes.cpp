@@ -159,5 +159,13 @@ TEST(ForcePasses, BothPairPassesEqualThePlainLoopBitForBit) {
   }
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+// The rows are taken wherever the CPU can run them (a build that silently fell back to the
+// scalar blocks would pass the test above and lose the speed).
+TEST(ForcePasses, BlockRowsAreUsedWhereTheCpuHasAvx512) {
+  EXPECT_EQ(System::block_rows_supported(), __builtin_cpu_supports("avx512f") != 0);
+}
+#endif
+
 }  // namespace
 }  // namespace gds
