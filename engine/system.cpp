@@ -557,6 +557,7 @@ __attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, cons
   const double* A = col[6];
   const double* P = col[7];
   const __m512i flip = _mm512_castpd_si512(_mm512_set_pd(0.0, 0.0, 0.0, 0.0, 0.0, -0.0, -0.0, -0.0));  // lanes 0-2: the force on j
+  __m512d amax8 = _mm512_set1_pd(amax);
   int cur = -1;
   __m512d sum_i = _mm512_setzero_pd();
   for (std::size_t base = 0; base < nt; base += 8) {
@@ -573,12 +574,15 @@ __attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, cons
       }
       sum_i = _mm512_add_pd(sum_i, row[k]);
       add_row(acc + kBlock * tj[q], _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(row[k]), flip)));
-      amax = std::max(amax, A[q]);
-      touching += A[q] > 0.0 ? 1 : 0;
       if (energy) D += P[q];
     }
+    const __mmask8 live = static_cast<__mmask8>((1u << m) - 1u);
+    const __m512d a = _mm512_maskz_loadu_pd(live, A + base);
+    amax8 = _mm512_max_pd(a, amax8);  // a NaN overlap leaves the maximum, as std::max(amax, a) does
+    touching += static_cast<std::size_t>(__builtin_popcount(_mm512_mask_cmp_pd_mask(live, a, _mm512_setzero_pd(), _CMP_GT_OQ)));
   }
   if (cur >= 0) _mm512_storeu_pd(acc + kBlock * cur, sum_i);
+  amax = _mm512_reduce_max_pd(amax8);
   D_out = D, amax_out = amax, touching_out = touching;
 }
 
