@@ -521,13 +521,9 @@ void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __re
 // whole: a masked store of the six lanes would make the next load of the same block wait.)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12's own intrinsic headers (_mm512_undefined_pd)
-// Contacts base .. base + m - 1 (m <= 8) of six columns as rows: row[k] = (col[0..5][base + k], 0, 0).
-__attribute__((target("avx512f"))) inline void contact_rows(const double* const* col, std::size_t base, std::size_t m,
-                                                            __m512d row[8]) {
-  const __mmask8 live = static_cast<__mmask8>((1u << m) - 1u);
-  __m512d c[8], t[8], u[8];
-  for (int k = 0; k < 6; ++k) c[k] = _mm512_maskz_loadu_pd(live, col[k] + base);
-  c[6] = c[7] = _mm512_setzero_pd();
+// out[k] lane l = in[l] lane k.
+__attribute__((target("avx512f"))) inline void transpose8(const __m512d c[8], __m512d row[8]) {
+  __m512d t[8], u[8];
   for (int k = 0; k < 4; ++k) {  // 8 x 8 transpose in three rounds of shuffles
     t[2 * k] = _mm512_unpacklo_pd(c[2 * k], c[2 * k + 1]);
     t[2 * k + 1] = _mm512_unpackhi_pd(c[2 * k], c[2 * k + 1]);
@@ -542,6 +538,16 @@ __attribute__((target("avx512f"))) inline void contact_rows(const double* const*
     row[k] = _mm512_shuffle_f64x2(u[k], u[k + 4], 0x88);
     row[k + 4] = _mm512_shuffle_f64x2(u[k], u[k + 4], 0xDD);
   }
+}
+
+// Contacts base .. base + m - 1 (m <= 8) of six columns as rows: row[k] = (col[0..5][base + k], 0, 0).
+__attribute__((target("avx512f"))) inline void contact_rows(const double* const* col, std::size_t base, std::size_t m,
+                                                            __m512d row[8]) {
+  const __mmask8 live = static_cast<__mmask8>((1u << m) - 1u);
+  __m512d c[8];
+  for (int k = 0; k < 6; ++k) c[k] = _mm512_maskz_loadu_pd(live, col[k] + base);
+  c[6] = c[7] = _mm512_setzero_pd();
+  transpose8(c, row);
 }
 
 __attribute__((target("avx512f"))) inline void add_row(double* block, __m512d row) {
@@ -584,6 +590,24 @@ __attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, cons
   if (cur >= 0) _mm512_storeu_pd(acc + kBlock * cur, sum_i);
   amax = _mm512_reduce_max_pd(amax8);
   D_out = D, amax_out = amax, touching_out = touching;
+}
+
+// move_grain_blocks eight grains at a time: their blocks transposed into the six columns, and
+// cleared (the same values moved; nothing is computed).
+__attribute__((target("avx512f"))) void move_grain_blocks_avx512(long n, double* __restrict acc, double* const* __restrict out) {
+  long k = 0;
+  for (; k + 8 <= n; k += 8) {
+    __m512d b[8], c[8];
+    for (int g = 0; g < 8; ++g) b[g] = _mm512_loadu_pd(acc + kBlock * (k + g));
+    transpose8(b, c);
+    for (int col = 0; col < 6; ++col) _mm512_storeu_pd(out[col] + k, c[col]);
+    for (int g = 0; g < 8; ++g) _mm512_storeu_pd(acc + kBlock * (k + g), _mm512_setzero_pd());
+  }
+  for (; k < n; ++k) {
+    double* a = acc + kBlock * k;
+    for (int col = 0; col < 6; ++col) out[col][k] = a[col];
+    for (int c = 0; c < kBlock; ++c) a[c] = 0.0;
+  }
 }
 
 #pragma GCC diagnostic pop
@@ -820,6 +844,15 @@ void System::boundary_forces(const SoA3& v, const SoA3& w, double zdot) {
 
 void System::finish_grain_sums() {
   if (!sums_in_blocks_) return;
+#if GDS_HAVE_ROW_SCATTER
+  if (grain_sums_ != GrainSums::blocks && block_rows_supported()) {
+    double* out[6] = {g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(), g_.tau.col(0).data(), g_.tau.col(1).data(),
+                      g_.tau.col(2).data()};
+    move_grain_blocks_avx512(g_.size(), pair_acc_.data(), out);
+    sums_in_blocks_ = false;
+    return;
+  }
+#endif
   move_grain_blocks(g_.size(), pair_acc_.data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(), g_.tau.col(0).data(),
                     g_.tau.col(1).data(), g_.tau.col(2).data());
   sums_in_blocks_ = false;
