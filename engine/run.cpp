@@ -41,7 +41,7 @@ double thread_cpu_s() {
 }
 
 // Whether two scenes give the same forces for the same state (they may differ in their time
-// protocol, records, checks and twins).
+// protocol, records, checks and twins, and in the neighbour-list skins, which change no force).
 bool same_forces(const Scene& a, const Scene& b) {
   Scene x = a;
   x.name = b.name;
@@ -50,7 +50,11 @@ bool same_forces(const Scene& a, const Scene& b) {
   x.stop = b.stop;
   x.checks = b.checks;
   x.twins = b.twins;
-  return scene_to_toml(x) == scene_to_toml(b);
+  return scene_identity_text(x) == scene_identity_text(b);
+}
+
+bool same_skins(const Scene& a, const Scene& b) {
+  return a.neighbor.skin_m == b.neighbor.skin_m && a.neighbor.inner_skin_m == b.neighbor.inner_skin_m;
 }
 
 }  // namespace
@@ -69,6 +73,9 @@ void continue_from(System& sys, const System& from) {
   const bool same_clock = sys.dt() == from.dt() && sys.scene().drive.frequency_Hz == from.scene().drive.frequency_Hz;
   sys.set_clock(same_clock ? from.time() : 0.0, 0);
   if (!same_forces(sys.scene(), from.scene())) sys.refresh();
+  // Lists built with other skins would be trusted under this run's rebuild criterion: they are
+  // rebuilt here (the forces stand, since the skins change none).
+  else if (!same_skins(sys.scene(), from.scene())) sys.rebuild_neighbors();
   sys.reset_energy_account();
 }
 

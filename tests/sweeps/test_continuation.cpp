@@ -3,6 +3,7 @@
 // change of the parameter, and a DEM up/down sweep that is deterministic and resumable.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstring>
@@ -332,6 +333,22 @@ TEST(ContinuationDem, ZeroChangeStepIsBitIdenticalToOneLongerRun) {
   for (std::size_t k = 0; k < 4; ++k) {
     EXPECT_EQ(second.strobe[k].z, longer.strobe[k + 3].z) << k;
     EXPECT_EQ(second.strobe[k].zdot, longer.strobe[k + 3].zdot) << k;
+  }
+  // the same from a predecessor of other skins: its lists are rebuilt for this run's skins and the
+  // forces kept, so nothing changes (a wider skin would trust the narrower lists and miss contacts)
+  for (const double skin_r : {0.05, 1.5}) {
+    Scene other = small_scene(3, 0);
+    other.neighbor.skin_m = skin_r * other.particles.radius_m;
+    other.neighbor.inner_skin_m = std::min(other.neighbor.inner_skin_m, other.neighbor.skin_m);
+    RunOptions o = keep;
+    o.start = first.final_state;
+    const RunResult c = run_scene(other, o);
+    ASSERT_TRUE(c.final_state) << skin_r;
+    EXPECT_TRUE(same(c.final_state->grains().x, b.grains().x)) << skin_r;
+    EXPECT_TRUE(same(c.final_state->grains().v, b.grains().v)) << skin_r;
+    EXPECT_EQ(c.final_state->cavity().zdot, b.cavity().zdot) << skin_r;
+    EXPECT_EQ(c.fundamentals.eta, second.fundamentals.eta) << skin_r;
+    EXPECT_NE(c.final_state->rebuild_count(), b.rebuild_count()) << skin_r << ": the lists did differ";
   }
   // the same through the run file's /final_state (what a resumed path reads)
   const std::string dir = tiny::fresh_dir("zero_change");
