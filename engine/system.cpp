@@ -448,7 +448,7 @@ void pair_contact_law(std::size_t n, double r, double k, const ContactLaw law, c
 // Pass 3: adds the contacts' forces and torques to the grains in contact order (the order fixes
 // the round-off). The pairs come sorted by i, with j > i: grain i's sums stay in registers over
 // its run of contacts, which does the same additions in the same order as adding to memory.
-// Written twice, for two places of the sums that give the same numbers:
+// Written three times, for places of the sums that give the same numbers:
 // - scatter_to_arrays: the six arrays of f and tau;
 // - scatter_to_blocks: one 64-byte block per grain (force 0-2, torque 3-5, 2 unused), copied into
 //   f and tau after. With one pointer and fixed offsets the loop has registers enough; with six
@@ -457,6 +457,8 @@ void pair_contact_law(std::size_t n, double r, double k, const ContactLaw law, c
 //   in a fluidised bed clearing and copying the blocks costs more than it saves (measured with a
 //   plain copy: +1.5-2 ns on a 4 ns particle-step). One template for both compiled 25 % slower (GCC paired the block
 //   updates into 16-byte moves that the next contact's loads of the same block then wait on).
+// - scatter_rows_avx512: the same blocks, a whole row per contact, where the CPU has AVX-512F
+//   (below); the choice in dense beds on such CPUs.
 template <bool kEnergy>
 void scatter_to_arrays(std::size_t nt, const int* __restrict ti, const int* __restrict tj, const double* __restrict Fx,
                        const double* __restrict Fy, const double* __restrict Fz, const double* __restrict Tx,
@@ -514,11 +516,15 @@ void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __re
 // 3-5, 0, 0); grain i's run adds its rows to one register, and grain j's block takes the row with
 // the force negated in one load, add and store. Lane by lane these are the additions of
 // scatter_to_blocks in the same order (b - F is b + (-F) in IEEE arithmetic, and the unused lanes
-// stay 0 + 0 = 0), so the sums are the same bit for bit; the overlap, the count and the power are
-// folded as there. In the resting packing this takes 12 % off a step with the energy account
-// (25.0 -> 21.8 ns per particle-step), where the scalar loop's six stores per contact into
-// the block of j, with seven running totals besides, had become the bound. (The rows are stored
-// whole: a masked store of the six lanes would make the next load of the same block wait.)
+// stay 0 + 0 = 0), so the sums are the same bit for bit. The power is summed contact by contact as
+// there (its order fixes its round-off); the overlap maximum and the touching count, which do not
+// depend on the order, eight contacts at a time. With move_grain_blocks_avx512 this takes the
+// resting packing from 22.0 to 20.4 ns per particle-step, and with the energy account from 25.0 to
+// 20.8 (bench_engine regime/resting_packing, alternating with the scalar build): the scalar loop's
+// six stores per contact into the block of j, beside seven running totals, had become the bound.
+// Tried and slower: adding each row to grain i's block in memory instead of a register (the next
+// contact of i then waits on the store), masked stores of the six lanes (the next load of the same
+// block waits), and the same rows for the cavity's contacts (no change).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12's own intrinsic headers (_mm512_undefined_pd)
 // out[k] lane l = in[l] lane k.
