@@ -37,3 +37,4 @@ set(GDSWEEP_PYTHON_INSTALL_DIR "lib/python${gdsweep_py_version}/dist-packages" C
     "where `cmake --install` puts the gdsweep Python package, relative to the prefix")
 install(FILES ${gdsweep_python_files} DESTINATION ${GDSWEEP_PYTHON_INSTALL_DIR}/gdsweep)
 install(FILES plots/gdsweep_plot.py plots/gds_runfile.py DESTINATION share/gdsweep/plots)
+add_dependencies(gdsweep_analysis gdsweep_version)  # includes the provenance header

@@ -18,6 +18,7 @@ add_library(gdsweep_engine STATIC
   twins.cpp
 )
 target_include_directories(gdsweep_engine PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+add_dependencies(gdsweep_engine gdsweep_version)  # the provenance header, current before any compile
 target_link_libraries(gdsweep_engine
   PUBLIC Eigen3::Eigen gdsweep_hdf5 tomlplusplus::tomlplusplus
   PRIVATE gdsweep_warnings)

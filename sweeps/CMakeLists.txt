@@ -38,3 +38,4 @@ target_compile_definitions(gdsweep PRIVATE GDSWEEP_SOURCE_DIR="${PROJECT_SOURCE_
 set_target_properties(gdsweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS gdsweep RUNTIME DESTINATION bin)
 install(DIRECTORY examples/ DESTINATION share/gdsweep/examples PATTERN results EXCLUDE)
+add_dependencies(gdsweep gdsweep_version)  # includes the provenance header
