@@ -29,3 +29,6 @@ set_tests_properties(bad_input_corpus PROPERTIES TIMEOUT 300)
 # resume once there is space. By hand: bash tests/sweeps/test_disk_full.sh build/gdsweep --mechanism all
 add_test(NAME sweep_disk_full COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_disk_full.sh $<TARGET_FILE:gdsweep>)
 set_tests_properties(sweep_disk_full PROPERTIES TIMEOUT 300)
+# Provenance: the binary's commit is the source tree's present one (rewritten at every build).
+add_test(NAME provenance_commit COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_provenance_commit.sh $<TARGET_FILE:gdsweep> ${PROJECT_SOURCE_DIR})
+set_tests_properties(provenance_commit PROPERTIES TIMEOUT 30)
