@@ -526,7 +526,12 @@ void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __re
 // contact of i then waits on the store), masked stores of the six lanes (the next load of the same
 // block waits), and the same rows for the cavity's contacts (no change).
 #pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12's own intrinsic headers (_mm512_undefined_pd)
+// GCC 12's own intrinsic headers (_mm512_undefined_pd is "__m512d __Y = __Y"): -Wmaybe-uninitialized
+// in Release, -Wuninitialized with the sanitizers
+#if !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#pragma GCC diagnostic ignored "-Wuninitialized"
 // out[k] lane l = in[l] lane k.
 __attribute__((target("avx512f"))) inline void transpose8(const __m512d c[8], __m512d row[8]) {
   __m512d t[8], u[8];
