@@ -3,6 +3,7 @@
 // `ns_per_particle_step` is wall time per step divided by the grain count.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <map>
 #include <memory>
 
@@ -90,6 +91,40 @@ void BM_Regime(benchmark::State& state, double Z, System::PairPass pass, bool en
   state.counters["contacts"] = static_cast<double>(sys.near_lists().pair_count());
 }
 
+// The partly lifted bed where the packaged chaos-map spends most of its time: its flat cell
+// U = 1r, f = 10 Hz (A_G/g 2.2; about 410 candidate pairs, 95 touching), the spring-mass drive
+// at the map's step (time.step_rule = "impact": 1.37e-6 s), after its 9 discarded periods.
+System& partly_lifted() {
+  static std::unique_ptr<System> slot;
+  if (!slot) {
+    Scene s = preset_scene("flat");
+    s.record.signals.clear();
+    s.drive.amplitude_m = s.particles.radius_m;
+    s.drive.frequency_Hz = 10.0;
+    s.time.step_rule = StepRule::impact;
+    const SettledState st = settle(s, false);
+    slot = std::make_unique<System>(s);
+    System& sys = *slot;
+    sys.set_motion(CavityMotion::spring_mass);
+    sys.cavity() = sys.initial_cavity();
+    load_settled(sys, st);
+    sys.refresh();
+    const long long n = std::llround(0.9 / sys.dt());
+    for (long long k = 0; k < n; ++k) sys.step(false);
+  }
+  return *slot;
+}
+
+void BM_PartlyLifted(benchmark::State& state) {
+  System& sys = partly_lifted();
+  const long long c0 = sys.pair_candidates(), t0 = sys.pair_contacts(), s0 = sys.step_index();
+  for (auto _ : state) sys.step(true);
+  per_particle(state, sys);
+  const double steps = static_cast<double>(std::max(1LL, sys.step_index() - s0));
+  state.counters["candidates_per_step"] = static_cast<double>(sys.pair_candidates() - c0) / steps;
+  state.counters["contacts_per_step"] = static_cast<double>(sys.pair_contacts() - t0) / steps;
+}
+
 // The kernels one by one in the resting packing (where the contacts are).
 void BM_RestingKernel(benchmark::State& state, int which) {
   System& sys = prescribed(2e-4);
@@ -160,6 +195,7 @@ int register_all() {
     benchmark::RegisterBenchmark((b + "/law_on_all_near_pairs").c_str(), BM_Regime, Z, PP::all_near, false)->MinTime(0.5);
     benchmark::RegisterBenchmark((b + "/law_on_touching_pairs").c_str(), BM_Regime, Z, PP::touching_only, false)->MinTime(0.5);
   }
+  benchmark::RegisterBenchmark("regime/partly_lifted/flat/energy", BM_PartlyLifted)->MinTime(2.0);
   benchmark::RegisterBenchmark("regime/resting_packing/pair_forces", BM_RestingKernel, 0)->MinTime(0.5);
   benchmark::RegisterBenchmark("regime/resting_packing/boundary_forces", BM_RestingKernel, 1)->MinTime(0.5);
   benchmark::RegisterBenchmark("regime/resting_packing/all_forces", BM_RestingKernel, 2)->MinTime(0.5);
