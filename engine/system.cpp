@@ -569,12 +569,12 @@ __attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, cons
                                                             const double* const* __restrict col, double* __restrict acc,
                                                             double& D_out, double& amax_out, std::size_t& touching_out,
                                                             bool energy) {
-  double D = D_out, amax = amax_out;
+  double D = D_out;
   std::size_t touching = touching_out;
   const double* A = col[6];
   const double* P = col[7];
   const __m512i flip = _mm512_castpd_si512(_mm512_set_pd(0.0, 0.0, 0.0, 0.0, 0.0, -0.0, -0.0, -0.0));  // lanes 0-2: the force on j
-  __m512d amax8 = _mm512_set1_pd(amax);
+  __m512d amax8 = _mm512_set1_pd(amax_out);
   int cur = -1;
   __m512d sum_i = _mm512_setzero_pd();
   for (std::size_t base = 0; base < nt; base += 8) {
@@ -595,12 +595,15 @@ __attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, cons
     }
     const __mmask8 live = static_cast<__mmask8>((1u << m) - 1u);
     const __m512d a = _mm512_maskz_loadu_pd(live, A + base);
-    amax8 = _mm512_max_pd(a, amax8);  // a NaN overlap leaves the maximum, as std::max(amax, a) does
+    // vmaxpd returns its second operand when the first is NaN: a NaN overlap leaves the maximum,
+    // as std::max(amax, a) does; lanes past the last contact are left alone.
+    amax8 = _mm512_mask_max_pd(amax8, live, a, amax8);
     touching += static_cast<std::size_t>(__builtin_popcount(_mm512_mask_cmp_pd_mask(live, a, _mm512_setzero_pd(), _CMP_GT_OQ)));
   }
   if (cur >= 0) _mm512_storeu_pd(acc + kBlock * cur, sum_i);
-  amax = _mm512_reduce_max_pd(amax8);
-  D_out = D, amax_out = amax, touching_out = touching;
+  D_out = D;
+  amax_out = _mm512_reduce_max_pd(amax8);
+  touching_out = touching;
 }
 
 // move_grain_blocks eight grains at a time: their blocks transposed into the six columns, and

@@ -3,6 +3,8 @@
 // together by velocity Verlet (MODEL.md §4). System owns the state and the neighbour lists;
 // it knows nothing about recording, files or schedules.
 #include <array>
+#include <cstddef>
+#include <new>
 #include <vector>
 
 #include "engine/contact_law.hpp"
@@ -12,6 +14,19 @@
 #include "engine/scene.hpp"
 
 namespace gds {
+
+// std::allocator with 64-byte (cache-line) alignment.
+template <class T>
+struct CacheLineAllocator {
+  using value_type = T;
+  static constexpr std::align_val_t kAlign{64};
+  CacheLineAllocator() = default;
+  template <class U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlign); }
+  friend bool operator==(const CacheLineAllocator&, const CacheLineAllocator&) { return true; }
+};
 
 // Constants derived once from the scene (§3).
 struct Material {
@@ -186,7 +201,10 @@ class System {
     std::array<std::size_t, kWallCount + 2> segment_end{};
   };
   mutable CavityContacts cavity_;
-  std::vector<double> pair_acc_;  // per grain: force (3), torque (3), 2 unused (pass 3); zero between evaluations
+  // per grain: force (3), torque (3), 2 unused (pass 3); zero between evaluations. Each block on
+  // its own 64-byte cache line: a block loaded or stored whole (scatter_rows_avx512) must not
+  // straddle two.
+  std::vector<double, CacheLineAllocator<double>> pair_acc_;
   bool sums_in_blocks_ = false;   // this evaluation's sums are in pair_acc_, not yet in f and tau (false between evaluations)
   std::array<std::vector<double>, 8> contact_;  // per pair: F (3), torque (3), overlap, dissipation (pass 2)
   // accumulators of the force loops (per step)
