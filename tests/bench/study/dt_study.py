@@ -374,22 +374,39 @@ def fmt(x, p=4):
     return "" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.{p}g}"
 
 
+# The columns every step table shares after its key columns: one setting's runs against the
+# reference of its cell (summarise), and whether it is within tolerance.
+STAT_HEADER = ("ok/runs | wall (s) | ns/p-step | mean abs rel. residual | A_G/g | eta (mean ± se) | Δeta (± se) | "
+               "m/m_p (mean ± se) | Δm/m_p (± se) | within tol.")
+STAT_COLUMNS = STAT_HEADER.count("|") + 1
+
+
+def stat_cells(s, ref):
+    """The STAT_HEADER cells of one summarised setting (ref: the cell's reference, no deltas)."""
+    verdict = "reference" if ref else ("yes" if s["eta_ok"] and s["mr_ok"] else
+                                       ("unstable/refused" if s["completed"] < s["runs"] else
+                                        "no (" + ", ".join(n for n, q in (("eta", "eta_ok"), ("m/m_p", "mr_ok")) if not s[q]) + ")"))
+    return (f"{s['completed']}/{s['runs']} | {fmt(s['wall'], 3)} | {fmt(s['ns_pps'], 3)} | "
+            f"{fmt(s['abs_res'], 2)} | {fmt(s['AG'], 3)} | {fmt(s['eta'])} ± {fmt(s['eta_se'], 2)} | "
+            + ("" if ref else f"{fmt(s['d_eta'], 2)} ± {fmt(s['d_eta_se'], 2)}") + f" | {fmt(s['mr'])} ± {fmt(s['mr_se'], 2)} | "
+            + ("" if ref else f"{fmt(s['d_mr'], 2)} ± {fmt(s['d_mr_se'], 2)}") + f" | {verdict}")
+
+
+def step_table(key_header, rows):
+    """A markdown table: the key columns (key_header, "a | b"), then STAT_HEADER; rows are
+    (key cells, summarised setting, is the reference)."""
+    n = key_header.count("|") + 1 + STAT_COLUMNS
+    L = [f"| {key_header} | {STAT_HEADER} |", "|" + "---|" * n]
+    for cells, s, ref in rows:
+        L.append(f"| {cells} | {stat_cells(s, ref)} |")
+    return L
+
+
 def grid_table(grid, keys):
     """The markdown table of the step grid: each setting against the reference of its cell."""
-    L = []
-    L.append("| preset | U/r | dt (s) | velocity estimate | ok/runs | wall (s) | ns/p-step | mean abs rel. residual | A_G/g | eta (mean ± se) | Δeta (± se) | m/m_p (mean ± se) | Δm/m_p (± se) | within tol. |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for k in keys:
-        s = grid[k]
-        ref = float(k[2]) == PAPER_DT and k[3] == REF_VEL
-        okflag = "reference" if ref else ("yes" if s["eta_ok"] and s["mr_ok"] else
-                                          ("unstable/refused" if s["completed"] < s["runs"] else
-                                           "no (" + ", ".join(n for n, q in (("eta", "eta_ok"), ("m/m_p", "mr_ok")) if not s[q]) + ")"))
-        L.append(f"| {k[0]} | {k[1]} | {float(k[2]):.3g} | {k[3]} | {s['completed']}/{s['runs']} | {fmt(s['wall'], 3)} | {fmt(s['ns_pps'], 3)} | "
-                 f"{fmt(s['abs_res'], 2)} | {fmt(s['AG'], 3)} | {fmt(s['eta'])} ± {fmt(s['eta_se'], 2)} | "
-                 + ("" if ref else f"{fmt(s['d_eta'], 2)} ± {fmt(s['d_eta_se'], 2)}") + f" | {fmt(s['mr'])} ± {fmt(s['mr_se'], 2)} | "
-                 + ("" if ref else f"{fmt(s['d_mr'], 2)} ± {fmt(s['d_mr_se'], 2)}") + f" | {okflag} |")
-    return "\n".join(L)
+    return "\n".join(step_table("preset | U/r | dt (s) | velocity estimate",
+                                [(f"{k[0]} | {k[1]} | {float(k[2]):.3g} | {k[3]}", grid[k], float(k[2]) == PAPER_DT and k[3] == REF_VEL)
+                                 for k in keys]))
 
 
 def write_outputs(out, grid, var_skin, var_len, rows, rec, lengths_ref, converged):
@@ -484,19 +501,9 @@ def rule_study(gdsweep, work, out, jobs):
             dts.setdefault((r["preset"], r["U_r"], r["f"], r["setting"]), set()).add(float(r["dt_s"]))
     order = {"reference": 0, "fixed 1e-6 s": 1, "impact rule": 2}
     keys = sorted(grid, key=lambda k: (float(k[2]), k[0], float(k[1]), order[k[3]]))
-    L = ["| preset | U/r | f (Hz) | step | dt (s) | ok/runs | wall (s) | ns/p-step | mean abs rel. residual | A_G/g | eta (mean ± se) | Δeta (± se) | m/m_p (mean ± se) | Δm/m_p (± se) | within tol. |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for k in keys:
-        g = grid[k]
-        ref = k[3] == "reference"
-        ok = "reference" if ref else ("yes" if g["eta_ok"] and g["mr_ok"] else
-                                      ("unstable/refused" if g["completed"] < g["runs"] else
-                                       "no (" + ", ".join(n for n, q in (("eta", "eta_ok"), ("m/m_p", "mr_ok")) if not g[q]) + ")"))
-        dt = "/".join(f"{d:.4g}" for d in sorted(dts.get(k, [])))
-        L.append(f"| {k[0]} | {k[1]} | {float(k[2]):g} | {k[3]} | {dt} | {g['completed']}/{g['runs']} | {fmt(g['wall'], 3)} | {fmt(g['ns_pps'], 3)} | "
-                 f"{fmt(g['abs_res'], 2)} | {fmt(g['AG'], 3)} | {fmt(g['eta'])} ± {fmt(g['eta_se'], 2)} | "
-                 + ("" if ref else f"{fmt(g['d_eta'], 2)} ± {fmt(g['d_eta_se'], 2)}") + f" | {fmt(g['mr'])} ± {fmt(g['mr_se'], 2)} | "
-                 + ("" if ref else f"{fmt(g['d_mr'], 2)} ± {fmt(g['d_mr_se'], 2)}") + f" | {ok} |")
+    L = step_table("preset | U/r | f (Hz) | step | dt (s)",
+                   [(f"{k[0]} | {k[1]} | {float(k[2]):g} | {k[3]} | " + "/".join(f"{d:.4g}" for d in sorted(dts.get(k, []))),
+                     grid[k], k[3] == "reference") for k in keys])
     lines = []
     for cell in sorted({k[:3] for k in keys}, key=lambda c: (float(c[2]), c[0], float(c[1]))):
         fx, rl = grid.get(cell + ("fixed 1e-6 s",)), grid.get(cell + ("impact rule",))
