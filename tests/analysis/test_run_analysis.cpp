@@ -393,7 +393,9 @@ TEST(RunAnalysis, TwinsAreReadAndDecide) {
     write_twin_run(path, ex, m, false);
     const ga::RunAnalysis b = ga::analyse_run_file(path);
     EXPECT_FALSE(b.verdict.evidence.twins.has_value());
-    if (kf > 0.1) EXPECT_NE(b.verdict.reason_text.find("twins"), std::string::npos) << b.verdict.reason_text;
+    if (kf > 0.1) {
+      EXPECT_NE(b.verdict.reason_text.find("twins"), std::string::npos) << b.verdict.reason_text;
+    }
     std::remove(path.c_str());
   }
 }

@@ -30,7 +30,9 @@ inline void expect_same_run(const RunResult& a, const RunResult& b, bool same_li
     EXPECT_EQ(a.strobe[i].zdot, b.strobe[i].zdot);
   }
   EXPECT_EQ(a.provenance.steps, b.provenance.steps);
-  if (same_lists) EXPECT_EQ(a.provenance.rebuilds, b.provenance.rebuilds);
+  if (same_lists) {
+    EXPECT_EQ(a.provenance.rebuilds, b.provenance.rebuilds);
+  }
   EXPECT_EQ(a.provenance.max_overlap_m, b.provenance.max_overlap_m);
 }
 

@@ -133,7 +133,9 @@ TEST(NeighborList, NearListsHoldEveryContactAtEveryStepSlowOrFast) {
     }
     EXPECT_GT(contacts, 100) << "speed " << speed << ": the grains must collide for the check to mean anything";
     // the slow gas must have used a narrower near skin than the widest one (the adaptive path)
-    if (speed < 0.01) EXPECT_LT(narrowest, 0.5 * sys.scene().neighbor.inner_skin_m);
+    if (speed < 0.01) {
+      EXPECT_LT(narrowest, 0.5 * sys.scene().neighbor.inner_skin_m);
+    }
   }
 }
 
