@@ -25,23 +25,25 @@ Scene bench_scene(const std::string& preset, double dt) {
   return s;
 }
 
+// The scene's system on the spring-mass drive, settled and then driven through transient_s.
+std::unique_ptr<System> spring_mass_after(const Scene& s, double transient_s) {
+  const SettledState st = settle(s, false);
+  auto sys = std::make_unique<System>(s);
+  sys->set_motion(CavityMotion::spring_mass);
+  sys->cavity() = sys->initial_cavity();
+  load_settled(*sys, st);
+  sys->refresh();
+  const long long n = std::llround(transient_s / sys->dt());
+  for (long long k = 0; k < n; ++k) sys->step(false);
+  return sys;
+}
+
 // One driven system per (preset, dt), settled once and driven through 0.2 s of transient so
 // that the grains are in flight as in a measurement.
 System& driven(const std::string& preset, double dt) {
   static std::map<std::pair<std::string, double>, std::unique_ptr<System>> cache;
   auto& slot = cache[{preset, dt}];
-  if (!slot) {
-    const Scene s = bench_scene(preset, dt);
-    const SettledState st = settle(s, false);
-    slot = std::make_unique<System>(s);
-    System& sys = *slot;
-    sys.set_motion(CavityMotion::spring_mass);
-    sys.cavity() = sys.initial_cavity();
-    load_settled(sys, st);
-    sys.refresh();
-    const long long n = std::llround(0.2 / sys.dt());
-    for (long long k = 0; k < n; ++k) sys.step(false);
-  }
+  if (!slot) slot = spring_mass_after(bench_scene(preset, dt), 0.2);
   return *slot;
 }
 
@@ -102,15 +104,7 @@ System& partly_lifted() {
     s.drive.amplitude_m = s.particles.radius_m;
     s.drive.frequency_Hz = 10.0;
     s.time.step_rule = StepRule::impact;
-    const SettledState st = settle(s, false);
-    slot = std::make_unique<System>(s);
-    System& sys = *slot;
-    sys.set_motion(CavityMotion::spring_mass);
-    sys.cavity() = sys.initial_cavity();
-    load_settled(sys, st);
-    sys.refresh();
-    const long long n = std::llround(0.9 / sys.dt());
-    for (long long k = 0; k < n; ++k) sys.step(false);
+    slot = spring_mass_after(s, 0.9);
   }
   return *slot;
 }
