@@ -680,7 +680,7 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   if (grain_sums_ == GrainSums::blocks || grain_sums_ == GrainSums::block_rows ||
       (grain_sums_ == GrainSums::adaptive && n > static_cast<std::size_t>(ng))) {
 #if GDS_HAVE_ROW_SCATTER
-    if (grain_sums_ != GrainSums::blocks && block_rows_supported()) {
+    if (sums_in_rows()) {
       const double* cols[8] = {C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data()};
       scatter_rows_avx512(n, pi, pj, cols, pair_acc_.data(), D, amax, touching, kEnergy);
     } else
@@ -859,7 +859,7 @@ void System::boundary_forces(const SoA3& v, const SoA3& w, double zdot) {
 void System::finish_grain_sums() {
   if (!sums_in_blocks_) return;
 #if GDS_HAVE_ROW_SCATTER
-  if (grain_sums_ != GrainSums::blocks && block_rows_supported()) {
+  if (sums_in_rows()) {
     double* out[6] = {g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(), g_.tau.col(0).data(), g_.tau.col(1).data(),
                       g_.tau.col(2).data()};
     move_grain_blocks_avx512(g_.size(), pair_acc_.data(), out);

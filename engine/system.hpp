@@ -164,6 +164,8 @@ class System {
   template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);  // starts the sums
   template <bool kEnergy> void boundary_forces(const SoA3& v, const SoA3& w, double zdot);
   void finish_grain_sums();  // the sums into f and tau, if they are in pair_acc_
+  // Whether block sums are added (and moved) in rows: not when blocks are asked for by name.
+  bool sums_in_rows() const { return grain_sums_ != GrainSums::blocks && block_rows_supported(); }
   void collect_cavity_contacts() const;  // into cavity_ (scratch: also for elastic_energy)
   void prescribe_cavity(double t);
   double kick_drift(double h, double inv_m, double inv_I, double g, double zdot_drift, bool predict);
