@@ -73,7 +73,8 @@ System::System(const Scene& scene)
       builder_(geo_, scene.particles.radius_m, scene.neighbor.skin_m),
       dt_(effective_dt(scene)),
       omega_(2.0 * std::numbers::pi * scene.drive.frequency_Hz),
-      pair_acc_(kBlock * g_.size(), 0.0) {
+      pair_acc_(kBlock * g_.size(), 0.0),
+      pair_rows_(kBlock * g_.size(), 0.0) {
   if (scene.time.velocity_estimate == VelocityEstimate::predicted) {
     v_est_.setZero(g_.size(), 3);
     w_est_.setZero(g_.size(), 3);
@@ -403,13 +404,39 @@ std::size_t touching_pairs(std::size_t np, const int* __restrict pi, const int* 
   return nt;
 }
 
-// Pass 2: the contact law (§3) on n pairs (the near list, or its touching pairs) of equal grains of radius r, reading
-// the grains' state through the pair indices. A pair that does not touch (|x_i - x_j|^2 >= 4 r^2,
-// the test of the force loop) gets overlap 0, and the law then gives exactly zero force, torque
-// and power, which pass 3 adds without changing any sum. No iteration depends on another and
-// there is no branch, so the loop vectorises (AVX2 gathers) and the CPU overlaps the square roots
-// and divisions of successive contacts. Out: F (on i), T (torque, the same on i and on j), A
-// (overlap, 0 if not touching), P (dissipated power).
+// Pass 2: the contact law (§3) on n pairs (the near list, or its touching pairs) of equal grains of radius r.
+// pair_law is the law on one pair, from its geometry: d = x_i - x_j, u = v_i - v_j, s = w_i + w_j.
+// A pair that does not touch (|d|^2 >= 4 r^2, the test of the force loop) gets overlap 0, and
+// the law then gives exactly zero force, torque and power, which pass 3 adds without changing any
+// sum. No iteration depends on another and there is no branch, so the loops vectorise and the CPU
+// overlaps the square roots and divisions of successive contacts. Out: F (on i), T (torque, the
+// same on i and on j), A (overlap, 0 if not touching), P (dissipated power).
+struct PairResult {
+  double fx, fy, fz, tx, ty, tz, a, p;
+};
+inline PairResult pair_law(double dx, double dy, double dz, double ux, double uy, double uz, double sx, double sy, double sz,
+                           double r, double k, const ContactLaw& law) {
+  const double d2 = dx * dx + dy * dy + dz * dz;
+  const double dist = std::sqrt(d2);
+  const double inv = 1.0 / dist;
+  const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // unit normal from j to i
+  const double a = d2 < 4.0 * r * r ? 2.0 * r - dist : 0.0;
+  // v = v_i - v_j - (r w_i + r w_j) x n  (contact-point velocities, rotation included)
+  const double vx = ux - r * (sy * nz - sz * ny);
+  const double vy = uy - r * (sz * nx - sx * nz);
+  const double vz = uz - r * (sx * ny - sy * nx);
+  const ScalarForce f = contact_law_scalar(law, k, a, nx, ny, nz, vx, vy, vz);
+  const double mx = -r * nx, my = -r * ny, mz = -r * nz;  // torque (-r n) x F_t
+  return {f.fx, f.fy, f.fz, my * f.tz - mz * f.ty, mz * f.tx - mx * f.tz, mx * f.ty - my * f.tx, a, f.dissipation_W};
+}
+
+inline void store_pair(std::size_t q, const PairResult& c, double* __restrict const* out) {
+  out[0][q] = c.fx; out[1][q] = c.fy; out[2][q] = c.fz;
+  out[3][q] = c.tx; out[4][q] = c.ty; out[5][q] = c.tz;
+  out[6][q] = c.a; out[7][q] = c.p;
+}
+
+// The law reading the grains' state through the pair indices (gathers).
 GDS_SIMD_CLONES
 void pair_contact_law(std::size_t n, double r, double k, const ContactLaw law, const int* __restrict pi, const int* __restrict pj,
                       const double* __restrict x0, const double* __restrict x1, const double* __restrict x2,
@@ -417,32 +444,28 @@ void pair_contact_law(std::size_t n, double r, double k, const ContactLaw law, c
                       const double* __restrict w0, const double* __restrict w1, const double* __restrict w2,
                       double* __restrict Fx, double* __restrict Fy, double* __restrict Fz, double* __restrict Tx,
                       double* __restrict Ty, double* __restrict Tz, double* __restrict A, double* __restrict P) {
-  const double contact2 = 4.0 * r * r;
+  double* __restrict const out[8] = {Fx, Fy, Fz, Tx, Ty, Tz, A, P};
   for (std::size_t q = 0; q < n; ++q) {
     const int i = pi[q], j = pj[q];
-    const double dx = x0[i] - x0[j], dy = x1[i] - x1[j], dz = x2[i] - x2[j];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    const double dist = std::sqrt(d2);
-    const double inv = 1.0 / dist;
-    const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // unit normal from j to i
-    const double a = d2 < contact2 ? 2.0 * r - dist : 0.0;
-    // v = v_i - v_j - (r w_i + r w_j) x n  (contact-point velocities, rotation included)
-    const double sx = w0[i] + w0[j], sy = w1[i] + w1[j], sz = w2[i] + w2[j];
-    const double vx = (v0[i] - v0[j]) - r * (sy * nz - sz * ny);
-    const double vy = (v1[i] - v1[j]) - r * (sz * nx - sx * nz);
-    const double vz = (v2[i] - v2[j]) - r * (sx * ny - sy * nx);
-    const ScalarForce f = contact_law_scalar(law, k, a, nx, ny, nz, vx, vy, vz);
-    Fx[q] = f.fx;
-    Fy[q] = f.fy;
-    Fz[q] = f.fz;
-    // torque (-r n) x F_t
-    const double mx = -r * nx, my = -r * ny, mz = -r * nz;
-    Tx[q] = my * f.tz - mz * f.ty;
-    Ty[q] = mz * f.tx - mx * f.tz;
-    Tz[q] = mx * f.ty - my * f.tx;
-    A[q] = a;
-    P[q] = f.dissipation_W;
+    store_pair(q, pair_law(x0[i] - x0[j], x1[i] - x1[j], x2[i] - x2[j], v0[i] - v0[j], v1[i] - v1[j], v2[i] - v2[j], w0[i] + w0[j],
+                           w1[i] + w1[j], w2[i] + w2[j], r, k, law),
+               out);
   }
+}
+
+// The same law with the geometry already in columns (pair_geometry_rows_avx512: d, u, s_x, s_y),
+// s_z still gathered.
+GDS_SIMD_CLONES
+void pair_contact_law_columns(std::size_t n, double r, double k, const ContactLaw law, const int* __restrict pi,
+                              const int* __restrict pj, const double* __restrict dx, const double* __restrict dy,
+                              const double* __restrict dz, const double* __restrict ux, const double* __restrict uy,
+                              const double* __restrict uz, const double* __restrict sx, const double* __restrict sy,
+                              const double* __restrict w2, double* __restrict Fx, double* __restrict Fy, double* __restrict Fz,
+                              double* __restrict Tx, double* __restrict Ty, double* __restrict Tz, double* __restrict A,
+                              double* __restrict P) {
+  double* __restrict const out[8] = {Fx, Fy, Fz, Tx, Ty, Tz, A, P};
+  for (std::size_t q = 0; q < n; ++q)
+    store_pair(q, pair_law(dx[q], dy[q], dz[q], ux[q], uy[q], uz[q], sx[q], sy[q], w2[pi[q]] + w2[pj[q]], r, k, law), out);
 }
 
 // Pass 3: adds the contacts' forces and torques to the grains in contact order (the order fixes
@@ -606,6 +629,45 @@ __attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, cons
   touching_out = touching;
 }
 
+// Pass 2's inputs in rows, where the CPU has AVX-512F and the contacts outnumber the grains: the
+// gathers of the law (eighteen per pair, each a scalar load and an insert) become two row loads.
+// pack_grain_rows_avx512 writes, per grain, the row (x, v, w_x, w_y) of the state the law reads;
+// pair_geometry_rows_avx512 takes, per contact, row_i - row_j (row_i + row_j in the two spin lanes),
+// and transposes eight contacts into the columns d, u, s_x, s_y of pair_contact_law_columns. The
+// numbers are the law's own differences and sums, computed once (the same bits).
+__attribute__((target("avx512f"))) void pack_grain_rows_avx512(long n, const double* const* __restrict col, double* __restrict rows) {
+  long k = 0;
+  for (; k + 8 <= n; k += 8) {
+    __m512d c[8], r[8];
+    for (int f = 0; f < 8; ++f) c[f] = _mm512_loadu_pd(col[f] + k);
+    transpose8(c, r);
+    for (int g = 0; g < 8; ++g) _mm512_store_pd(rows + kBlock * (k + g), r[g]);
+  }
+  for (; k < n; ++k)
+    for (int f = 0; f < 8; ++f) rows[kBlock * k + f] = col[f][k];
+}
+
+__attribute__((target("avx512f"))) void pair_geometry_rows_avx512(std::size_t n, const int* __restrict pi, const int* __restrict pj,
+                                                                  const double* __restrict rows, double* const* __restrict out) {
+  constexpr __mmask8 kSpin = 0xC0;  // lanes 6, 7: w_i + w_j
+  for (std::size_t base = 0; base < n; base += 8) {
+    const std::size_t m = std::min<std::size_t>(8, n - base);
+    __m512d d[8], c[8];
+    for (std::size_t k = 0; k < 8; ++k) {
+      if (k < m) {
+        const __m512d a = _mm512_load_pd(rows + kBlock * pi[base + k]);
+        const __m512d b = _mm512_load_pd(rows + kBlock * pj[base + k]);
+        d[k] = _mm512_mask_add_pd(_mm512_sub_pd(a, b), kSpin, a, b);
+      } else {
+        d[k] = _mm512_setzero_pd();
+      }
+    }
+    transpose8(d, c);
+    const __mmask8 live = static_cast<__mmask8>((1u << m) - 1u);
+    for (int f = 0; f < 8; ++f) _mm512_mask_storeu_pd(out[f] + base, live, c[f]);
+  }
+}
+
 // move_grain_blocks eight grains at a time: their blocks transposed into the six columns, and
 // cleared (the same values moved; nothing is computed).
 __attribute__((target("avx512f"))) void move_grain_blocks_avx512(long n, double* __restrict acc, double* const* __restrict out) {
@@ -671,16 +733,33 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
     pj = touch_j_.data();
   }
   auto& C = contact_;  // F (0-2), T (3-5), A (6), P (7)
+  const long ng = g_.size();
+  const bool in_blocks = grain_sums_ == GrainSums::blocks || grain_sums_ == GrainSums::block_rows ||
+                         (grain_sums_ == GrainSums::adaptive && n > static_cast<std::size_t>(ng));
+  const bool in_rows = in_blocks && sums_in_rows();
+#if GDS_HAVE_ROW_SCATTER
+  if (in_rows) {
+    const double* state[8] = {g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), v.col(0).data(),
+                              v.col(1).data(),    v.col(2).data(),    w.col(0).data(),    w.col(1).data()};
+    pack_grain_rows_avx512(ng, state, pair_rows_.data());
+    auto& G = geometry_;
+    if (G[0].size() < n)
+      for (auto& c : G) c.resize(n);
+    double* geo[8] = {G[0].data(), G[1].data(), G[2].data(), G[3].data(), G[4].data(), G[5].data(), G[6].data(), G[7].data()};
+    pair_geometry_rows_avx512(n, pi, pj, pair_rows_.data(), geo);
+    pair_contact_law_columns(n, r, mat_.k_grain, mat_.law, pi, pj, G[0].data(), G[1].data(), G[2].data(), G[3].data(), G[4].data(),
+                             G[5].data(), G[6].data(), G[7].data(), w.col(2).data(), C[0].data(), C[1].data(), C[2].data(),
+                             C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data());
+  } else
+#endif
   pair_contact_law(n, r, mat_.k_grain, mat_.law, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(),
                    v.col(0).data(), v.col(1).data(), v.col(2).data(), w.col(0).data(), w.col(1).data(), w.col(2).data(),
                    C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data());
   double D = 0, amax = acc_overlap_;
   std::size_t touching = 0;
-  const long ng = g_.size();
-  if (grain_sums_ == GrainSums::blocks || grain_sums_ == GrainSums::block_rows ||
-      (grain_sums_ == GrainSums::adaptive && n > static_cast<std::size_t>(ng))) {
+  if (in_blocks) {
 #if GDS_HAVE_ROW_SCATTER
-    if (sums_in_rows()) {
+    if (in_rows) {
       const double* cols[8] = {C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data()};
       scatter_rows_avx512(n, pi, pj, cols, pair_acc_.data(), D, amax, touching, kEnergy);
     } else
@@ -787,6 +866,19 @@ void cavity_contact_law(std::size_t n, double r, double zdot, const ContactLaw l
   }
 }
 
+// The velocities and spins of the contacts' grains, in contact order (restrict-qualified
+// columns: through the Eigen arrays GCC reloaded every column's pointer for every contact).
+void gather_contact_state(std::size_t n, const int* __restrict idx, const double* __restrict v0, const double* __restrict v1,
+                          const double* __restrict v2, const double* __restrict w0, const double* __restrict w1,
+                          const double* __restrict w2, double* __restrict Vx, double* __restrict Vy, double* __restrict Vz,
+                          double* __restrict Wx, double* __restrict Wy, double* __restrict Wz) {
+  for (std::size_t q = 0; q < n; ++q) {
+    const int i = idx[q];
+    Vx[q] = v0[i]; Vy[q] = v1[i]; Vz[q] = v2[i];
+    Wx[q] = w0[i]; Wy[q] = w1[i]; Wz[q] = w2[i];
+  }
+}
+
 // The grains' sums where the cavity's contacts add to them: f and tau, or the blocks of pass 3.
 struct GrainArrays {
   double* col[6];  // f (3), tau (3)
@@ -835,11 +927,8 @@ void System::boundary_forces(const SoA3& v, const SoA3& w, double zdot) {
   const int* idx = c.grain.data();
   double* Vx = c.col[C::kVx].data(); double* Vy = c.col[C::kVy].data(); double* Vz = c.col[C::kVz].data();
   double* Wx = c.col[C::kWx].data(); double* Wy = c.col[C::kWy].data(); double* Wz = c.col[C::kWz].data();
-  for (std::size_t q = 0; q < n; ++q) {
-    const int i = idx[q];
-    Vx[q] = v(i, 0); Vy[q] = v(i, 1); Vz[q] = v(i, 2);
-    Wx[q] = w(i, 0); Wy[q] = w(i, 1); Wz[q] = w(i, 2);
-  }
+  gather_contact_state(n, idx, v.col(0).data(), v.col(1).data(), v.col(2).data(), w.col(0).data(), w.col(1).data(), w.col(2).data(),
+                       Vx, Vy, Vz, Wx, Wy, Wz);
   cavity_contact_law(n, mat_.radius_m, zdot, mat_.law, c.col[C::kNx].data(), c.col[C::kNy].data(), c.col[C::kNz].data(), c.col[C::kA].data(),
                      c.col[C::kK].data(), Vx, Vy, Vz, Wx, Wy, Wz, c.col[C::kFx].data(), c.col[C::kFy].data(),
                      c.col[C::kFz].data(), c.col[C::kTx].data(), c.col[C::kTy].data(), c.col[C::kTz].data(),

@@ -209,6 +209,10 @@ class System {
   std::vector<double, CacheLineAllocator<double>> pair_acc_;
   bool sums_in_blocks_ = false;   // this evaluation's sums are in pair_acc_, not yet in f and tau (false between evaluations)
   std::array<std::vector<double>, 8> contact_;  // per pair: F (3), torque (3), overlap, dissipation (pass 2)
+  // pass 2's inputs in rows (AVX-512F, dense beds): per grain (x, v, w_x, w_y) on its own cache
+  // line; per pair the columns x_i - x_j (3), v_i - v_j (3), w_i + w_j (x, y)
+  std::vector<double, CacheLineAllocator<double>> pair_rows_;
+  std::array<std::vector<double>, 8> geometry_;
   // accumulators of the force loops (per step)
   double acc_Fpart_ = 0, acc_D_ = 0, acc_overlap_ = 0;
 };
