@@ -62,13 +62,17 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
   }
   const double *px = sorted_[0].data(), *py = sorted_[1].data(), *pz = sorted_[2].data();
   const int* id = cell_items_.data();
-  found_.clear();
-  // grains p of one cell against the grains [q0, q1) of an adjacent one (or the rest of its own)
+  // grains p of one cell against the grains [q0, q1) of an adjacent one (or the rest of its own),
+  // compacted without branches: every candidate is written, the count advances when it is within reach
+  std::size_t found = 0;
   auto scan = [&](int p, int q0, int q1) {
+    if (found_.size() < found + static_cast<std::size_t>(q1 - q0)) found_.resize(2 * (found + static_cast<std::size_t>(q1 - q0)));
     const double xp = px[p], yp = py[p], zp = pz[p];
+    std::pair<int, int>* buf = found_.data();
     for (int q = q0; q < q1; ++q) {
       const double ddx = xp - px[q], ddy = yp - py[q], ddz = zp - pz[q];
-      if (ddx * ddx + ddy * ddy + ddz * ddz < cut2) found_.emplace_back(std::min(id[p], id[q]), std::max(id[p], id[q]));
+      buf[found] = {std::min(id[p], id[q]), std::max(id[p], id[q])};
+      found += (ddx * ddx + ddy * ddy + ddz * ddz < cut2) ? 1 : 0;
     }
   };
   for (int cz = 0; cz < nz_; ++cz)
@@ -85,6 +89,7 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
           for (int p = b0; p < b1; ++p) scan(p, cell_start_[d], cell_start_[d + 1]);
         }
       }
+  found_.resize(found);
   // counting sort by i, then each i's partners ascending
   std::vector<int>& first = scratch_;
   first.assign(static_cast<std::size_t>(n) + 1, 0);
@@ -101,59 +106,94 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
   }
 
   // Walls, cone and obstacles: a grain is listed when its centre is within r + skin of them.
-  for (auto& w : out.wall) w.clear();
-  out.cone.clear();
-  out.obstacle.clear();
-  for (int i = 0; i < n; ++i) classify_walls(x, z_cav, i, radius_ + skin_, out);
-  for (int i = 0; i < n; ++i) classify_obstacles(x, z_cav, i, radius_ + skin_, out);
-}
-
-// A grain is listed for a surface when a sphere of radius `reach` at its centre overlaps it.
-void NeighborBuilder::classify_walls(const SoA3& x, double z_cav, int i, double reach, NeighborLists& out) const {
-  const double zr = x(i, 2) - z_cav;
+  const double reach = radius_ + skin_;
+  const double* x0 = x.col(0).data();
+  const double* x1 = x.col(1).data();
+  const double* x2 = x.col(2).data();
   const auto planes = box_planes(geo_);
-  for (int w = 0; w < kWallCount; ++w)
-    if (planes[w].overlap(x(i, 0), x(i, 1), zr, reach) > 0) out.wall[w].push_back(i);
+  for (int w = 0; w < kWallCount; ++w) {  // ascending grain index, compacted without branches
+    const PlaneSurface& pl = planes[w];
+    std::vector<int>& list = out.wall[w];
+    list.resize(static_cast<std::size_t>(n));
+    std::size_t m = 0;
+    for (int i = 0; i < n; ++i) {
+      list[m] = i;
+      m += pl.overlap(x0[i], x1[i], x2[i] - z_cav, reach) > 0 ? 1 : 0;
+    }
+    list.resize(m);
+  }
+  out.cone.clear();
   if (geo_.has_cone) {
     const ConeSurface cone{geo_.cone};
-    Eigen::Vector3d n;
-    if (cone.may_reach(zr, reach) && cone.overlap(x(i, 0), x(i, 1), zr, reach, n) > 0) out.cone.push_back(i);
+    Eigen::Vector3d nrm;
+    for (int i = 0; i < n; ++i) {
+      const double zr = x2[i] - z_cav;
+      if (cone.may_reach(zr, reach) && cone.overlap(x0[i], x1[i], zr, reach, nrm) > 0) out.cone.push_back(i);
+    }
   }
+  out.obstacle.clear();
+  for (int i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < geo_.obstacles.size(); ++k)
+      if (SphereSurface{geo_.obstacles[k]}.overlap(x0[i], x1[i], x2[i] - z_cav, reach) > 0) out.obstacle.emplace_back(i, static_cast<int>(k));
 }
 
-void NeighborBuilder::classify_obstacles(const SoA3& x, double z_cav, int i, double reach, NeighborLists& out) const {
-  for (std::size_t k = 0; k < geo_.obstacles.size(); ++k)
-    if (SphereSurface{geo_.obstacles[k]}.overlap(x(i, 0), x(i, 1), x(i, 2) - z_cav, reach) > 0)
-      out.obstacle.emplace_back(i, static_cast<int>(k));
+namespace {
+// The entries of the outer pairs within cut2, compacted without branches (in a fluidised bed about
+// half of them stay, and a branch per pair would mispredict on every other one). Returns the count.
+std::size_t pairs_within(std::size_t n, const int* __restrict pi, const int* __restrict pj, const double* __restrict x0,
+                         const double* __restrict x1, const double* __restrict x2, double cut2, int* __restrict oi,
+                         int* __restrict oj) {
+  std::size_t m = 0;
+  for (std::size_t q = 0; q < n; ++q) {
+    const int i = pi[q], j = pj[q];
+    const double dx = x0[i] - x0[j], dy = x1[i] - x1[j], dz = x2[i] - x2[j];
+    oi[m] = i;
+    oj[m] = j;
+    m += (dx * dx + dy * dy + dz * dz < cut2) ? 1 : 0;
+  }
+  return m;
 }
+}  // namespace
 
 void NeighborBuilder::refine(const SoA3& x, double z_cav, const NeighborLists& outer, double inner_skin, NeighborLists& near) const {
   const double cut = 2.0 * radius_ + inner_skin, cut2 = cut * cut, reach = radius_ + inner_skin;
-  near.pair_i.clear();
-  near.pair_j.clear();
-  for (std::size_t q = 0; q < outer.pair_i.size(); ++q) {
-    const int i = outer.pair_i[q], j = outer.pair_j[q];
-    const double dx = x(i, 0) - x(j, 0), dy = x(i, 1) - x(j, 1), dz = x(i, 2) - x(j, 2);
-    if (dx * dx + dy * dy + dz * dz < cut2) {
-      near.pair_i.push_back(i);
-      near.pair_j.push_back(j);
+  const std::size_t np = outer.pair_i.size();
+  near.pair_i.resize(np);
+  near.pair_j.resize(np);
+  const std::size_t kept = pairs_within(np, outer.pair_i.data(), outer.pair_j.data(), x.col(0).data(), x.col(1).data(),
+                                        x.col(2).data(), cut2, near.pair_i.data(), near.pair_j.data());
+  near.pair_i.resize(kept);
+  near.pair_j.resize(kept);
+  // A grain that touches a surface now was within reach of it at the last build (it has moved less
+  // than half the outer skin since), so each near list is refined from the same surface's outer
+  // list, in its (ascending) order.
+  const double* x0 = x.col(0).data();
+  const double* x1 = x.col(1).data();
+  const double* x2 = x.col(2).data();
+  const auto planes = box_planes(geo_);
+  for (int w = 0; w < kWallCount; ++w) {
+    const PlaneSurface& pl = planes[w];
+    std::vector<int>& list = near.wall[w];
+    list.resize(outer.wall[w].size());
+    std::size_t m = 0;
+    for (const int i : outer.wall[w]) {
+      list[m] = i;
+      m += pl.overlap(x0[i], x1[i], x2[i] - z_cav, reach) > 0 ? 1 : 0;
+    }
+    list.resize(m);
+  }
+  near.cone.clear();
+  if (geo_.has_cone) {
+    const ConeSurface cone{geo_.cone};
+    Eigen::Vector3d n;
+    for (const int i : outer.cone) {
+      const double zr = x2[i] - z_cav;
+      if (cone.may_reach(zr, reach) && cone.overlap(x0[i], x1[i], zr, reach, n) > 0) near.cone.push_back(i);
     }
   }
-  for (auto& w : near.wall) w.clear();
-  near.cone.clear();
   near.obstacle.clear();
-  // candidates: the grains of the outer wall and cone lists (a grain far from every wall is in none)
-  // (marked in a grain mask and visited in index order: ascending and each grain once, as the
-  // near lists must be, without sorting the union)
-  std::vector<int>& listed = scratch_;
-  listed.assign(static_cast<std::size_t>(x.rows()), 0);
-  for (const auto& w : outer.wall)
-    for (const int i : w) listed[i] = 1;
-  for (const int i : outer.cone) listed[i] = 1;
-  for (int i = 0; i < static_cast<int>(x.rows()); ++i)
-    if (listed[i]) classify_walls(x, z_cav, i, reach, near);
   for (const auto& [i, k] : outer.obstacle)
-    if (SphereSurface{geo_.obstacles[k]}.overlap(x(i, 0), x(i, 1), x(i, 2) - z_cav, reach) > 0) near.obstacle.emplace_back(i, k);
+    if (SphereSurface{geo_.obstacles[k]}.overlap(x0[i], x1[i], x2[i] - z_cav, reach) > 0) near.obstacle.emplace_back(i, k);
 }
 
 }  // namespace gds

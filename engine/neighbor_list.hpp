@@ -43,11 +43,9 @@ class NeighborBuilder {
   int nx_, nz_;
   double z_lo_;
   std::vector<int> cell_start_, cell_items_, cell_of_;
-  mutable std::vector<int> scratch_;
+  std::vector<int> scratch_;  // build: the first pair of each grain
   std::vector<std::pair<int, int>> found_;  // pairs within reach, before their (i, j) sort
   std::array<std::vector<double>, 3> sorted_;  // positions in cell order (build)
-  void classify_walls(const SoA3& x, double z_cav, int i, double reach, NeighborLists& out) const;
-  void classify_obstacles(const SoA3& x, double z_cav, int i, double reach, NeighborLists& out) const;
 };
 
 }  // namespace gds
