@@ -277,6 +277,33 @@ TEST(Twins, UnstableTwinLeavesTheMainRunAlone) {
   test::expect_same_run(run_scene(off), r);
 }
 
+// Twins take their steps a period at a time, at the period boundaries (engine/twins.hpp). When the
+// main run stops between two boundaries, the twins first take the steps since the last one: a twin
+// that goes unstable in them reports the same step as in the whole run. Here the run is
+// interrupted at the first poll (every 4096 steps) after the twin's failure step, inside a period.
+TEST(Twins, StepsSinceTheLastBoundaryAreTakenWhenTheMainRunStops) {
+  Scene s = lively_scene();
+  s.twins.pairs = 1;
+  s.twins.epsilon = 2000;
+  s.time.periods = 6;
+  s.twins.periods = 3;
+  validate_scene(s);
+  const RunResult whole = run_scene(s);
+  const std::string& status = whole.twins.status[0];
+  ASSERT_EQ(status.rfind("unstable at step ", 0), 0u) << status;
+  const long long failed_at = std::stoll(status.substr(17));
+  const long long spp = steps_per_period(s);
+  const long long poll = (failed_at / 4096 + 1) * 4096;  // the first poll after the failure
+  ASSERT_NE(poll % spp, 0) << "the stop must fall between two period boundaries";
+  ASSERT_LT(poll, (failed_at / spp + 1) * spp) << "and before the boundary after the failure";
+  RunOptions opt;
+  long long polls = 0;
+  opt.stop_requested = [&] { return ++polls * 4096 >= poll; };
+  const RunResult stopped = run_scene(s, opt);
+  ASSERT_EQ(stopped.status, RunStatus::interrupted);
+  EXPECT_EQ(stopped.twins.status[0], status);
+}
+
 void expect_error(const std::string& toml, const std::string& key, const std::string& rule_part) {
   try {
     parse_scene_toml(toml);
