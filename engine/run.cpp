@@ -139,7 +139,7 @@ bool settle_and_start(const Scene& scene, const RunOptions& opt, RunParts& parts
     res.provenance.dt_s = parts.sys->dt();
     res.recorded = scene.record.signals;
     if (parts.twins) {
-      parts.twins->finish(*parts.sys, "not run: settling failed");
+      parts.twins->finish("not run: settling failed");
       res.twins = parts.twins->results();
     }
     return false;
@@ -264,10 +264,10 @@ void fill_energy(const System& sys, EnergySummary& es) {
 // The twins stop with the main run: says why each one that had not finished did not.
 void finish_twins(const System& sys, const Recorder& rec, const DriveEnd& end, TwinRuns& twins) {
   const std::string at = " at step " + std::to_string(sys.step_index()) + ", before this twin finished";
-  if (end.interrupted) twins.finish(sys, "pending: the run was interrupted" + at + " (resume it from its checkpoint)");
-  else if (!end.failure.empty()) twins.finish(sys, "not completed: the main run went unstable" + at);
-  else if (rec.converged()) twins.finish(sys, "not completed: the main run stopped early (stop.early_stop)" + at);
-  else twins.finish(sys, "not completed: the main run ended" + at);
+  if (end.interrupted) twins.finish("pending: the run was interrupted" + at + " (resume it from its checkpoint)");
+  else if (!end.failure.empty()) twins.finish("not completed: the main run went unstable" + at);
+  else if (rec.converged()) twins.finish("not completed: the main run stopped early (stop.early_stop)" + at);
+  else twins.finish("not completed: the main run ended" + at);
 }
 
 // Status, measured quantities and records of a run that was driven.

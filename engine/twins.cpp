@@ -72,56 +72,46 @@ void TwinRuns::start_twin(int k, const System& main) {
   active_.push_back(std::move(t));
 }
 
-void TwinRuns::advance_to(long long n) {
-  for (auto& t : active_) {
-    while (t->sys && t->sys->step_index() < n) {
-      t->sys->step(track_energy_);
-      const long long m = t->sys->step_index();
-      std::string why = t->watch->every_step();
-      if (why.empty() && m % check_every_ == 0) why = t->watch->periodic();
-      if (!why.empty()) fail(*t, why, m, t->sys->time());
-    }
-  }
-}
-
 void TwinRuns::after_main_step(const System& main, bool track_energy) {
   const long long n = main.step_index();
-  track_energy_ = track_energy;
-  // 1. the main run's z' over the current period, for the next start's delta
+  // 1. the twins take the step the main run just took
+  for (auto& t : active_) {
+    t->sys->step(track_energy);
+    std::string why = t->watch->every_step();
+    if (why.empty() && n % check_every_ == 0) why = t->watch->periodic();
+    if (!why.empty()) fail(*t, why, n, t->sys->time());
+  }
+  // 2. the main run's z' over the current period, for the next start's delta
   const double zd = main.cavity().zdot;
   ++zdot_n_;
   const double d = zd - zdot_mean_;
   zdot_mean_ += d / static_cast<double>(zdot_n_);
   zdot_m2_ += d * (zd - zdot_mean_);
-  if (n % spp_ != 0) return;
 
-  // 2. a period boundary: the twins take the period's steps the main run took, then the rows,
-  // finished twins, new twins. A twin steps alone through the period, so its System stays in
-  // cache, instead of alternating with the main run's every step; its steps are the same.
-  advance_to(n);
-  const long long p = n / spp_;
-  for (auto& t : active_) {
-    if (!t->sys) continue;
-    if (const std::string why = t->watch->periodic(); !why.empty()) {  // never record an unsound state
-      fail(*t, why, n, t->sys->time());
-      continue;
+  if (n % spp_ == 0) {  // 3. a period boundary: rows, finished twins, new twins
+    const long long p = n / spp_;
+    for (auto& t : active_) {
+      if (!t->sys) continue;
+      if (const std::string why = t->watch->periodic(); !why.empty()) {  // never record an unsound state
+        fail(*t, why, n, t->sys->time());
+        continue;
+      }
+      const long long row = p - res_.start_period[t->k];
+      res_.dz[t->k][row] = t->sys->cavity().z - main.cavity().z;
+      res_.dzdot[t->k][row] = t->sys->cavity().zdot - main.cavity().zdot;
+      if (row == res_.periods) {
+        res_.status[t->k] = "ok";
+        t->sys.reset();
+      }
     }
-    const long long row = p - res_.start_period[t->k];
-    res_.dz[t->k][row] = t->sys->cavity().z - main.cavity().z;
-    res_.dzdot[t->k][row] = t->sys->cavity().zdot - main.cavity().zdot;
-    if (row == res_.periods) {
-      res_.status[t->k] = "ok";
-      t->sys.reset();
-    }
+    while (next_ < res_.pairs && res_.start_period[next_] == p) start_twin(next_++, main);
+    zdot_n_ = 0;
+    zdot_mean_ = zdot_m2_ = 0;
   }
   std::erase_if(active_, [](const std::unique_ptr<Twin>& t) { return !t->sys; });
-  while (next_ < res_.pairs && res_.start_period[next_] == p) start_twin(next_++, main);
-  zdot_n_ = 0;
-  zdot_mean_ = zdot_m2_ = 0;
 }
 
-void TwinRuns::finish(const System& main, const std::string& why) {
-  advance_to(main.step_index());  // the steps since the last period boundary: a twin may fail in them
+void TwinRuns::finish(const std::string& why) {
   for (int k = 0; k < res_.pairs; ++k)
     if (res_.status[k].empty()) res_.status[k] = why;
   active_.clear();

@@ -12,8 +12,8 @@
 //   is a whole copy of the main System with z' += delta, delta = epsilon * rms(z' - mean z') of
 //   the main run over the one whole period before (its z' after each of the period's steps);
 //   System::kick_primary_velocity says how the last force evaluation follows the kick.
-// - Each twin takes the main run's steps (same dt, the same code) for L periods, a period at a time
-//   at each boundary (a twin's steps depend on its own state alone); at each period boundary (start_k + n) T, n = 0..L, dz = z_twin - z_main and dzdot = z'_twin - z'_main
+// - Each twin takes the main run's steps in lockstep (same dt, the same code) for L periods; at each
+//   period boundary (start_k + n) T, n = 0..L, dz = z_twin - z_main and dzdot = z'_twin - z'_main
 //   are recorded. Row n = 0 is (0, delta) exactly (delta as applied: z'_twin - z'_main).
 // - A twin that goes numerically unstable (the main run's checks: non-finite state, a grain outside
 //   the cavity, an overlap above checks.max_overlap_fraction, energy created) leaves the main run
@@ -68,14 +68,12 @@ class TwinRuns {
   TwinRuns(const TwinRuns&) = delete;
   TwinRuns& operator=(const TwinRuns&) = delete;
 
-  // Called after each driven step of the main run (and after its recorder). At each period
-  // boundary it advances the active twins through the period's steps (the main run's dt and code),
-  // records their rows, and starts the twins due; between boundaries the twins wait.
+  // Called after each driven step of the main run (and after its recorder): advances the active
+  // twins by the same step, records their rows at period boundaries, starts the twins due.
   void after_main_step(const System& main, bool track_energy);
-  // The main run has ended: the active twins take the steps since the last boundary, then every
-  // pair that did not finish gets `why` as its status (its missing rows stay NaN) and the twins'
-  // Systems are released.
-  void finish(const System& main, const std::string& why);
+  // The main run has ended: every pair that did not finish gets `why` as its status (its missing
+  // rows stay NaN) and the twins' Systems are released.
+  void finish(const std::string& why);
 
   const TwinResults& results() const { return res_; }
   int active_count() const;
@@ -88,14 +86,12 @@ class TwinRuns {
  private:
   struct Twin;
   void start_twin(int k, const System& main);
-  void advance_to(long long step);  // the active twins step until their step index is `step`
   void fail(Twin& t, const std::string& why, long long step, double time);
 
   const Scene scene_;  // a copy: restored twins are built from it
   long long spp_ = 0, check_every_ = 1;
   TwinResults res_;
   int next_ = 0;  // next pair to start
-  bool track_energy_ = true;  // as the main run steps
   std::vector<std::unique_ptr<Twin>> active_;
   // Welford's running mean and sum of squared deviations of the main run's z' over the current period
   long long zdot_n_ = 0;

@@ -277,10 +277,10 @@ TEST(Twins, UnstableTwinLeavesTheMainRunAlone) {
   test::expect_same_run(run_scene(off), r);
 }
 
-// Twins take their steps a period at a time, at the period boundaries (engine/twins.hpp). When the
-// main run stops between two boundaries, the twins first take the steps since the last one: a twin
-// that goes unstable in them reports the same step as in the whole run. Here the run is
-// interrupted at the first poll (every 4096 steps) after the twin's failure step, inside a period.
+// A twin that goes unstable shortly before the main run stops, between two period boundaries,
+// reports its failure step as in the whole run (the twins keep pace with the main run's steps,
+// not only with its period boundaries). Here the run is interrupted at the first poll (every 4096
+// steps) after the twin's failure step, inside a period.
 TEST(Twins, StepsSinceTheLastBoundaryAreTakenWhenTheMainRunStops) {
   Scene s = lively_scene();
   s.twins.pairs = 1;
