@@ -93,15 +93,20 @@ void BM_Regime(benchmark::State& state, double Z, System::PairPass pass, bool en
   state.counters["contacts"] = static_cast<double>(sys.near_lists().pair_count());
 }
 
-// The partly lifted bed where the packaged chaos-map spends most of its time: its flat cell
-// U = 1r, f = 10 Hz (A_G/g 2.2; about 410 candidate pairs, 95 touching), the spring-mass drive
-// at the map's step (time.step_rule = "impact": 1.37e-6 s), after its 9 discarded periods.
-System& partly_lifted() {
-  static std::unique_ptr<System> slot;
+// The lifted beds where the packaged chaos-map spends most of its time, on the spring-mass drive
+// at f = 10 Hz and the map's step (time.step_rule = "impact"), after its 9 discarded periods:
+// - partly lifted, its flat cell U = 1r (A_G/g 2.2; about 410 candidate pairs, 95 touching; 1.37e-6 s);
+// - barely lifted, its cone cell U = 0.5r (A_G/g 1.16; about 520 candidates, 310 touching, and
+//   the grains resting on the cone; 1.58e-6 s), the map's costliest cell.
+// Each benchmark starts from a copy of the same state (9 periods in), so that neither depends on
+// what ran before it.
+const System& lifted(const char* preset, double U_r) {
+  static std::map<std::pair<std::string, double>, std::unique_ptr<System>> cache;
+  auto& slot = cache[{preset, U_r}];
   if (!slot) {
-    Scene s = preset_scene("flat");
+    Scene s = preset_scene(preset);
     s.record.signals.clear();
-    s.drive.amplitude_m = s.particles.radius_m;
+    s.drive.amplitude_m = U_r * s.particles.radius_m;
     s.drive.frequency_Hz = 10.0;
     s.time.step_rule = StepRule::impact;
     slot = spring_mass_after(s, 0.9);
@@ -109,14 +114,21 @@ System& partly_lifted() {
   return *slot;
 }
 
-void BM_PartlyLifted(benchmark::State& state) {
-  System& sys = partly_lifted();
+void BM_Lifted(benchmark::State& state, const char* preset, double U_r) {
+  System sys = lifted(preset, U_r);
   const long long c0 = sys.pair_candidates(), t0 = sys.pair_contacts(), s0 = sys.step_index();
   for (auto _ : state) sys.step(true);
   per_particle(state, sys);
   const double steps = static_cast<double>(std::max(1LL, sys.step_index() - s0));
   state.counters["candidates_per_step"] = static_cast<double>(sys.pair_candidates() - c0) / steps;
   state.counters["contacts_per_step"] = static_cast<double>(sys.pair_contacts() - t0) / steps;
+}
+
+// The cavity's contacts alone in the barely lifted cone bed.
+void BM_LiftedBoundary(benchmark::State& state) {
+  System sys = lifted("cone", 0.5);
+  for (auto _ : state) sys.evaluate_boundary_forces();
+  per_particle(state, sys);
 }
 
 // The kernels one by one in the resting packing (where the contacts are).
@@ -189,7 +201,9 @@ int register_all() {
     benchmark::RegisterBenchmark((b + "/law_on_all_near_pairs").c_str(), BM_Regime, Z, PP::all_near, false)->MinTime(0.5);
     benchmark::RegisterBenchmark((b + "/law_on_touching_pairs").c_str(), BM_Regime, Z, PP::touching_only, false)->MinTime(0.5);
   }
-  benchmark::RegisterBenchmark("regime/partly_lifted/flat/energy", BM_PartlyLifted)->MinTime(2.0);
+  benchmark::RegisterBenchmark("regime/partly_lifted/flat/energy", BM_Lifted, "flat", 1.0)->MinTime(2.0);
+  benchmark::RegisterBenchmark("regime/barely_lifted/cone/energy", BM_Lifted, "cone", 0.5)->MinTime(2.0);
+  benchmark::RegisterBenchmark("regime/barely_lifted/cone/boundary_forces", BM_LiftedBoundary)->MinTime(1.0);
   benchmark::RegisterBenchmark("regime/resting_packing/pair_forces", BM_RestingKernel, 0)->MinTime(0.5);
   benchmark::RegisterBenchmark("regime/resting_packing/boundary_forces", BM_RestingKernel, 1)->MinTime(0.5);
   benchmark::RegisterBenchmark("regime/resting_packing/all_forces", BM_RestingKernel, 2)->MinTime(0.5);
