@@ -295,6 +295,11 @@ GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* 
 }
 
 #if GDS_HAVE_ROW_SCATTER
+#pragma GCC diagnostic push  // GCC 12's intrinsic headers (see transpose8 below)
+#if !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#pragma GCC diagnostic ignored "-Wuninitialized"
 // max_speed2 (below) eight lanes at a time in each of two accumulators, where the CPU has AVX-512F
 // (about 7 % off a step in a fluidised bed, bench_engine regime/fluidised).
 __attribute__((target("avx512f"))) inline __m512d speed2_8(const double* vx, const double* vy, const double* vz, __m512d zd) {
@@ -319,6 +324,7 @@ __attribute__((target("avx512f"))) double max_speed2_avx512(long n, const double
   }
   return m;
 }
+#pragma GCC diagnostic pop
 #endif
 
 // max |v - zdot e_z|^2, each term s = (vx^2 + vy^2) + (vz - zdot)^2, folded as m = s > m ? s : m
@@ -577,7 +583,8 @@ void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __re
 // six stores per contact into the block of j, beside seven running totals, had become the bound.
 // Tried and slower: adding each row to grain i's block in memory instead of a register (the next
 // contact of i then waits on the store), masked stores of the six lanes (the next load of the same
-// block waits), and the same rows for the cavity's contacts (no change).
+// block waits), and the same rows for the cavity's contacts (no change: in the flat resting packing,
+// and in the cone bed of regime/barely_lifted/cone, boundary_forces 6.5 -> 6.3 % of the samples).
 #pragma GCC diagnostic push
 // GCC 12's own intrinsic headers (_mm512_undefined_pd is "__m512d __Y = __Y"): -Wmaybe-uninitialized
 // in Release, -Wuninitialized with the sanitizers
