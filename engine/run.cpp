@@ -217,7 +217,7 @@ DriveEnd drive(const Scene& scene, const RunOptions& opt, RunParts& parts, Check
     if (end.failure.empty() && n % check_every == 0) end.failure = watch.periodic();
     if (!end.failure.empty()) break;
     if (ckpt.enabled() && ckpt_steps > 0 && n % ckpt_steps == 0 && n < total) save();
-    if ((n & 4095) == 0) {  // the slower checks, every 4096 steps
+    if (n % kStopPollSteps == 0) {  // the slower checks
       show_progress(false);
       if (opt.stop_requested && opt.stop_requested()) {
         end.interrupted = true;

@@ -69,6 +69,10 @@ struct RunResult {
   std::shared_ptr<const System> final_state;
 };
 
+// Steps between the drive loop's slower checks: the progress line, stop_requested, checkpoints by
+// wall time.
+inline constexpr long long kStopPollSteps = 4096;
+
 struct RunOptions {
   bool progress = false;                 // progress line on stderr
   std::optional<SettledState> settled;   // reuse instead of settling (key must match)
@@ -82,8 +86,9 @@ struct RunOptions {
   std::string checkpoint_path;
   long long checkpoint_every_periods = 0;  // 0: not by period count
   double checkpoint_every_wall_s = 0;      // 0: not by wall time
-  // Polled every few thousand steps; when it returns true the run writes a checkpoint and
-  // returns with status `interrupted` (SIGINT/SIGTERM, --max-walltime).
+  // Polled every kStopPollSteps steps (at step indices that are multiples of it); when it returns
+  // true the run writes a checkpoint and returns with status `interrupted` (SIGINT/SIGTERM,
+  // --max-walltime).
   std::function<bool()> stop_requested;
 
   // Continuation (sweeps/README.md "Continuation paths"): start from the final state of another

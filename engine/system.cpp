@@ -10,6 +10,16 @@
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 #define GDS_HAVE_ROW_SCATTER 1  // the grains' sums in AVX-512F rows (scatter_rows_avx512), chosen at run time
+// Around the AVX-512 kernels: GCC 12's own intrinsic headers (_mm512_undefined_pd is
+// "__m512d __Y = __Y") warn -Wmaybe-uninitialized in Release, -Wuninitialized with the sanitizers.
+#if defined(__clang__)
+#define GDS_AVX512_DIAGNOSTICS_PUSH _Pragma("GCC diagnostic push") _Pragma("GCC diagnostic ignored \"-Wuninitialized\"")
+#else
+#define GDS_AVX512_DIAGNOSTICS_PUSH                                                                            \
+  _Pragma("GCC diagnostic push") _Pragma("GCC diagnostic ignored \"-Wmaybe-uninitialized\"") \
+      _Pragma("GCC diagnostic ignored \"-Wuninitialized\"")
+#endif
+#define GDS_AVX512_DIAGNOSTICS_POP _Pragma("GCC diagnostic pop")
 #else
 #define GDS_HAVE_ROW_SCATTER 0
 #endif
@@ -295,11 +305,7 @@ GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* 
 }
 
 #if GDS_HAVE_ROW_SCATTER
-#pragma GCC diagnostic push  // GCC 12's intrinsic headers (see transpose8 below)
-#if !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
-#pragma GCC diagnostic ignored "-Wuninitialized"
+GDS_AVX512_DIAGNOSTICS_PUSH
 // max_speed2 (below) eight lanes at a time in each of two accumulators, where the CPU has AVX-512F
 // (about 7 % off a step in a fluidised bed, bench_engine regime/fluidised).
 __attribute__((target("avx512f"))) inline __m512d speed2_8(const double* vx, const double* vy, const double* vz, __m512d zd) {
@@ -324,7 +330,7 @@ __attribute__((target("avx512f"))) double max_speed2_avx512(long n, const double
   }
   return m;
 }
-#pragma GCC diagnostic pop
+GDS_AVX512_DIAGNOSTICS_POP
 #endif
 
 // max |v - zdot e_z|^2, each term s = (vx^2 + vy^2) + (vz - zdot)^2, folded as m = s > m ? s : m
@@ -585,13 +591,7 @@ void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __re
 // contact of i then waits on the store), masked stores of the six lanes (the next load of the same
 // block waits), and the same rows for the cavity's contacts (no change: in the flat resting packing,
 // and in the cone bed of regime/barely_lifted/cone, boundary_forces 6.5 -> 6.3 % of the samples).
-#pragma GCC diagnostic push
-// GCC 12's own intrinsic headers (_mm512_undefined_pd is "__m512d __Y = __Y"): -Wmaybe-uninitialized
-// in Release, -Wuninitialized with the sanitizers
-#if !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
-#pragma GCC diagnostic ignored "-Wuninitialized"
+GDS_AVX512_DIAGNOSTICS_PUSH
 // out[k] lane l = in[l] lane k.
 __attribute__((target("avx512f"))) inline void transpose8(const __m512d c[8], __m512d row[8]) {
   __m512d t[8], u[8];
@@ -723,7 +723,7 @@ __attribute__((target("avx512f"))) void move_grain_blocks_avx512(long n, double*
   }
 }
 
-#pragma GCC diagnostic pop
+GDS_AVX512_DIAGNOSTICS_POP
 #endif
 
 // The grains' blocks of pass 3 into the force and torque arrays, clearing the blocks for the next

@@ -36,7 +36,7 @@ struct Tmp {
   ~Tmp() { fs::remove_all(dir); }
 };
 
-// Checkpoints every 2 periods into tmp, and a stop request part-way (polled every 4096 steps).
+// Checkpoints every 2 periods into tmp, and a stop request part-way (polled every kStopPollSteps steps).
 RunOptions checkpointed_and_stopped_part_way(const Tmp& tmp) {
   RunOptions o;
   o.checkpoint_path = (tmp.dir / "run").string();

@@ -214,9 +214,9 @@ TEST(Twins, CheckpointResumeMidTwinIsBitIdenticalAndTheRunFileHoldsTheTwins) {
   RunOptions o;
   o.checkpoint_path = (tmp.dir / "run").string();
   o.checkpoint_every_periods = 3;
-  // Stop half-way through the period before the second twin's start (the run polls every 4096
-  // steps): the first twin is running, the z' statistics for the second twin's kick are half made.
-  const long long polls = (start1 * spp - spp / 2 + 4095) / 4096;
+  // Stop half-way through the period before the second twin's start (the run polls every
+  // kStopPollSteps steps): the first twin is running, the z' statistics for the second twin's kick are half made.
+  const long long polls = (start1 * spp - spp / 2 + kStopPollSteps - 1) / kStopPollSteps;
   int count = 0;
   o.stop_requested = [&] { return ++count == polls; };
   const RunResult first = run_scene(s, o);
@@ -258,13 +258,19 @@ TEST(Twins, CheckpointResumeMidTwinIsBitIdenticalAndTheRunFileHoldsTheTwins) {
 // Law: a twin that goes numerically unstable does not fail the main run: the main run completes
 // with the results it has without twins, the twin's rows after the failure are NaN, its status
 // says why. (A kick of 2000 times the rms speed throws the grains against the walls.)
-TEST(Twins, UnstableTwinLeavesTheMainRunAlone) {
+// One twin kicked so hard (epsilon 2000) that it goes unstable while the main run stays sound.
+Scene unstable_twin_scene() {
   Scene s = lively_scene();
   s.twins.pairs = 1;
   s.twins.epsilon = 2000;
   s.time.periods = 6;
   s.twins.periods = 3;
   validate_scene(s);
+  return s;
+}
+
+TEST(Twins, UnstableTwinLeavesTheMainRunAlone) {
+  const Scene s = unstable_twin_scene();
   const RunResult r = run_scene(s);
   ASSERT_EQ(r.status, RunStatus::completed);
   ASSERT_EQ(r.twins.pairs, 1);
@@ -279,26 +285,21 @@ TEST(Twins, UnstableTwinLeavesTheMainRunAlone) {
 
 // A twin that goes unstable shortly before the main run stops, between two period boundaries,
 // reports its failure step as in the whole run (the twins keep pace with the main run's steps,
-// not only with its period boundaries). Here the run is interrupted at the first poll (every 4096
-// steps) after the twin's failure step, inside a period.
-TEST(Twins, StepsSinceTheLastBoundaryAreTakenWhenTheMainRunStops) {
-  Scene s = lively_scene();
-  s.twins.pairs = 1;
-  s.twins.epsilon = 2000;
-  s.time.periods = 6;
-  s.twins.periods = 3;
-  validate_scene(s);
+// not only with its period boundaries). Here the run is interrupted at the first poll
+// (kStopPollSteps) after the twin's failure step, inside a period.
+TEST(Twins, TwinFailingJustBeforeAnInterruptReportsItsStep) {
+  const Scene s = unstable_twin_scene();
   const RunResult whole = run_scene(s);
   const std::string& status = whole.twins.status[0];
   ASSERT_EQ(status.rfind("unstable at step ", 0), 0u) << status;
   const long long failed_at = std::stoll(status.substr(17));
   const long long spp = steps_per_period(s);
-  const long long poll = (failed_at / 4096 + 1) * 4096;  // the first poll after the failure
+  const long long poll = (failed_at / kStopPollSteps + 1) * kStopPollSteps;  // the first poll after the failure
   ASSERT_NE(poll % spp, 0) << "the stop must fall between two period boundaries";
   ASSERT_LT(poll, (failed_at / spp + 1) * spp) << "and before the boundary after the failure";
   RunOptions opt;
   long long polls = 0;
-  opt.stop_requested = [&] { return ++polls * 4096 >= poll; };
+  opt.stop_requested = [&] { return ++polls * kStopPollSteps >= poll; };
   const RunResult stopped = run_scene(s, opt);
   ASSERT_EQ(stopped.status, RunStatus::interrupted);
   EXPECT_EQ(stopped.twins.status[0], status);
