@@ -208,7 +208,7 @@ DriveEnd drive(const Scene& scene, const RunOptions& opt, RunParts& parts, Check
   };
   DriveEnd end;
   while (sys.step_index() < total && !rec.converged()) {
-    sys.step(track);
+    sys.step_leaving_kick(track);
     rec.after_step(sys);
     if (parts.twins) parts.twins->after_main_step(sys, track);
     loop.max_overlap_m = std::max(loop.max_overlap_m, sys.forces().max_overlap_m);

@@ -164,6 +164,7 @@ constexpr double kMinNearSkin_r = 1e-3;
 }  // namespace
 
 void System::refresh() {
+  finish_kick();
   rebuild_neighbors();
   if (motion_ == CavityMotion::prescribed) prescribe_cavity(t_);
   compute_forces<true>(g_.v, g_.w, cav_.zdot);
@@ -201,6 +202,11 @@ double System::kick_primary_velocity(double dv) {
 }
 
 void System::step(bool track_energy) {
+  step_leaving_kick(track_energy);
+  finish_kick();
+}
+
+void System::step_leaving_kick(bool track_energy) {
   const double h = 0.5 * dt_, g = scene_.gravity_m_per_s2;
   const double inv_m = 1.0 / mat_.mass_kg, inv_I = 1.0 / mat_.inertia_kg_m2;
   const bool predicted = scene_.time.velocity_estimate == VelocityEstimate::predicted;
@@ -249,8 +255,9 @@ void System::step(bool track_energy) {
   if (motion_ == CavityMotion::spring_mass)
     cav_.zacc = (last_.F - scene_.primary.mass_kg * g + last_.F_part) / scene_.primary.mass_kg;
 
-  // Second half kick.
-  kick(h, inv_m, inv_I, g);
+  // Second half kick: the primary mass's now; the grains' is left pending (kick_pending_), for
+  // the first pass of the next step or for finish_kick.
+  kick_pending_ = true;
   if (motion_ == CavityMotion::spring_mass) cav_.zdot += h * cav_.zacc;
 
   if (track_energy) {  // trapezoid rule for Int F z' dt and Int D dt (§6)
@@ -287,13 +294,20 @@ void kick_component(long n, double* __restrict v, double* __restrict w, const do
 // the same operations in the same order as in separate loops, so the results are the same bit for
 // bit. (Clearing f and tau here as well measured slower: the force loops' scalar loads of f then
 // wait on these vector stores; the separate clear before the force evaluation stays.)
-template <bool kPredict>
+// With kPending, the last step's second half kick (the same forces) comes first, in the same
+// sweep: v = (v + (kv f - dv)) + (kv f - dv), the two kicks' operations in their order.
+template <bool kPredict, bool kPending>
 GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* __restrict v, double* __restrict w,
                                           const double* __restrict f, const double* __restrict tau, double* __restrict ve,
                                           double* __restrict we, double kv, double kw, double dv, double dt) {
   for (long i = 0; i < n; ++i) {
     const double fi = f[i], ti = tau[i];
-    const double vi = kicked_v(v[i], fi, kv, dv), wi = kicked_w(w[i], ti, kw);
+    double v0 = v[i], w0 = w[i];
+    if constexpr (kPending) {
+      v0 = kicked_v(v0, fi, kv, dv);
+      w0 = kicked_w(w0, ti, kw);
+    }
+    const double vi = kicked_v(v0, fi, kv, dv), wi = kicked_w(w0, ti, kw);
     v[i] = vi;
     w[i] = wi;
     x[i] += dt * vi;
@@ -381,14 +395,26 @@ double System::kick_drift(double h, double inv_m, double inv_I, double g, double
     double* w = g_.w.col(c).data();
     const double* f = g_.f.col(c).data();
     const double* tau = g_.tau.col(c).data();
-    const double dv = c == 2 ? h * g : 0.0;
-    if (predict) kick_drift_component<true>(n, x, v, w, f, tau, v_est_.col(c).data(), w_est_.col(c).data(), h * inv_m, h * inv_I, dv, dt_);
-    else kick_drift_component<false>(n, x, v, w, f, tau, nullptr, nullptr, h * inv_m, h * inv_I, dv, dt_);
+    const double dv = c == 2 ? h * g : 0.0, kv = h * inv_m, kw = h * inv_I;
+    double* ve = predict ? v_est_.col(c).data() : nullptr;
+    double* we = predict ? w_est_.col(c).data() : nullptr;
+    if (predict && kick_pending_) kick_drift_component<true, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
+    else if (predict) kick_drift_component<true, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
+    else if (kick_pending_) kick_drift_component<false, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
+    else kick_drift_component<false, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
   }
+  kick_pending_ = false;
   return max_speed2(n, g_.v.col(0).data(), g_.v.col(1).data(), g_.v.col(2).data(), zdot);
 }
 
-void System::kick(double h, double inv_m, double inv_I, double g) {
+void System::finish_kick() const {
+  if (!kick_pending_) return;
+  const double h = 0.5 * dt_;
+  kick(h, 1.0 / mat_.mass_kg, 1.0 / mat_.inertia_kg_m2, scene_.gravity_m_per_s2);
+  kick_pending_ = false;
+}
+
+void System::kick(double h, double inv_m, double inv_I, double g) const {
   const long n = g_.size();
   for (int c = 0; c < 3; ++c)
     kick_component(n, g_.v.col(c).data(), g_.w.col(c).data(), g_.f.col(c).data(), g_.tau.col(c).data(), h * inv_m, h * inv_I,
@@ -415,14 +441,19 @@ bool System::block_rows_supported() {
 #endif
 }
 
-void System::evaluate_forces() { compute_forces<true>(g_.v, g_.w, cav_.zdot); }
+void System::evaluate_forces() {
+  finish_kick();
+  compute_forces<true>(g_.v, g_.w, cav_.zdot);
+}
 
 void System::evaluate_pair_forces() {
+  finish_kick();
   grain_pair_forces<true>(g_.v, g_.w);
   finish_grain_sums();
 }
 
 void System::evaluate_boundary_forces() {
+  finish_kick();
   g_.f.setZero();
   g_.tau.setZero();
   boundary_forces<true>(g_.v, g_.w, cav_.zdot);
@@ -999,6 +1030,7 @@ void System::finish_grain_sums() {
 }
 
 double System::kinetic_energy_grains() const {
+  finish_kick();
   return 0.5 * mat_.mass_kg * g_.v.square().sum() + 0.5 * mat_.inertia_kg_m2 * g_.w.square().sum();
 }
 

@@ -73,8 +73,15 @@ class System {
   const CavityGeometry& geometry() const { return geo_; }
   const Material& material() const { return mat_; }
 
-  GrainState& grains() { return g_; }
-  const GrainState& grains() const { return g_; }
+  // The grains at the end of the last step (a pending half kick done first: finish_kick).
+  GrainState& grains() {
+    finish_kick();
+    return g_;
+  }
+  const GrainState& grains() const {
+    finish_kick();
+    return g_;
+  }
   CavityState& cavity() { return cav_; }
   const CavityState& cavity() const { return cav_; }
   const StepForces& forces() const { return last_; }
@@ -139,6 +146,11 @@ class System {
   void rebuild_neighbors(double near_skin);
   // One velocity-Verlet step of dt; track_energy adds the dissipation accounting.
   void step(bool track_energy);
+  // The same step with the grains' second half kick left pending: the next step does it in its
+  // first sweep of the arrays (one sweep instead of two, same bits), and grains() and the
+  // energies do it first when called. For loops of many steps that read the grains only through
+  // these accessors, never through a reference kept from before the step (the drive loop, twins).
+  void step_leaving_kick(bool track_energy);
 
   // The kernels one at a time, at the current state (benchmarks): all forces, grain pairs only,
   // walls/cone/obstacles only, and the near-list refresh.
@@ -169,14 +181,19 @@ class System {
   void collect_cavity_contacts() const;  // into cavity_ (scratch: also for elastic_energy)
   void prescribe_cavity(double t);
   double kick_drift(double h, double inv_m, double inv_I, double g, double zdot_drift, bool predict);
-  void kick(double h, double inv_m, double inv_I, double g);
+  void kick(double h, double inv_m, double inv_I, double g) const;
+  void finish_kick() const;  // the grains' deferred second half kick, if one is pending
   double cavity_force(double zdot_estimate) const;
   void refine_near(double skin);
 
   Scene scene_;
   CavityGeometry geo_;
   Material mat_;
-  GrainState g_;
+  // After step_leaving_kick the grains' second half kick is pending, done in the first pass of
+  // the next step or by whatever reads the grains first (finish_kick), a const read included:
+  // hence mutable.
+  mutable GrainState g_;
+  mutable bool kick_pending_ = false;
   SoA3 v_est_, w_est_;  // predicted velocities (VelocityEstimate::predicted)
   CavityState cav_;
   NeighborBuilder builder_;

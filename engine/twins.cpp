@@ -76,7 +76,7 @@ void TwinRuns::after_main_step(const System& main, bool track_energy) {
   const long long n = main.step_index();
   // 1. the twins take the step the main run just took
   for (auto& t : active_) {
-    t->sys->step(track_energy);
+    t->sys->step_leaving_kick(track_energy);
     std::string why = t->watch->every_step();
     if (why.empty() && n % check_every_ == 0) why = t->watch->periodic();
     if (!why.empty()) fail(*t, why, n, t->sys->time());

@@ -4,11 +4,13 @@
 // contact evaluated with the law (evaluate_contact), the forces added grain by grain in list
 // order. This checks, bit for bit, that both pair passes give exactly what a plain loop over the
 // lists with evaluate_contact gives, in a dense, randomly moving packing that touches every kind
-// of surface (walls, cone, obstacles).
+// of surface (walls, cone, obstacles). And the same for the integration: steps that leave the
+// grains' second half kick to the next step's first pass give the bits of complete steps.
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <iostream>
+#include <memory>
 #include <random>
 #include <string>
 
@@ -156,6 +158,42 @@ TEST(ForcePasses, BothPairPassesEqualThePlainLoopBitForBit) {
         EXPECT_EQ(sys.forces().dissipation_W, ref.D) << where;
         EXPECT_EQ(sys.forces().max_overlap_m, ref.amax) << where;
       }
+  }
+}
+
+// step_leaving_kick defers the grains' second half kick into the next step's first sweep of
+// the arrays (MODEL.md §4: the two half kicks with the same forces, in their order). Whatever
+// reads the grains in between, and a copy taken while the kick is pending (a twin), must see
+// exactly what complete steps give: both velocity estimates, bit for bit.
+TEST(ForcePasses, StepsLeavingTheirKickEqualCompleteStepsBitForBit) {
+  for (const VelocityEstimate est : {VelocityEstimate::predicted, VelocityEstimate::half_step}) {
+    System whole = dense_system(11);
+    Scene s = whole.scene();
+    s.time.velocity_estimate = est;
+    System a(s), b(s);
+    a.grains() = whole.grains();
+    a.set_motion(CavityMotion::prescribed);
+    a.refresh();
+    b = a;
+    std::unique_ptr<System> copy;
+    for (int k = 1; k <= 300; ++k) {
+      a.step(true);
+      b.step_leaving_kick(true);
+      if (k == 150) copy = std::make_unique<System>(b);  // copied with its kick pending
+      if (copy && k > 150) copy->step_leaving_kick(true);
+      if (k % 37 == 0) {  // a read in between completes the kick; the next step then has none pending
+        EXPECT_TRUE(same_bits(a.grains().v, b.grains().v)) << "step " << k;
+        EXPECT_EQ(a.kinetic_energy_grains(), b.kinetic_energy_grains()) << "step " << k;
+      }
+    }
+    for (const System* c : {&b, copy.get()}) {
+      const auto &ga = a.grains(), &gc = c->grains();
+      EXPECT_TRUE(same_bits(ga.x, gc.x) && same_bits(ga.v, gc.v) && same_bits(ga.w, gc.w));
+      EXPECT_TRUE(same_bits(ga.f, gc.f) && same_bits(ga.tau, gc.tau));
+      EXPECT_EQ(a.energy().dissipated, c->energy().dissipated);
+      EXPECT_EQ(a.device_energy(), c->device_energy());
+    }
+    EXPECT_GT(a.forces().max_overlap_m, 0) << "the packing must stay in contact";
   }
 }
 
