@@ -57,8 +57,18 @@ double hertz_contact_time(const Scene& scene, double v);
 // |Z / U| of the rigid device (M + m_p moving as one body) driven through the spring and
 // damper, eq. (1) with F_part = m_p z''; 1 for a prescribed drive (Z = U).
 double rigid_device_gain(const Scene& scene);
+// Landing speed, in units of w Z, of a completely inelastic body on a floor z = Z sin(wt) at the
+// scaled acceleration G = w^2 Z / g, from rest on the floor (MODEL.md eq. 7a): 0 for G <= 1
+// (it never takes off), 0.37 at G = 1.16, 1.23 at 1.5, 2.04 at 2.2; 2 from G = 4 on.
+double inelastic_bed_landing_speed(double G);
+// min(1, landing speed / 2 w Z) at the larger of the rigid device's and the empty cavity's
+// acceleration, for G below kBedLandingBranchEnd, 1 from there on: how much slower than 2 w |Z|
+// a barely lifted bed lands (eq. 7a). Below 1 only for G < 2.12.
+inline constexpr double kBedLandingBranchEnd = 2.2;
+double bed_landing_factor(const Scene& scene);
 // Speed of the drive's impacts (m/s): 2 w |Z| of the rigid device, a grain falling back at the
-// cavity's peak speed onto a floor moving up at it. Sets the step of time.step_rule = "impact".
+// cavity's peak speed onto a floor moving up at it, times bed_landing_factor where the bed barely
+// takes off. Sets the step of time.step_rule = "impact".
 double drive_impact_speed(const Scene& scene);
 // The step the scene asks for, before time.align_dt_to_period: time.dt, or eq. (7) for
 // time.step_rule = "impact".

@@ -42,8 +42,45 @@ double reference_impact_speed(const Scene& s) {
 
 double rigid_device_gain(const Scene& s) { return spring_gain(s, s.primary.mass_kg + s.particles.count * grain_mass(s)); }
 
+double inelastic_bed_landing_speed(double G) {
+  if (!(G > 1.0)) return 0.0;  // the bed never leaves the floor
+  if (G >= 4.0) return 2.0;    // beyond the first doubling (3.72); the bound of eq. (7) holds
+  // Floor z = sin(p) (units Z, w = 1, g = 1/G); take-off where the floor's downward acceleration
+  // reaches g, sin(p0) = 1/G; free flight until the gap closes. Just after take-off the gap grows
+  // as cos(p0) s^3 / 6, so march out of it and bisect the landing.
+  const double g = 1.0 / G, p0 = std::asin(g), z0 = std::sin(p0), v0 = std::cos(p0);
+  auto gap = [&](double p) {
+    const double s = p - p0;
+    return z0 + v0 * s - 0.5 * g * s * s - std::sin(p);
+  };
+  constexpr double h = 1e-3;
+  double a = p0 + h, b = a;
+  while (gap(b) > 0) {
+    a = b;
+    b += h;
+  }
+  for (int k = 0; k < 60; ++k) {
+    const double m = 0.5 * (a + b);
+    (gap(m) > 0 ? a : b) = m;
+  }
+  return std::abs(v0 - g * (b - p0) - std::cos(b));
+}
+
+double bed_landing_factor(const Scene& s) {
+  const double w = 2.0 * std::numbers::pi * s.drive.frequency_Hz;
+  // the cavity's amplitude lies between the grains moving with it and the grains decoupled from
+  // it (the empty cavity's): the larger of the two, so as not to underrate the acceleration
+  const double gain = std::max(rigid_device_gain(s), spring_gain(s, s.primary.mass_kg));
+  const double G = w * w * s.drive.amplitude_m * gain / s.gravity_m_per_s2;
+  // only on the landing speed's rising branch: it reaches 2 at G = 2.12 and stays above up to 2.2;
+  // beyond, it falls again towards the period doubling at 3.72, a softer landing this rule does
+  // not count on
+  return G < kBedLandingBranchEnd ? std::min(1.0, 0.5 * inelastic_bed_landing_speed(G)) : 1.0;
+}
+
 double drive_impact_speed(const Scene& s) {
-  return 2.0 * (2.0 * std::numbers::pi * s.drive.frequency_Hz) * s.drive.amplitude_m * rigid_device_gain(s);
+  const double w = 2.0 * std::numbers::pi * s.drive.frequency_Hz;
+  return 2.0 * w * s.drive.amplitude_m * rigid_device_gain(s) * bed_landing_factor(s);
 }
 
 double nominal_dt(const Scene& s) {

@@ -1,10 +1,13 @@
 // time.step_rule = "impact" (MODEL.md eq. 7): the step follows the Hertz contact time at the
-// drive's impact speed, t_c ~ v^(-1/5), from the step validated at the reference speed.
+// drive's impact speed, t_c ~ v^(-1/5), from the step validated at the reference speed; a bed
+// that barely takes off lands as a completely inelastic body (eq. 7a).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <utility>
+#include <vector>
 
 #include "engine/input_error.hpp"
 #include "engine/run.hpp"
@@ -58,8 +61,64 @@ TEST(StepRule, StretchIsTheRatioOfHertzContactTimes) {
       EXPECT_NEAR(nominal_dt(s), expect, 1e-12 * expect) << "U = " << U_r << "r, f = " << f;
     }
   }
-  // flat, U = 0.5r, 10 Hz (A_G/g = 1.16): 0.36 m/s, stretch 1.58
-  EXPECT_NEAR(nominal_dt(rule_scene(0.5, 10.0)), 1.576e-6, 0.001e-6);
+  // flat, U = 0.5r, 10 Hz (A_G/g = 1.16): 2 w |Z| = 0.36 m/s, but the bed lands at 0.063 m/s
+  // (eq. 7a): stretch 2.2, capped at 2
+  EXPECT_NEAR(drive_impact_speed(rule_scene(0.5, 10.0)), 0.063, 0.001);
+  EXPECT_EQ(nominal_dt(rule_scene(0.5, 10.0)), 2e-6);
+}
+
+// The landing of a completely inelastic body on a floor z = sin(p) with g = 1/G, computed here
+// apart from the engine: the free flight from take-off (sin p0 = 1/G) scanned on a grid of
+// 2e-6 rad, from 1e-3 rad after take-off (closer, the gap, ~s^3, is below round-off), to the
+// first grid point below the floor.
+double scanned_landing_speed(double G) {
+  const double g = 1.0 / G, p0 = std::asin(g), z0 = std::sin(p0), v0 = std::cos(p0);
+  for (long k = 500;; ++k) {
+    const double s = 2e-6 * k;
+    if (z0 + v0 * s - 0.5 * g * s * s < std::sin(p0 + s)) return std::abs(v0 - g * s - std::cos(p0 + s));
+  }
+}
+
+TEST(StepRule, BarelyLiftedBedLandsAsACompletelyInelasticBody) {
+  for (double G : {1.02, 1.16, 1.5, 2.0, 2.2, 3.0, 3.5})
+    EXPECT_NEAR(inelastic_bed_landing_speed(G), scanned_landing_speed(G), 1e-5) << "G = " << G;
+  // no take-off below G = 1; the landing softens continuously to nothing as G -> 1
+  EXPECT_EQ(inelastic_bed_landing_speed(0.5), 0.0);
+  EXPECT_EQ(inelastic_bed_landing_speed(1.0), 0.0);
+  EXPECT_LT(inelastic_bed_landing_speed(1.0001), 1e-3);
+  double last = 0;
+  for (double G = 1.01; G < 2.2; G += 0.01) {
+    const double v = inelastic_bed_landing_speed(G);
+    EXPECT_GT(v, last) << G;
+    last = v;
+  }
+  EXPECT_EQ(inelastic_bed_landing_speed(5.0), 2.0);
+  // the rule uses the rising branch only: 2 w Z is reached at G = 2.12 and exceeded up to the
+  // branch's end, so the factor is continuous there
+  EXPECT_LT(inelastic_bed_landing_speed(2.11), 2.0);
+  for (double G = 2.12; G <= kBedLandingBranchEnd; G += 0.01) EXPECT_GE(inelastic_bed_landing_speed(G), 2.0) << G;
+  EXPECT_LT(inelastic_bed_landing_speed(3.3), 2.0);  // falling again beyond (not used)
+}
+
+TEST(StepRule, LandingFactorOnlyActsWhereTheBedBarelyTakesOff) {
+  // The rule's cells of the chaos map other than 10 Hz, U = 0.5r are lifted beyond G ~ 2.1:
+  // eq. (7) as it was, factor exactly 1.
+  for (const auto& [U_r, f] : std::vector<std::pair<double, double>>{{1.0, 10.0}, {1.5, 10.0}, {0.5, 12.5}, {0.5, 15.0}, {0.5, 17.5}, {0.5, 20.0}, {0.1, 15.0}})
+    EXPECT_EQ(bed_landing_factor(rule_scene(U_r, f)), 1.0) << U_r << "r, " << f << " Hz";
+  EXPECT_NEAR(bed_landing_factor(rule_scene(0.5, 10.0)), 0.175, 0.002);  // G = 1.153
+  EXPECT_EQ(bed_landing_factor(rule_scene(0.1, 10.0)), 0.0);  // G = 0.23: at rest
+  // above the resonance the empty cavity moves more than the rigid device: its acceleration is
+  // the one taken (the larger)
+  Scene above = rule_scene(0.2, 20.0);
+  const double w = 2 * std::numbers::pi * 20.0;
+  const double K = above.primary.stiffness_N_per_m, C = above.primary.damping_N_s_per_m, M = above.primary.mass_kg;
+  const double empty_gain = std::abs(std::complex<double>(K, w * C) / std::complex<double>(K - M * w * w, w * C));
+  ASSERT_GT(empty_gain, rigid_cavity_amplitude(above) / above.drive.amplitude_m);
+  const double G = w * w * above.drive.amplitude_m * empty_gain / above.gravity_m_per_s2;
+  ASSERT_LT(G, kBedLandingBranchEnd);
+  EXPECT_NEAR(bed_landing_factor(above), 0.5 * inelastic_bed_landing_speed(G), 1e-12);
+  const double G_rigid = w * w * rigid_cavity_amplitude(above) / above.gravity_m_per_s2;
+  EXPECT_GT(bed_landing_factor(above), 0.5 * inelastic_bed_landing_speed(G_rigid) + 0.05);
 }
 
 TEST(StepRule, SlowerDrivesNeverGetShorterStepsAndTheStretchIsCapped) {
@@ -99,7 +158,7 @@ TEST(StepRule, ResolvedSceneCarriesTheRuleAndItsStepAndRoundTrips) {
   EXPECT_EQ(s.time.step_rule, StepRule::impact);
   const std::string text = scene_to_toml(s);
   EXPECT_NE(text.find("step_rule = 'impact'"), std::string::npos) << text;
-  EXPECT_NE(text.find("# the step rule's dt (before time.align_dt_to_period): 1.5759"), std::string::npos) << text;
+  EXPECT_NE(text.find("# the step rule's dt (before time.align_dt_to_period): 1.9999999999999999e-06"), std::string::npos) << text;
   const Scene b = parse_scene_toml("preset = \"flat\"\n" + text.substr(text.find('\n') + 1));
   EXPECT_EQ(scene_to_toml(b), text);
   // the step is part of the text the run id is taken of
@@ -140,7 +199,7 @@ TEST(StepRule, TheStretchedFastStepIsWithinTheValidatedProtocol) {
   Scene by_hand = rule;
   by_hand.time.step_rule = StepRule::fixed;
   by_hand.time.dt_s = nominal_dt(rule);
-  EXPECT_NE(outside_validated_protocol(by_hand).find("dt 1.58e-06 s with predicted velocities"), std::string::npos) << outside_validated_protocol(by_hand);
+  EXPECT_NE(outside_validated_protocol(by_hand).find("dt 2e-06 s with predicted velocities"), std::string::npos) << outside_validated_protocol(by_hand);
   Scene coarse = rule;
   coarse.time.dt_s = 2e-6;  // a stretched step on top of an unvalidated one
   EXPECT_NE(outside_validated_protocol(coarse).find("dt 2e-06 s"), std::string::npos) << outside_validated_protocol(coarse);
