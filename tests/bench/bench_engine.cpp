@@ -52,10 +52,11 @@ void per_particle(benchmark::State& state, const System& sys) {
                                                               benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
-// Whole step (forces, integration, list upkeep), with and without the energy account.
+// Whole step (forces, integration, list upkeep), with and without the energy account, as the
+// drive loop takes it (step_leaving_kick: the second half kick in the next step's first sweep).
 void BM_Step(benchmark::State& state, const char* preset, double dt, bool energy) {
   System& sys = driven(preset, dt);
-  for (auto _ : state) sys.step(energy);
+  for (auto _ : state) sys.step_leaving_kick(energy);
   per_particle(state, sys);
   state.counters["contacts"] = static_cast<double>(sys.near_lists().pair_count());
 }
@@ -87,7 +88,7 @@ System& prescribed(double Z) {
 void BM_Regime(benchmark::State& state, double Z, System::PairPass pass, bool energy) {
   System& sys = prescribed(Z);
   sys.set_pair_pass(pass);
-  for (auto _ : state) sys.step(energy);
+  for (auto _ : state) sys.step_leaving_kick(energy);
   sys.set_pair_pass(System::PairPass::adaptive);
   per_particle(state, sys);
   state.counters["contacts"] = static_cast<double>(sys.near_lists().pair_count());
@@ -97,7 +98,7 @@ void BM_Regime(benchmark::State& state, double Z, System::PairPass pass, bool en
 // at f = 10 Hz and the map's step (time.step_rule = "impact"), after its 9 discarded periods:
 // - partly lifted, its flat cell U = 1r (A_G/g 2.2; about 410 candidate pairs, 95 touching; 1.37e-6 s);
 // - barely lifted, its cone cell U = 0.5r (A_G/g 1.16; about 520 candidates, 310 touching, and
-//   the grains resting on the cone; 1.58e-6 s), the map's costliest cell.
+//   the grains resting on the cone; 2e-6 s since MODEL.md eq. 7a, 1.58e-6 s before), the map's costliest cell.
 // Each benchmark starts from a copy of the same state (9 periods in), so that neither depends on
 // what ran before it.
 const System& lifted(const char* preset, double U_r) {
@@ -117,7 +118,7 @@ const System& lifted(const char* preset, double U_r) {
 void BM_Lifted(benchmark::State& state, const char* preset, double U_r) {
   System sys = lifted(preset, U_r);
   const long long c0 = sys.pair_candidates(), t0 = sys.pair_contacts(), s0 = sys.step_index();
-  for (auto _ : state) sys.step(true);
+  for (auto _ : state) sys.step_leaving_kick(true);
   per_particle(state, sys);
   const double steps = static_cast<double>(std::max(1LL, sys.step_index() - s0));
   state.counters["candidates_per_step"] = static_cast<double>(sys.pair_candidates() - c0) / steps;
