@@ -320,30 +320,60 @@ GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* 
 
 #if GDS_HAVE_ROW_SCATTER
 GDS_AVX512_DIAGNOSTICS_PUSH
-// max_speed2 (below) eight lanes at a time in each of two accumulators, where the CPU has AVX-512F
-// (about 7 % off a step in a fluidised bed, bench_engine regime/fluidised).
-__attribute__((target("avx512f"))) inline __m512d speed2_8(const double* vx, const double* vy, const double* vz, __m512d zd) {
-  const __m512d x = _mm512_loadu_pd(vx), y = _mm512_loadu_pd(vy), rz = _mm512_sub_pd(_mm512_loadu_pd(vz), zd);
-  return _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(x, x), _mm512_mul_pd(y, y)), _mm512_mul_pd(rz, rz));
-}
-
-__attribute__((target("avx512f"))) double max_speed2_avx512(long n, const double* __restrict vx, const double* __restrict vy,
-                                                            const double* __restrict vz, double zdot) {
-  __m512d m0 = _mm512_setzero_pd(), m1 = _mm512_setzero_pd();
-  const __m512d zd = _mm512_set1_pd(zdot);
+// The vertical component's sweep of kick_drift_component (same operations, same order) with
+// max_speed2 folded in: the horizontal velocities were just written by the sweeps of x and y, and
+// the new vertical one is in a register, so the separate pass over the three columns goes.
+template <bool kPredict, bool kPending>
+__attribute__((target("avx512f"))) double kick_drift_z_max_speed2_avx512(long n, double* __restrict x, double* __restrict v, double* __restrict w,
+                                                                         const double* __restrict f, const double* __restrict tau,
+                                                                         double* __restrict ve, double* __restrict we, double kv, double kw,
+                                                                         double dv, double dt, const double* __restrict vx,
+                                                                         const double* __restrict vy, double zdot) {
+  const __m512d KV = _mm512_set1_pd(kv), KW = _mm512_set1_pd(kw), DV = _mm512_set1_pd(dv), DT = _mm512_set1_pd(dt), ZD = _mm512_set1_pd(zdot);
+  __m512d m0 = _mm512_setzero_pd();
   long i = 0;
-  for (; i + 16 <= n; i += 16) {
-    m0 = _mm512_max_pd(speed2_8(vx + i, vy + i, vz + i, zd), m0);
-    m1 = _mm512_max_pd(speed2_8(vx + i + 8, vy + i + 8, vz + i + 8, zd), m1);
+  for (; i + 8 <= n; i += 8) {
+    const __m512d fi = _mm512_loadu_pd(f + i), ti = _mm512_loadu_pd(tau + i);
+    const __m512d kf = _mm512_sub_pd(_mm512_mul_pd(KV, fi), DV), kt = _mm512_mul_pd(KW, ti);  // kv f - dv, kw tau
+    __m512d v0 = _mm512_loadu_pd(v + i), w0 = _mm512_loadu_pd(w + i);
+    if constexpr (kPending) {
+      v0 = _mm512_add_pd(v0, kf);
+      w0 = _mm512_add_pd(w0, kt);
+    }
+    const __m512d vi = _mm512_add_pd(v0, kf), wi = _mm512_add_pd(w0, kt);
+    _mm512_storeu_pd(v + i, vi);
+    _mm512_storeu_pd(w + i, wi);
+    _mm512_storeu_pd(x + i, _mm512_add_pd(_mm512_loadu_pd(x + i), _mm512_mul_pd(DT, vi)));
+    if constexpr (kPredict) {
+      _mm512_storeu_pd(ve + i, _mm512_sub_pd(_mm512_add_pd(vi, _mm512_mul_pd(KV, fi)), DV));
+      _mm512_storeu_pd(we + i, _mm512_add_pd(wi, kt));
+    }
+    const __m512d hx = _mm512_loadu_pd(vx + i), hy = _mm512_loadu_pd(vy + i), rz = _mm512_sub_pd(vi, ZD);
+    m0 = _mm512_max_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(hx, hx), _mm512_mul_pd(hy, hy)), _mm512_mul_pd(rz, rz)), m0);
   }
-  double m = _mm512_reduce_max_pd(_mm512_max_pd(m0, m1));  // both >= 0 and free of NaN
+  double m = _mm512_reduce_max_pd(m0);  // >= 0 and free of NaN (a NaN speed is skipped, as in max_speed2)
   for (; i < n; ++i) {
-    const double rz = vz[i] - zdot;
-    const double s = vx[i] * vx[i] + vy[i] * vy[i] + rz * rz;
-    m = s > m ? s : m;
+    const double fi = f[i], ti = tau[i];
+    double v0 = v[i], w0 = w[i];
+    if constexpr (kPending) {
+      v0 = kicked_v(v0, fi, kv, dv);
+      w0 = kicked_w(w0, ti, kw);
+    }
+    const double vi = kicked_v(v0, fi, kv, dv), wi = kicked_w(w0, ti, kw);
+    v[i] = vi;
+    w[i] = wi;
+    x[i] += dt * vi;
+    if constexpr (kPredict) {
+      ve[i] = (vi + kv * fi) - dv;
+      we[i] = wi + kw * ti;
+    }
+    const double rz = vi - zdot;
+    const double sp = vx[i] * vx[i] + vy[i] * vy[i] + rz * rz;
+    m = sp > m ? sp : m;
   }
   return m;
 }
+
 GDS_AVX512_DIAGNOSTICS_POP
 #endif
 
@@ -352,11 +382,9 @@ GDS_AVX512_DIAGNOSTICS_POP
 // next through a compare and a move between register files, ~10 cycles a grain, the largest
 // single cost of a step in a fluidised bed; _mm_max_pd(s, m) is that same expression per lane,
 // with two lanes in each of two independent accumulators. The maximum does not depend on the
-// order, so the result is the same.
+// order, so the result is the same. Where the CPU has AVX-512F the vertical sweep finds it on the
+// way instead (kick_drift_z_max_speed2_avx512).
 double max_speed2(long n, const double* __restrict vx, const double* __restrict vy, const double* __restrict vz, double zdot) {
-#if GDS_HAVE_ROW_SCATTER
-  if (System::block_rows_supported()) return max_speed2_avx512(n, vx, vy, vz, zdot);
-#endif
   double m = 0;
   long i = 0;
 #if defined(__SSE2__)
@@ -398,6 +426,19 @@ double System::kick_drift(double h, double inv_m, double inv_I, double g, double
     const double dv = c == 2 ? h * g : 0.0, kv = h * inv_m, kw = h * inv_I;
     double* ve = predict ? v_est_.col(c).data() : nullptr;
     double* we = predict ? w_est_.col(c).data() : nullptr;
+#if GDS_HAVE_ROW_SCATTER
+    if (c == 2 && System::block_rows_supported()) {  // the last sweep also finds the largest speed
+      const double* vx = g_.v.col(0).data();
+      const double* vy = g_.v.col(1).data();
+      double m;
+      if (predict && kick_pending_) m = kick_drift_z_max_speed2_avx512<true, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
+      else if (predict) m = kick_drift_z_max_speed2_avx512<true, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
+      else if (kick_pending_) m = kick_drift_z_max_speed2_avx512<false, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
+      else m = kick_drift_z_max_speed2_avx512<false, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
+      kick_pending_ = false;
+      return m;
+    }
+#endif
     if (predict && kick_pending_) kick_drift_component<true, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
     else if (predict) kick_drift_component<true, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
     else if (kick_pending_) kick_drift_component<false, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);

@@ -8,6 +8,8 @@
 // grains' second half kick to the next step's first pass give the bits of complete steps.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <iostream>
 #include <memory>
@@ -195,6 +197,44 @@ TEST(ForcePasses, StepsLeavingTheirKickEqualCompleteStepsBitForBit) {
     }
     EXPECT_GT(a.forces().max_overlap_m, 0) << "the packing must stay in contact";
   }
+}
+
+// The neighbour lists' displacement bound grows each step by dt times the largest grain speed
+// relative to the cavity at the half step (MODEL.md §4: v + h f/m - h g e_z against the cavity's
+// z' at the step's start), plus dt times the change of the prescribed z' in the step. The first
+// sweep finds that speed on the way (folded into the vertical sweep where the CPU has AVX-512F).
+// Checked exactly against the maximum taken here from the state before the step, in a dense
+// packing with random velocities, a quarter period into the drive (the cavity at its fastest),
+// over the steps that rebuild no list.
+TEST(ForcePasses, DisplacementBoundGrowsByTheLargestHalfStepSpeed) {
+  System sys = dense_system(5);
+  sys.set_clock(0.25 / sys.scene().drive.frequency_Hz, 0);
+  sys.refresh();
+  ASSERT_GT(std::abs(sys.cavity().zdot), 0.05);
+  const double dt = sys.dt(), h = 0.5 * dt, g = sys.scene().gravity_m_per_s2;
+  const double kv = h * (1.0 / sys.material().mass_kg);
+  int checked = 0;
+  for (int k = 0; k < 40; ++k) {
+    const GrainState before = sys.grains();
+    const double zdot0 = sys.cavity().zdot;
+    double m = 0;
+    for (int i = 0; i < before.size(); ++i) {
+      double s2 = 0;
+      for (int c = 0; c < 3; ++c) {
+        double vh = before.v(i, c) + (kv * before.f(i, c) - (c == 2 ? h * g : 0.0));
+        if (c == 2) vh -= zdot0;
+        s2 = c == 0 ? vh * vh : s2 + vh * vh;
+      }
+      m = std::max(m, s2);
+    }
+    const double bound0 = sys.displacement_bound();
+    const int rebuilds0 = sys.rebuild_count();
+    sys.step(true);
+    if (sys.rebuild_count() != rebuilds0) continue;  // the bound starts again from 0
+    EXPECT_EQ(sys.displacement_bound(), bound0 + (dt * std::sqrt(m) + std::abs(sys.cavity().zdot - zdot0) * dt)) << "step " << k;
+    ++checked;
+  }
+  EXPECT_GT(checked, 10);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
