@@ -318,6 +318,8 @@ GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* 
   }
 }
 
+double max_speed2(long n, const double* __restrict vx, const double* __restrict vy, const double* __restrict vz, double zdot);
+
 #if GDS_HAVE_ROW_SCATTER
 GDS_AVX512_DIAGNOSTICS_PUSH
 // The vertical component's sweep of kick_drift_component (same operations, same order) with
@@ -351,27 +353,12 @@ __attribute__((target("avx512f"))) double kick_drift_z_max_speed2_avx512(long n,
     const __m512d hx = _mm512_loadu_pd(vx + i), hy = _mm512_loadu_pd(vy + i), rz = _mm512_sub_pd(vi, ZD);
     m0 = _mm512_max_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(hx, hx), _mm512_mul_pd(hy, hy)), _mm512_mul_pd(rz, rz)), m0);
   }
-  double m = _mm512_reduce_max_pd(m0);  // >= 0 and free of NaN (a NaN speed is skipped, as in max_speed2)
-  for (; i < n; ++i) {
-    const double fi = f[i], ti = tau[i];
-    double v0 = v[i], w0 = w[i];
-    if constexpr (kPending) {
-      v0 = kicked_v(v0, fi, kv, dv);
-      w0 = kicked_w(w0, ti, kw);
-    }
-    const double vi = kicked_v(v0, fi, kv, dv), wi = kicked_w(w0, ti, kw);
-    v[i] = vi;
-    w[i] = wi;
-    x[i] += dt * vi;
-    if constexpr (kPredict) {
-      ve[i] = (vi + kv * fi) - dv;
-      we[i] = wi + kw * ti;
-    }
-    const double rz = vi - zdot;
-    const double sp = vx[i] * vx[i] + vy[i] * vy[i] + rz * rz;
-    m = sp > m ? sp : m;
-  }
-  return m;
+  // the last n % 8 grains: the same sweep and the same maximum, by the scalar loops
+  kick_drift_component<kPredict, kPending>(n - i, x + i, v + i, w + i, f + i, tau + i, kPredict ? ve + i : nullptr,
+                                           kPredict ? we + i : nullptr, kv, kw, dv, dt);
+  const double m = _mm512_reduce_max_pd(m0);  // >= 0 and free of NaN (a NaN speed is skipped, as in max_speed2)
+  const double tail = max_speed2(n - i, vx + i, vy + i, v + i, zdot);
+  return tail > m ? tail : m;
 }
 
 GDS_AVX512_DIAGNOSTICS_POP
