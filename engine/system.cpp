@@ -505,6 +505,45 @@ std::size_t touching_pairs(std::size_t np, const int* __restrict pi, const int* 
   return nt;
 }
 
+#if GDS_HAVE_ROW_SCATTER
+GDS_AVX512_DIAGNOSTICS_PUSH
+// touching_pairs sixteen candidates at a time, where the CPU has AVX-512F: the positions gathered,
+// |d|^2 formed by the same operations in the same order ((dx dx + dy dy) + dz dz, no contraction),
+// the touching ones compressed in a register and stored whole (ti and tj hold 16 entries beyond
+// np; what lies past the count is scratch). Same pairs in the same order as the scalar loop, whose
+// every store waits for the count of the pair before: 2.5 ns per candidate in a bed at A_G/g = 2
+// (30 % of the step), where this loop takes a fraction of it.
+__attribute__((target("avx512f"))) std::size_t touching_pairs_avx512(std::size_t np, const int* __restrict pi,
+                                                                   const int* __restrict pj, const double* __restrict x0,
+                                                                   const double* __restrict x1, const double* __restrict x2,
+                                                                   double contact2, int* __restrict ti, int* __restrict tj) {
+  const __m512d c2 = _mm512_set1_pd(contact2);
+  std::size_t nt = 0;
+  for (std::size_t q = 0; q < np; q += 16) {
+    const std::size_t m = std::min<std::size_t>(16, np - q);
+    const __mmask16 live = static_cast<__mmask16>((1u << m) - 1u);
+    const __m512i I = _mm512_maskz_loadu_epi32(live, pi + q);  // past the end: grain 0, masked off below
+    const __m512i J = _mm512_maskz_loadu_epi32(live, pj + q);
+    __mmask16 touch = 0;
+    for (int h = 0; h < 2; ++h) {
+      const __m256i i8 = h ? _mm512_extracti64x4_epi64(I, 1) : _mm512_castsi512_si256(I);
+      const __m256i j8 = h ? _mm512_extracti64x4_epi64(J, 1) : _mm512_castsi512_si256(J);
+      const __m512d dx = _mm512_sub_pd(_mm512_i32gather_pd(i8, x0, 8), _mm512_i32gather_pd(j8, x0, 8));
+      const __m512d dy = _mm512_sub_pd(_mm512_i32gather_pd(i8, x1, 8), _mm512_i32gather_pd(j8, x1, 8));
+      const __m512d dz = _mm512_sub_pd(_mm512_i32gather_pd(i8, x2, 8), _mm512_i32gather_pd(j8, x2, 8));
+      const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+      touch |= static_cast<__mmask16>(_mm512_cmp_pd_mask(d2, c2, _CMP_LT_OQ) << (8 * h));  // NaN: not touching, as `<`
+    }
+    touch &= live;
+    _mm512_storeu_si512(ti + nt, _mm512_maskz_compress_epi32(touch, I));
+    _mm512_storeu_si512(tj + nt, _mm512_maskz_compress_epi32(touch, J));
+    nt += static_cast<std::size_t>(__builtin_popcount(touch));
+  }
+  return nt;
+}
+GDS_AVX512_DIAGNOSTICS_POP
+#endif
+
 // Pass 2: the contact law (§3) on n pairs (the near list, or its touching pairs) of equal grains of radius r.
 // pair_law is the law on one pair, from its geometry: d = x_i - x_j, u = v_i - v_j, s = w_i + w_j.
 // A pair that does not touch (|d|^2 >= 4 r^2, the test of the force loop) gets overlap 0, and
@@ -811,8 +850,8 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   const double r = mat_.radius_m;
   const std::size_t np = near_.pair_i.size();
   if (contact_[0].size() < np) {
-    touch_i_.resize(np);
-    touch_j_.resize(np);
+    touch_i_.resize(np + 16);  // touching_pairs_avx512 stores 16 at a time
+    touch_j_.resize(np + 16);
     for (auto& c : contact_) c.resize(np);
   }
   // In a resting packing nearly every near pair touches, and the law on all of them costs less
@@ -823,8 +862,13 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   std::size_t n = np;
   const bool compact = pair_pass_ == PairPass::touching_only || (pair_pass_ == PairPass::adaptive && 4 * last_touching_ < 3 * np);
   if (compact) {
-    n = touching_pairs(np, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), 4.0 * r * r, touch_i_.data(),
-                       touch_j_.data());
+    const auto pass1 =
+#if GDS_HAVE_ROW_SCATTER
+        block_rows_supported() ? touching_pairs_avx512 :
+#endif
+                               touching_pairs;
+    n = pass1(np, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), 4.0 * r * r, touch_i_.data(),
+              touch_j_.data());
     pi = touch_i_.data();
     pj = touch_j_.data();
   }

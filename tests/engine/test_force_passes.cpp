@@ -163,6 +163,40 @@ TEST(ForcePasses, BothPairPassesEqualThePlainLoopBitForBit) {
   }
 }
 
+// Pass 1 compacts the near pairs that touch (sixteen at a time where the CPU has AVX-512F). In the
+// dense packing above nearly all touch; here the grains are shaken apart until only part of the
+// near pairs touch, as in a fluidised bed, so that the compaction drops pairs everywhere in its
+// blocks, and the packing is cut to a pair count that leaves a partial last block. The touching-
+// only pass must still give the plain loop's forces bit for bit.
+TEST(ForcePasses, TouchingPairsFoundWhereOnlySomeCandidatesTouch) {
+  int partial_blocks = 0;
+  for (std::uint64_t seed : {21u, 22u, 23u, 24u}) {
+    System sys = dense_system(seed);
+    auto& g = sys.grains();
+    const double r = sys.material().radius_m;
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> shake(-0.012 * r, 0.012 * r);
+    for (int k = 0; k < g.size(); ++k)
+      for (int c = 0; c < 3; ++c) g.x(k, c) += shake(rng);
+    sys.refresh();
+    const Reference ref = reference_forces(sys);
+    const auto pairs = static_cast<long long>(sys.near_lists().pair_count());
+    ASSERT_GT(ref.touching, pairs / 5) << "seed " << seed;
+    ASSERT_LT(ref.touching, 4 * pairs / 5) << "seed " << seed;
+    partial_blocks += pairs % 16 != 0 ? 1 : 0;
+    sys.set_pair_pass(System::PairPass::touching_only);
+    for (const auto sums : {System::GrainSums::arrays, System::GrainSums::block_rows}) {
+      sys.set_grain_sums(sums);
+      sys.evaluate_forces();
+      EXPECT_TRUE(same_bits(sys.grains().f, ref.f)) << "seed " << seed;
+      EXPECT_TRUE(same_bits(sys.grains().tau, ref.tau)) << "seed " << seed;
+      EXPECT_EQ(sys.forces().dissipation_W, ref.D) << "seed " << seed;
+      EXPECT_EQ(sys.forces().max_overlap_m, ref.amax) << "seed " << seed;
+    }
+  }
+  EXPECT_GT(partial_blocks, 0) << "no seed left a partial block of sixteen pairs";
+}
+
 // step_leaving_kick defers the grains' second half kick into the next step's first sweep of
 // the arrays (MODEL.md §4: the two half kicks with the same forces, in their order). Whatever
 // reads the grains in between, and a copy taken while the kick is pending (a twin), must see
