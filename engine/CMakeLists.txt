@@ -5,6 +5,7 @@ add_library(gdsweep_engine STATIC
   geometry.cpp
   h5.cpp
   neighbor_list.cpp
+  pair_filter.cpp
   placement.cpp
   progress.cpp
   recorder.cpp

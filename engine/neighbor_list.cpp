@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/pair_filter.hpp"
+
 namespace gds {
 
 namespace {
@@ -137,31 +139,13 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
       if (SphereSurface{geo_.obstacles[k]}.overlap(x0[i], x1[i], x2[i] - z_cav, reach) > 0) out.obstacle.emplace_back(i, static_cast<int>(k));
 }
 
-namespace {
-// The entries of the outer pairs within cut2, compacted without branches (in a fluidised bed about
-// half of them stay, and a branch per pair would mispredict on every other one). Returns the count.
-std::size_t pairs_within(std::size_t n, const int* __restrict pi, const int* __restrict pj, const double* __restrict x0,
-                         const double* __restrict x1, const double* __restrict x2, double cut2, int* __restrict oi,
-                         int* __restrict oj) {
-  std::size_t m = 0;
-  for (std::size_t q = 0; q < n; ++q) {
-    const int i = pi[q], j = pj[q];
-    const double dx = x0[i] - x0[j], dy = x1[i] - x1[j], dz = x2[i] - x2[j];
-    oi[m] = i;
-    oj[m] = j;
-    m += (dx * dx + dy * dy + dz * dz < cut2) ? 1 : 0;
-  }
-  return m;
-}
-}  // namespace
-
 void NeighborBuilder::refine(const SoA3& x, double z_cav, const NeighborLists& outer, double inner_skin, NeighborLists& near) const {
   const double cut = 2.0 * radius_ + inner_skin, cut2 = cut * cut, reach = radius_ + inner_skin;
   const std::size_t np = outer.pair_i.size();
-  near.pair_i.resize(np);
-  near.pair_j.resize(np);
-  const std::size_t kept = pairs_within(np, outer.pair_i.data(), outer.pair_j.data(), x.col(0).data(), x.col(1).data(),
-                                        x.col(2).data(), cut2, near.pair_i.data(), near.pair_j.data());
+  near.pair_i.resize(np + kPairFilterSlack);
+  near.pair_j.resize(np + kPairFilterSlack);
+  const std::size_t kept = pairs_closer_than(np, outer.pair_i.data(), outer.pair_j.data(), x.col(0).data(),
+                                             x.col(1).data(), x.col(2).data(), cut2, near.pair_i.data(), near.pair_j.data());
   near.pair_i.resize(kept);
   near.pair_j.resize(kept);
   // A grain that touches a surface now was within reach of it at the last build (it has moved less

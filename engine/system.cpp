@@ -4,42 +4,10 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
-#if defined(__x86_64__) && defined(__GNUC__)
-#include <immintrin.h>
-#define GDS_HAVE_ROW_SCATTER 1  // the grains' sums in AVX-512F rows (scatter_rows_avx512), chosen at run time
-// Around the AVX-512 kernels: GCC 12's own intrinsic headers (_mm512_undefined_pd is
-// "__m512d __Y = __Y") warn -Wmaybe-uninitialized in Release, -Wuninitialized with the sanitizers.
-#if defined(__clang__)
-#define GDS_AVX512_DIAGNOSTICS_PUSH _Pragma("GCC diagnostic push") _Pragma("GCC diagnostic ignored \"-Wuninitialized\"")
-#else
-#define GDS_AVX512_DIAGNOSTICS_PUSH                                                                            \
-  _Pragma("GCC diagnostic push") _Pragma("GCC diagnostic ignored \"-Wmaybe-uninitialized\"") \
-      _Pragma("GCC diagnostic ignored \"-Wuninitialized\"")
-#endif
-#define GDS_AVX512_DIAGNOSTICS_POP _Pragma("GCC diagnostic pop")
-#else
-#define GDS_HAVE_ROW_SCATTER 0
-#endif
-
+#include "engine/pair_filter.hpp"
 #include "engine/scene_io.hpp"
+#include "engine/simd.hpp"
 
-// The loops over grains and contacts are free functions with restrict-qualified array parameters
-// (GCC honours restrict on parameters only), so the compiler knows the arrays do not overlap.
-// GDS_SIMD_CLONES compiles a loop three times, for AVX-512F, AVX2 and the baseline, and picks one
-// at load time (on the 2-core Zen 5 of the benchmarks the AVX-512 versions take 7-10 % off a
-// step, dense or fluidised). The results are the same bit for bit: add, multiply, divide and sqrt
-// are correctly rounded in every instruction set, and no a * b + c is fused into one FMA (which
-// rounds once for two operations): AVX-512F has FMA instructions, and GCC fuses into them by
-// default in C++, so the build sets -ffp-contract=off (cmake/GdsweepOptions.cmake). Without it
-// ForcePasses.BothPairPassesEqualThePlainLoopBitForBit fails and the digests change.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-#define GDS_SIMD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-#else
-#define GDS_SIMD_CLONES
-#endif
 
 namespace gds {
 
@@ -320,7 +288,7 @@ GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* 
 
 double max_speed2(long n, const double* __restrict vx, const double* __restrict vy, const double* __restrict vz, double zdot);
 
-#if GDS_HAVE_ROW_SCATTER
+#if GDS_HAVE_AVX512
 GDS_AVX512_DIAGNOSTICS_PUSH
 // The vertical component's sweep of kick_drift_component (same operations, same order) with
 // max_speed2 folded in: the horizontal velocities were just written by the sweeps of x and y, and
@@ -413,7 +381,7 @@ double System::kick_drift(double h, double inv_m, double inv_I, double g, double
     const double dv = c == 2 ? h * g : 0.0, kv = h * inv_m, kw = h * inv_I;
     double* ve = predict ? v_est_.col(c).data() : nullptr;
     double* we = predict ? w_est_.col(c).data() : nullptr;
-#if GDS_HAVE_ROW_SCATTER
+#if GDS_HAVE_AVX512
     if (c == 2 && System::block_rows_supported()) {  // the last sweep also finds the largest speed
       const double* vx = g_.v.col(0).data();
       const double* vy = g_.v.col(1).data();
@@ -460,14 +428,7 @@ void System::compute_forces(const SoA3& v, const SoA3& w, double zdot) {
   last_.max_overlap_m = acc_overlap_;
 }
 
-bool System::block_rows_supported() {
-#if GDS_HAVE_ROW_SCATTER
-  static const bool yes = __builtin_cpu_supports("avx512f");
-  return yes;
-#else
-  return false;
-#endif
-}
+bool System::block_rows_supported() { return cpu_has_avx512f(); }
 
 void System::evaluate_forces() {
   finish_kick();
@@ -488,61 +449,6 @@ void System::evaluate_boundary_forces() {
 }
 
 namespace {
-
-// Pass 1 (when few candidates touch): the candidate pairs that touch, compacted without
-// branches (a branch per pair would mispredict when about half of them touch).
-std::size_t touching_pairs(std::size_t np, const int* __restrict pi, const int* __restrict pj, const double* __restrict x0,
-                           const double* __restrict x1, const double* __restrict x2, double contact2, int* __restrict ti,
-                           int* __restrict tj) {
-  std::size_t nt = 0;
-  for (std::size_t q = 0; q < np; ++q) {
-    const int i = pi[q], j = pj[q];
-    const double dx = x0[i] - x0[j], dy = x1[i] - x1[j], dz = x2[i] - x2[j];
-    ti[nt] = i;
-    tj[nt] = j;
-    nt += (dx * dx + dy * dy + dz * dz < contact2) ? 1 : 0;
-  }
-  return nt;
-}
-
-#if GDS_HAVE_ROW_SCATTER
-GDS_AVX512_DIAGNOSTICS_PUSH
-// touching_pairs sixteen candidates at a time, where the CPU has AVX-512F: the positions gathered,
-// |d|^2 formed by the same operations in the same order ((dx dx + dy dy) + dz dz, no contraction),
-// the touching ones compressed in a register and stored whole (ti and tj hold 16 entries beyond
-// np; what lies past the count is scratch). Same pairs in the same order as the scalar loop, whose
-// every store waits for the count of the pair before: 2.5 ns per candidate in a bed at A_G/g = 2
-// (30 % of the step), where this loop takes a fraction of it.
-__attribute__((target("avx512f"))) std::size_t touching_pairs_avx512(std::size_t np, const int* __restrict pi,
-                                                                   const int* __restrict pj, const double* __restrict x0,
-                                                                   const double* __restrict x1, const double* __restrict x2,
-                                                                   double contact2, int* __restrict ti, int* __restrict tj) {
-  const __m512d c2 = _mm512_set1_pd(contact2);
-  std::size_t nt = 0;
-  for (std::size_t q = 0; q < np; q += 16) {
-    const std::size_t m = std::min<std::size_t>(16, np - q);
-    const __mmask16 live = static_cast<__mmask16>((1u << m) - 1u);
-    const __m512i I = _mm512_maskz_loadu_epi32(live, pi + q);  // past the end: grain 0, masked off below
-    const __m512i J = _mm512_maskz_loadu_epi32(live, pj + q);
-    __mmask16 touch = 0;
-    for (int h = 0; h < 2; ++h) {
-      const __m256i i8 = h ? _mm512_extracti64x4_epi64(I, 1) : _mm512_castsi512_si256(I);
-      const __m256i j8 = h ? _mm512_extracti64x4_epi64(J, 1) : _mm512_castsi512_si256(J);
-      const __m512d dx = _mm512_sub_pd(_mm512_i32gather_pd(i8, x0, 8), _mm512_i32gather_pd(j8, x0, 8));
-      const __m512d dy = _mm512_sub_pd(_mm512_i32gather_pd(i8, x1, 8), _mm512_i32gather_pd(j8, x1, 8));
-      const __m512d dz = _mm512_sub_pd(_mm512_i32gather_pd(i8, x2, 8), _mm512_i32gather_pd(j8, x2, 8));
-      const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-      touch |= static_cast<__mmask16>(_mm512_cmp_pd_mask(d2, c2, _CMP_LT_OQ) << (8 * h));  // NaN: not touching, as `<`
-    }
-    touch &= live;
-    _mm512_storeu_si512(ti + nt, _mm512_maskz_compress_epi32(touch, I));
-    _mm512_storeu_si512(tj + nt, _mm512_maskz_compress_epi32(touch, J));
-    nt += static_cast<std::size_t>(__builtin_popcount(touch));
-  }
-  return nt;
-}
-GDS_AVX512_DIAGNOSTICS_POP
-#endif
 
 // Pass 2: the contact law (§3) on n pairs (the near list, or its touching pairs) of equal grains of radius r.
 // pair_law is the law on one pair, from its geometry: d = x_i - x_j, u = v_i - v_j, s = w_i + w_j.
@@ -673,7 +579,7 @@ void scatter_to_blocks(std::size_t nt, const int* __restrict ti, const int* __re
   }
 }
 
-#if GDS_HAVE_ROW_SCATTER
+#if GDS_HAVE_AVX512
 // scatter_to_blocks with one 8-wide register per contact (GrainSums::block_rows): the contacts'
 // six force and torque columns, eight contacts at a time, transposed into rows (force 0-2, torque
 // 3-5, 0, 0); grain i's run adds its rows to one register, and grain j's block takes the row with
@@ -850,8 +756,8 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   const double r = mat_.radius_m;
   const std::size_t np = near_.pair_i.size();
   if (contact_[0].size() < np) {
-    touch_i_.resize(np + 16);  // touching_pairs_avx512 stores 16 at a time
-    touch_j_.resize(np + 16);
+    touch_i_.resize(np + kPairFilterSlack);
+    touch_j_.resize(np + kPairFilterSlack);
     for (auto& c : contact_) c.resize(np);
   }
   // In a resting packing nearly every near pair touches, and the law on all of them costs less
@@ -862,13 +768,9 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   std::size_t n = np;
   const bool compact = pair_pass_ == PairPass::touching_only || (pair_pass_ == PairPass::adaptive && 4 * last_touching_ < 3 * np);
   if (compact) {
-    const auto pass1 =
-#if GDS_HAVE_ROW_SCATTER
-        block_rows_supported() ? touching_pairs_avx512 :
-#endif
-                               touching_pairs;
-    n = pass1(np, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), 4.0 * r * r, touch_i_.data(),
-              touch_j_.data());
+    // Pass 1: the near pairs that touch (engine/pair_filter.hpp).
+    n = pairs_closer_than(np, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), 4.0 * r * r,
+                          touch_i_.data(), touch_j_.data());
     pi = touch_i_.data();
     pj = touch_j_.data();
   }
@@ -877,7 +779,7 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   const bool in_blocks = grain_sums_ == GrainSums::blocks || grain_sums_ == GrainSums::block_rows ||
                          (grain_sums_ == GrainSums::adaptive && n > static_cast<std::size_t>(ng));
   const bool in_rows = in_blocks && sums_in_rows();
-#if GDS_HAVE_ROW_SCATTER
+#if GDS_HAVE_AVX512
   if (in_rows) {
     const double* state[8] = {g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), v.col(0).data(),
                               v.col(1).data(),    v.col(2).data(),    w.col(0).data(),    w.col(1).data()};
@@ -898,7 +800,7 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   double D = 0, amax = acc_overlap_;
   std::size_t touching = 0;
   if (in_blocks) {
-#if GDS_HAVE_ROW_SCATTER
+#if GDS_HAVE_AVX512
     if (in_rows) {
       const double* cols[8] = {C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data()};
       scatter_rows_avx512(n, pi, pj, cols, pair_acc_.data(), D, amax, touching, kEnergy);
@@ -1087,7 +989,7 @@ void System::boundary_forces(const SoA3& v, const SoA3& w, double zdot) {
 
 void System::finish_grain_sums() {
   if (!sums_in_blocks_) return;
-#if GDS_HAVE_ROW_SCATTER
+#if GDS_HAVE_AVX512
   if (sums_in_rows()) {
     double* out[6] = {g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(), g_.tau.col(0).data(), g_.tau.col(1).data(),
                       g_.tau.col(2).data()};

@@ -12,6 +12,7 @@ gdsweep_add_test(test_engine
   test_twins.cpp
   test_force_passes.cpp
   test_neighbor_list.cpp
+  test_pair_filter.cpp
   test_rng.cpp
 )
 target_link_libraries(test_engine PRIVATE gdsweep_engine)

@@ -1,0 +1,24 @@
+#pragma once
+// The grain pairs of a list that are closer than a distance, in list order. One pass, used at two
+// levels: the near lists are refined from the outer Verlet lists with it (engine/neighbor_list.cpp,
+// cut = 2r + inner skin), and the pair forces start with it when few near pairs touch
+// (engine/system.cpp, cut = 2r). Both run it every few steps over hundreds to thousands of pairs,
+// so it is written for speed: sixteen pairs at a time where the CPU has AVX-512F.
+#include <cstddef>
+
+namespace gds {
+
+// The output arrays must hold n + kPairFilterSlack entries: the vector version stores sixteen at a
+// time, and what lies past the returned count is scratch.
+inline constexpr std::size_t kPairFilterSlack = 16;
+
+// Writes to (oi, oj) the pairs q of (pi, pj) with |x_i - x_j|^2 < cut2, the square formed as
+// (dx dx + dy dy) + dz dz (a NaN position: not kept); returns their count.
+std::size_t pairs_closer_than(std::size_t n, const int* pi, const int* pj, const double* x0, const double* x1,
+                              const double* x2, double cut2, int* oi, int* oj);
+
+// The portable version, which the test compares with the one chosen (the same pairs, in order).
+std::size_t pairs_closer_than_scalar(std::size_t n, const int* pi, const int* pj, const double* x0, const double* x1,
+                                     const double* x2, double cut2, int* oi, int* oj);
+
+}  // namespace gds

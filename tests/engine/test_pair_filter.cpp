@@ -1,0 +1,112 @@
+// engine/pair_filter.hpp: the pairs of a list closer than a distance, in list order. The version
+// the CPU runs (sixteen pairs at a time where it has AVX-512F) must keep exactly the pairs the
+// definition keeps, |x_i - x_j|^2 < cut2 with the square formed as (dx dx + dy dy) + dz dz: at
+// every list length around the blocks of sixteen, with pairs kept and dropped anywhere in a
+// block, at exactly the cut (not kept) and with NaN positions (not kept).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "engine/pair_filter.hpp"
+#include "engine/simd.hpp"
+
+namespace gds {
+namespace {
+
+struct Case {
+  std::vector<double> x0, x1, x2;
+  std::vector<int> pi, pj;
+};
+
+Case random_case(std::mt19937_64& rng, int grains, std::size_t pairs) {
+  Case c;
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int k = 0; k < grains; ++k) {
+    c.x0.push_back(u(rng));
+    c.x1.push_back(u(rng));
+    c.x2.push_back(u(rng));
+  }
+  std::uniform_int_distribution<int> g(0, grains - 1);
+  while (c.pi.size() < pairs) {
+    const int i = g(rng), j = g(rng);
+    if (i == j) continue;
+    c.pi.push_back(std::min(i, j));
+    c.pj.push_back(std::max(i, j));
+  }
+  return c;
+}
+
+std::vector<std::pair<int, int>> by_definition(const Case& c, double cut2) {
+  std::vector<std::pair<int, int>> out;
+  for (std::size_t q = 0; q < c.pi.size(); ++q) {
+    const int i = c.pi[q], j = c.pj[q];
+    const double dx = c.x0[i] - c.x0[j], dy = c.x1[i] - c.x1[j], dz = c.x2[i] - c.x2[j];
+    const double d2 = (dx * dx + dy * dy) + dz * dz;
+    if (d2 < cut2) out.emplace_back(i, j);
+  }
+  return out;
+}
+
+using Filter = std::size_t (*)(std::size_t, const int*, const int*, const double*, const double*, const double*, double,
+                               int*, int*);
+
+std::vector<std::pair<int, int>> filtered(Filter f, const Case& c, double cut2) {
+  const std::size_t n = c.pi.size();
+  std::vector<int> oi(n + kPairFilterSlack, -7), oj(n + kPairFilterSlack, -7);
+  const std::size_t m = f(n, c.pi.data(), c.pj.data(), c.x0.data(), c.x1.data(), c.x2.data(), cut2, oi.data(), oj.data());
+  std::vector<std::pair<int, int>> out;
+  for (std::size_t q = 0; q < m; ++q) out.emplace_back(oi[q], oj[q]);
+  return out;
+}
+
+TEST(PairFilter, KeepsExactlyThePairsCloserThanTheCutInListOrder) {
+  if (!cpu_has_avx512f()) std::cout << "note: this CPU has no AVX-512F; the scalar version is the one run\n";
+  std::mt19937_64 rng(5);
+  int partly_kept = 0;
+  for (std::size_t pairs = 0; pairs <= 70; ++pairs)
+    for (const double keep_fraction : {0.0, 0.1, 0.5, 0.9, 1.0}) {
+      Case c = random_case(rng, 37, pairs);
+      // the cut at a quantile of the pairs' distances: that fraction of them kept
+      std::vector<double> d2;
+      for (std::size_t q = 0; q < pairs; ++q) {
+        const int i = c.pi[q], j = c.pj[q];
+        const double dx = c.x0[i] - c.x0[j], dy = c.x1[i] - c.x1[j], dz = c.x2[i] - c.x2[j];
+        d2.push_back((dx * dx + dy * dy) + dz * dz);
+      }
+      std::sort(d2.begin(), d2.end());
+      const double cut2 = pairs == 0 ? 1.0 : keep_fraction >= 1.0 ? 4.0 : d2[static_cast<std::size_t>(keep_fraction * (pairs - 1))];
+      const auto want = by_definition(c, cut2);
+      const std::string where = std::to_string(pairs) + " pairs, cut at fraction " + std::to_string(keep_fraction);
+      EXPECT_EQ(filtered(pairs_closer_than, c, cut2), want) << where;
+      EXPECT_EQ(filtered(pairs_closer_than_scalar, c, cut2), want) << where;
+      partly_kept += !want.empty() && want.size() < pairs ? 1 : 0;
+    }
+  EXPECT_GT(partly_kept, 150);  // of the 213 cases with a cut strictly inside (a few short lists keep none)
+}
+
+TEST(PairFilter, APairAtExactlyTheCutOrWithANaNPositionIsNotKept) {
+  Case c;
+  // grain 0 at the origin; 1 at distance exactly 0.5 (0.25 = 0.5^2 exactly); 2 just inside; 3 NaN
+  c.x0 = {0.0, 0.5, std::nextafter(0.5, 0.0), std::numeric_limits<double>::quiet_NaN(), 0.1};
+  c.x1 = {0.0, 0.0, 0.0, 0.0, 0.0};
+  c.x2 = {0.0, 0.0, 0.0, 0.0, 0.0};
+  for (int rep = 0; rep < 5; ++rep)  // 20 pairs: a full block and a partial one
+    for (int j = 1; j <= 4; ++j) {
+      c.pi.push_back(0);
+      c.pj.push_back(j);
+    }
+  const std::vector<std::pair<int, int>> one_block = {{0, 2}, {0, 4}};
+  std::vector<std::pair<int, int>> want;
+  for (int rep = 0; rep < 5; ++rep) want.insert(want.end(), one_block.begin(), one_block.end());
+  EXPECT_EQ(filtered(pairs_closer_than, c, 0.25), want);
+  EXPECT_EQ(filtered(pairs_closer_than_scalar, c, 0.25), want);
+}
+
+}  // namespace
+}  // namespace gds
