@@ -144,10 +144,13 @@ void NeighborBuilder::refine(const SoA3& x, double z_cav, const NeighborLists& o
   const std::size_t np = outer.pair_i.size();
   near.pair_i.resize(np + kPairFilterSlack);
   near.pair_j.resize(np + kPairFilterSlack);
-  const std::size_t kept = pairs_closer_than(np, outer.pair_i.data(), outer.pair_j.data(), x.col(0).data(),
-                                             x.col(1).data(), x.col(2).data(), cut2, near.pair_i.data(), near.pair_j.data());
+  near.pair_d2.resize(np + kPairFilterSlack);
+  const std::size_t kept =
+      pairs_closer_than(np, outer.pair_i.data(), outer.pair_j.data(), x.col(0).data(), x.col(1).data(), x.col(2).data(),
+                        cut2, near.pair_i.data(), near.pair_j.data(), near.pair_d2.data());
   near.pair_i.resize(kept);
   near.pair_j.resize(kept);
+  near.pair_d2.resize(kept);
   // A grain that touches a surface now was within reach of it at the last build (it has moved less
   // than half the outer skin since), so each near list is refined from the same surface's outer
   // list, in its (ascending) order.

@@ -20,6 +20,7 @@ namespace gds {
 
 struct NeighborLists {
   std::vector<int> pair_i, pair_j;  // candidate grain pairs, i < j, sorted by (i, j)
+  std::vector<double> pair_d2;      // near lists only: each pair's |x_i - x_j|^2 at the refine
   std::array<std::vector<int>, kWallCount> wall;  // grains within reach of each plane wall
   std::vector<int> cone;                          // grains within reach of the cone surface
   std::vector<std::pair<int, int>> obstacle;      // (grain, obstacle) within reach

@@ -13,12 +13,18 @@ namespace gds {
 inline constexpr std::size_t kPairFilterSlack = 16;
 
 // Writes to (oi, oj) the pairs q of (pi, pj) with |x_i - x_j|^2 < cut2, the square formed as
-// (dx dx + dy dy) + dz dz (a NaN position: not kept); returns their count.
+// (dx dx + dy dy) + dz dz (a NaN position: not kept), and to od2 (when given) their squares;
+// returns their count.
 std::size_t pairs_closer_than(std::size_t n, const int* pi, const int* pj, const double* x0, const double* x1,
-                              const double* x2, double cut2, int* oi, int* oj);
+                              const double* x2, double cut2, int* oi, int* oj, double* od2 = nullptr);
 
 // The portable version, which the test compares with the one chosen (the same pairs, in order).
 std::size_t pairs_closer_than_scalar(std::size_t n, const int* pi, const int* pj, const double* x0, const double* x1,
-                                     const double* x2, double cut2, int* oi, int* oj);
+                                     const double* x2, double cut2, int* oi, int* oj, double* od2 = nullptr);
+
+// The pairs q with d2[q] < limit (a stored square, no positions read), into (oi, oj) as above.
+std::size_t pairs_below(std::size_t n, const int* pi, const int* pj, const double* d2, double limit, int* oi, int* oj);
+std::size_t pairs_below_scalar(std::size_t n, const int* pi, const int* pj, const double* d2, double limit, int* oi,
+                               int* oj);
 
 }  // namespace gds

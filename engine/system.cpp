@@ -756,8 +756,7 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   const double r = mat_.radius_m;
   const std::size_t np = near_.pair_i.size();
   if (contact_[0].size() < np) {
-    touch_i_.resize(np + kPairFilterSlack);
-    touch_j_.resize(np + kPairFilterSlack);
+    for (auto* a : {&maybe_i_, &maybe_j_, &touch_i_, &touch_j_}) a->resize(np + kPairFilterSlack);
     for (auto& c : contact_) c.resize(np);
   }
   // In a resting packing nearly every near pair touches, and the law on all of them costs less
@@ -768,8 +767,19 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   std::size_t n = np;
   const bool compact = pair_pass_ == PairPass::touching_only || (pair_pass_ == PairPass::adaptive && 4 * last_touching_ < 3 * np);
   if (compact) {
-    // Pass 1: the near pairs that touch (engine/pair_filter.hpp).
-    n = pairs_closer_than(np, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), 4.0 * r * r,
+    // Pass 1: the near pairs that touch (engine/pair_filter.hpp). Since the refine each grain has
+    // moved at most near_bound_ relative to the cavity, so no pair's distance has changed by more
+    // than twice that: a pair that touches now was closer than 2r + 2 near_bound_ at the refine.
+    // Those first, from the squares the refine kept (contiguous, no positions read), then the
+    // distance test on them alone. (The margin, 1e-6 r, covers the round-off of the squares.)
+    std::size_t nc = np;
+    if (near_.pair_d2.size() == np) {
+      const double reach = 2.0 * r + 2.0 * near_bound_ + 1e-6 * r;
+      nc = pairs_below(np, pi, pj, near_.pair_d2.data(), reach * reach, maybe_i_.data(), maybe_j_.data());
+      pi = maybe_i_.data();
+      pj = maybe_j_.data();
+    }
+    n = pairs_closer_than(nc, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), 4.0 * r * r,
                           touch_i_.data(), touch_j_.data());
     pi = touch_i_.data();
     pj = touch_j_.data();

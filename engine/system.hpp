@@ -96,6 +96,7 @@ class System {
   double omega() const { return omega_; }
   int rebuild_count() const { return rebuilds_; }
   double displacement_bound() const { return disp_bound_; }
+  double near_bound() const { return near_bound_; }  // the same since the near lists' refine
   // Totals over all steps: candidate pairs examined and grain-grain contacts evaluated.
   long long pair_candidates() const { return pair_candidates_; }
   long long pair_contacts() const { return pair_contacts_; }
@@ -207,7 +208,8 @@ class System {
   double near_skin_ = 0;  // the skin the near lists were refined with
   int rebuilds_ = 0;
   long long pair_candidates_ = 0, pair_contacts_ = 0;
-  std::vector<int> touch_i_, touch_j_;  // grain pairs in contact this step (pass 1 of the pair loop)
+  std::vector<int> maybe_i_, maybe_j_;  // pass 1 of the pair loop: near pairs that may touch this step,
+  std::vector<int> touch_i_, touch_j_;  // and those in contact
   std::size_t last_touching_ = 0;       // touching grain pairs of the last evaluation
   PairPass pair_pass_ = PairPass::adaptive;
   GrainSums grain_sums_ = GrainSums::adaptive;

@@ -197,6 +197,56 @@ TEST(ForcePasses, TouchingPairsFoundWhereOnlySomeCandidatesTouch) {
   EXPECT_GT(partial_blocks, 0) << "no seed left a partial block of sixteen pairs";
 }
 
+// Pass 1 tests the distance only of the near pairs that were closer than 2r + 2 near_bound at the
+// refine (no grain has moved more than near_bound since, relative to the cavity). That must drop no
+// pair that touches now: between refines, grains close their gaps and new contacts form; at every
+// step the forces must equal the plain loop's over the whole near lists, bit for bit. (Taking
+// 1 near_bound instead of 2 fails this test.)
+TEST(ForcePasses, PassOneMissesNoContactThatFormsBetweenRefines) {
+  // 120 grains in rows of five pressed between the side walls of a plain cavity, the layers 9 um
+  // apart, sent at each other at up to 0.5 m/s: layers collide tens of steps in.
+  Scene s = preset_scene("flat");
+  s.particles.count = 120;
+  const double r = s.particles.radius_m, pitch = 1.9995 * r;
+  s.box.side_m = 4 * pitch + 2 * 0.9999 * r;
+  s.drive.amplitude_m = 0;  // the cavity held at z = 0
+  const double hs = 0.5 * s.box.side_m;
+  System sys(s);
+  auto& g = sys.grains();
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> vel(-0.5, 0.5);
+  for (int k = 0; k < g.size(); ++k) {
+    const int layer = k / 25, a = (k % 25) / 5, b = k % 5;
+    g.x(k, 0) = -hs + 0.9999 * r + a * pitch;
+    g.x(k, 1) = -hs + 0.9999 * r + b * pitch;
+    g.x(k, 2) = 1.0001 * r + layer * 2.003 * r;
+    for (int c = 0; c < 3; ++c) g.v(k, c) = vel(rng);
+  }
+  sys.set_motion(CavityMotion::prescribed);
+  sys.refresh();
+  sys.set_pair_pass(System::PairPass::touching_only);
+  int formed = 0, refines_seen = 0;
+  double last_bound = 0;
+  for (int k = 0; k < 400; ++k) {
+    sys.step(true);
+    sys.evaluate_forces();
+    const Reference ref = reference_forces(sys);
+    ASSERT_TRUE(same_bits(sys.grains().f, ref.f)) << "step " << k;
+    ASSERT_TRUE(same_bits(sys.grains().tau, ref.tau)) << "step " << k;
+    const auto& L = sys.near_lists();
+    ASSERT_EQ(L.pair_d2.size(), L.pair_count());
+    if (sys.near_bound() < last_bound) ++refines_seen;  // the bound starts again from 0 at a refine
+    last_bound = sys.near_bound();
+    for (std::size_t q = 0; q < L.pair_count(); ++q) {  // contacts that did not exist at the refine
+      const Eigen::Vector3d d = row3(sys.grains().x, L.pair_i[q]) - row3(sys.grains().x, L.pair_j[q]);
+      formed += d.squaredNorm() < 4 * r * r && !(L.pair_d2[q] < 4 * r * r) ? 1 : 0;
+    }
+  }
+  EXPECT_GT(formed, 100) << "no contact formed between refines: the test checks nothing";
+  EXPECT_GT(refines_seen, 5);
+  std::cout << "contacts formed between refines, summed over the steps: " << formed << "; refines " << refines_seen << "\n";
+}
+
 // step_leaving_kick defers the grains' second half kick into the next step's first sweep of
 // the arrays (MODEL.md §4: the two half kicks with the same forces, in their order). Whatever
 // reads the grains in between, and a copy taken while the kick is pending (a twin), must see

@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <ostream>
 #include <iostream>
 #include <limits>
 #include <random>
@@ -42,24 +44,53 @@ Case random_case(std::mt19937_64& rng, int grains, std::size_t pairs) {
   return c;
 }
 
-std::vector<std::pair<int, int>> by_definition(const Case& c, double cut2) {
-  std::vector<std::pair<int, int>> out;
-  for (std::size_t q = 0; q < c.pi.size(); ++q) {
-    const int i = c.pi[q], j = c.pj[q];
-    const double dx = c.x0[i] - c.x0[j], dy = c.x1[i] - c.x1[j], dz = c.x2[i] - c.x2[j];
-    const double d2 = (dx * dx + dy * dy) + dz * dz;
-    if (d2 < cut2) out.emplace_back(i, j);
-  }
+// A kept pair and its square.
+struct Kept {
+  int i, j;
+  double d2;
+  bool operator==(const Kept& o) const { return i == o.i && j == o.j && std::memcmp(&d2, &o.d2, sizeof d2) == 0; }
+};
+std::ostream& operator<<(std::ostream& os, const Kept& k) { return os << "(" << k.i << ", " << k.j << ", " << k.d2 << ")"; }
+
+double square(const Case& c, std::size_t q) {
+  const int i = c.pi[q], j = c.pj[q];
+  const double dx = c.x0[i] - c.x0[j], dy = c.x1[i] - c.x1[j], dz = c.x2[i] - c.x2[j];
+  return (dx * dx + dy * dy) + dz * dz;
+}
+
+std::vector<Kept> by_definition(const Case& c, double cut2) {
+  std::vector<Kept> out;
+  for (std::size_t q = 0; q < c.pi.size(); ++q)
+    if (square(c, q) < cut2) out.push_back({c.pi[q], c.pj[q], square(c, q)});
   return out;
 }
 
 using Filter = std::size_t (*)(std::size_t, const int*, const int*, const double*, const double*, const double*, double,
-                               int*, int*);
+                               int*, int*, double*);
 
-std::vector<std::pair<int, int>> filtered(Filter f, const Case& c, double cut2) {
+// The filter's pairs, with their squares; and without asking for the squares, which must give the
+// same pairs.
+std::vector<Kept> filtered(Filter f, const Case& c, double cut2) {
   const std::size_t n = c.pi.size();
   std::vector<int> oi(n + kPairFilterSlack, -7), oj(n + kPairFilterSlack, -7);
-  const std::size_t m = f(n, c.pi.data(), c.pj.data(), c.x0.data(), c.x1.data(), c.x2.data(), cut2, oi.data(), oj.data());
+  std::vector<double> d2(n + kPairFilterSlack, -7.0);
+  const std::size_t m =
+      f(n, c.pi.data(), c.pj.data(), c.x0.data(), c.x1.data(), c.x2.data(), cut2, oi.data(), oj.data(), d2.data());
+  std::vector<int> bi(n + kPairFilterSlack, -7), bj(n + kPairFilterSlack, -7);
+  const std::size_t mb = f(n, c.pi.data(), c.pj.data(), c.x0.data(), c.x1.data(), c.x2.data(), cut2, bi.data(), bj.data(), nullptr);
+  std::vector<Kept> out;
+  for (std::size_t q = 0; q < m; ++q) out.push_back({oi[q], oj[q], d2[q]});
+  EXPECT_EQ(mb, m);
+  for (std::size_t q = 0; q < std::min(m, mb); ++q) EXPECT_TRUE(bi[q] == oi[q] && bj[q] == oj[q]) << q;
+  return out;
+}
+
+// pairs_below on stored squares: the pairs with d2 < limit, in order.
+using Below = std::size_t (*)(std::size_t, const int*, const int*, const double*, double, int*, int*);
+std::vector<std::pair<int, int>> below(Below f, const Case& c, const std::vector<double>& d2, double limit) {
+  const std::size_t n = c.pi.size();
+  std::vector<int> oi(n + kPairFilterSlack, -7), oj(n + kPairFilterSlack, -7);
+  const std::size_t m = f(n, c.pi.data(), c.pj.data(), d2.data(), limit, oi.data(), oj.data());
   std::vector<std::pair<int, int>> out;
   for (std::size_t q = 0; q < m; ++q) out.emplace_back(oi[q], oj[q]);
   return out;
@@ -86,6 +117,13 @@ TEST(PairFilter, KeepsExactlyThePairsCloserThanTheCutInListOrder) {
       EXPECT_EQ(filtered(pairs_closer_than, c, cut2), want) << where;
       EXPECT_EQ(filtered(pairs_closer_than_scalar, c, cut2), want) << where;
       partly_kept += !want.empty() && want.size() < pairs ? 1 : 0;
+      // the same cut on the squares themselves
+      std::vector<double> sq(pairs);
+      for (std::size_t q = 0; q < pairs; ++q) sq[q] = square(c, q);
+      std::vector<std::pair<int, int>> want_pairs;
+      for (const Kept& k : want) want_pairs.emplace_back(k.i, k.j);
+      EXPECT_EQ(below(pairs_below, c, sq, cut2), want_pairs) << where;
+      EXPECT_EQ(below(pairs_below_scalar, c, sq, cut2), want_pairs) << where;
     }
   EXPECT_GT(partly_kept, 150);  // of the 213 cases with a cut strictly inside (a few short lists keep none)
 }
@@ -101,8 +139,9 @@ TEST(PairFilter, APairAtExactlyTheCutOrWithANaNPositionIsNotKept) {
       c.pi.push_back(0);
       c.pj.push_back(j);
     }
-  const std::vector<std::pair<int, int>> one_block = {{0, 2}, {0, 4}};
-  std::vector<std::pair<int, int>> want;
+  const double inside = std::nextafter(0.5, 0.0) * std::nextafter(0.5, 0.0);
+  const std::vector<Kept> one_block = {{0, 2, inside}, {0, 4, 0.1 * 0.1}};
+  std::vector<Kept> want;
   for (int rep = 0; rep < 5; ++rep) want.insert(want.end(), one_block.begin(), one_block.end());
   EXPECT_EQ(filtered(pairs_closer_than, c, 0.25), want);
   EXPECT_EQ(filtered(pairs_closer_than_scalar, c, 0.25), want);
