@@ -7,8 +7,10 @@
 namespace gds {
 
 // Compacted without branches (when about half the pairs stay, a branch per pair would mispredict
-// on every other one). Every store waits for the count of the pair before, so a candidate costs
-// about 2.5 ns in a bed at A_G/g = 2, where the vector loop below takes a fraction of it.
+// on every other one). Every store's address waits for the count of the pair before: in the chaos
+// map's partly lifted cells (hundreds of near pairs) a pair cost about 2.5 ns, and the vector loop
+// below made the whole map 1.27x faster; on a short list (the fluidised benchmark, ~93 pairs) the
+// gathers cost more than this loop, 2-10 % of a step.
 std::size_t pairs_closer_than_scalar(std::size_t n, const int* __restrict pi, const int* __restrict pj,
                                      const double* __restrict x0, const double* __restrict x1, const double* __restrict x2,
                                      double cut2, int* __restrict oi, int* __restrict oj, double* __restrict od2) {

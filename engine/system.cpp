@@ -382,7 +382,7 @@ double System::kick_drift(double h, double inv_m, double inv_I, double g, double
     double* ve = predict ? v_est_.col(c).data() : nullptr;
     double* we = predict ? w_est_.col(c).data() : nullptr;
 #if GDS_HAVE_AVX512
-    if (c == 2 && System::block_rows_supported()) {  // the last sweep also finds the largest speed
+    if (c == 2 && cpu_has_avx512f()) {  // the last sweep also finds the largest speed
       const double* vx = g_.v.col(0).data();
       const double* vy = g_.v.col(1).data();
       double m;
