@@ -95,7 +95,8 @@ void write_system_state(const h5::Group& root, const System& sys) {
   s.write("cavity", std::vector<double>{c.z, c.zdot, c.zacc});
   s.write("last_forces", std::vector<double>{last.F, last.F_part, last.dissipation_W, last.max_overlap_m});
   s.write("energy", std::vector<double>{e.work_F, e.dissipated, e.E0, e.power_F, e.power_D});
-  s.attr("displacement_bound", sys.displacement_bound());
+  s.attr("displacement_bound", sys.displacement_bound().surface);  // relative to the cavity (eq. 8)
+  s.attr("pair_displacement_bound", sys.displacement_bound().pair);
   s.attr("rebuilds", static_cast<std::int64_t>(sys.rebuild_count()));
 
   const auto l = root.create_group("lists");
@@ -127,7 +128,11 @@ void read_system_state(const h5::Group& root, System& sys) {
   const int n_obstacles = static_cast<int>(sys.geometry().obstacles.size());
   const auto l = root.open_group("lists");
   const NeighborLists L = read_lists(l, n, n_obstacles);
-  sys.restore_internals(L, {lf[0], lf[1], lf[2], lf[3]}, s.attr_double("displacement_bound"), static_cast<int>(s.attr_int("rebuilds")));
+  // A state written before the pair bound was kept has the cavity's alone, which bounds the pairs
+  // too (eq. 8 holds for any common motion, the cavity's included).
+  const double surface = s.attr_double("displacement_bound");
+  const double pair = s.has_attr("pair_displacement_bound") ? s.attr_double("pair_displacement_bound") : surface;
+  sys.restore_internals(L, {lf[0], lf[1], lf[2], lf[3]}, {pair, surface}, static_cast<int>(s.attr_int("rebuilds")));
   // Lists built with another skin (a run file's final state read back for a continued point under
   // other skins, or a state written before the skin was recorded) are not valid for this scene's
   // rebuild criterion: rebuilt at the present positions. The skins change no result, so neither

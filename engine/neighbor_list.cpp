@@ -139,8 +139,8 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
       if (SphereSurface{geo_.obstacles[k]}.overlap(x0[i], x1[i], x2[i] - z_cav, reach) > 0) out.obstacle.emplace_back(i, static_cast<int>(k));
 }
 
-void NeighborBuilder::refine(const SoA3& x, double z_cav, const NeighborLists& outer, double inner_skin, NeighborLists& near) const {
-  const double cut = 2.0 * radius_ + inner_skin, cut2 = cut * cut, reach = radius_ + inner_skin;
+void NeighborBuilder::refine_pairs(const SoA3& x, const NeighborLists& outer, double inner_skin, NeighborLists& near) const {
+  const double cut = 2.0 * radius_ + inner_skin, cut2 = cut * cut;
   const std::size_t np = outer.pair_i.size();
   near.pair_i.resize(np + kPairFilterSlack);
   near.pair_j.resize(np + kPairFilterSlack);
@@ -151,9 +151,13 @@ void NeighborBuilder::refine(const SoA3& x, double z_cav, const NeighborLists& o
   near.pair_i.resize(kept);
   near.pair_j.resize(kept);
   near.pair_d2.resize(kept);
+}
+
+void NeighborBuilder::refine_surfaces(const SoA3& x, double z_cav, const NeighborLists& outer, double inner_skin, NeighborLists& near) const {
+  const double reach = radius_ + inner_skin;
   // A grain that touches a surface now was within reach of it at the last build (it has moved less
-  // than half the outer skin since), so each near list is refined from the same surface's outer
-  // list, in its (ascending) order.
+  // than the outer skin relative to the cavity since), so each near list is refined from the same
+  // surface's outer list, in its (ascending) order.
   const double* x0 = x.col(0).data();
   const double* x1 = x.col(1).data();
   const double* x2 = x.col(2).data();

@@ -3,9 +3,9 @@
 // Verlet lists (contact distance + skin) of grain pairs and of grains near each wall, the cone
 // and each obstacle, rebuilt when grains may have moved half the skin relative to the cavity.
 // Near lists (contact distance + a thin inner skin) are refined from the outer ones whenever
-// grains may have moved half the inner skin; the System picks that skin from the grains' speed
-// (about 20 steps between refines, at most neighbor.inner_skin), so that in a slow bed the near
-// lists hold little more than the actual contacts. Lists are built in
+// grains may have moved far enough to reach the inner skin; the System picks that skin from the
+// grains' speeds (about 20 steps between refines, at most neighbor.inner_skin), so that in a slow
+// bed the near lists hold little more than the actual contacts. Lists are built in
 // a fixed order from positions alone: the same positions give the same lists (determinism and
 // resume both rely on it).
 #include <array>
@@ -35,8 +35,10 @@ class NeighborBuilder {
   void build(const SoA3& x, double z_cavity, NeighborLists& out);
   // The near lists: the entries of `outer` within the thin `inner_skin`. The force loops run
   // over them; they are refreshed far more often than the outer lists are rebuilt, and each
-  // refresh is one pass over the outer lists (no cell search).
-  void refine(const SoA3& x, double z_cavity, const NeighborLists& outer, double inner_skin, NeighborLists& near) const;
+  // refresh is one pass over the outer lists (no cell search). The pairs and the surfaces are
+  // refined apart (their skins and schedules differ: DisplacementBound).
+  void refine_pairs(const SoA3& x, const NeighborLists& outer, double inner_skin, NeighborLists& near) const;
+  void refine_surfaces(const SoA3& x, double z_cavity, const NeighborLists& outer, double inner_skin, NeighborLists& near) const;
 
  private:
   CavityGeometry geo_;  // a copy: the builder must stay valid when its owner moves

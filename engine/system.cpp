@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <numbers>
 #include "engine/pair_filter.hpp"
 #include "engine/scene_io.hpp"
@@ -104,24 +105,29 @@ double System::cavity_force(double zdot_est) const {
   return 0.0;
 }
 
-void System::rebuild_neighbors() { rebuild_neighbors(scene_.neighbor.inner_skin_m); }
-
-void System::rebuild_neighbors(double near_skin) {
+void System::rebuild_neighbors() {
   builder_.build(g_.x, cav_.z, lists_);
-  refine_near(near_skin);
-  disp_bound_ = 0;
+  refine_near_lists();
+  outer_moved_ = {};
   ++rebuilds_;
 }
 
-void System::refine_near(double skin) {
-  near_skin_ = skin;
-  builder_.refine(g_.x, cav_.z, lists_, near_skin_, near_);
-  near_bound_ = 0;
+void System::refine_near_pairs(double skin) {
+  near_pair_skin_ = skin;
+  builder_.refine_pairs(g_.x, lists_, skin, near_);
+  near_moved_.pair = 0;
+}
+
+void System::refine_near_surfaces(double skin) {
+  near_surface_skin_ = skin;
+  builder_.refine_surfaces(g_.x, cav_.z, lists_, skin, near_);
+  near_moved_.surface = 0;
 }
 
 namespace {
-// The near lists' skin follows the grains' speed: wide enough to last about this many steps at
-// the present largest speed, never wider than neighbor.inner_skin, never narrower than
+// A near list's skin follows the grains' speeds: wide enough to last about this many steps at the
+// present rate of its bound (eq. 8: 2 per step of `pair` for the pairs, `surface` for the
+// surfaces), never wider than neighbor.inner_skin, never narrower than
 // kMinNearSkin_r grain radii. In a resting packing (grains creep by nanometres per step) the
 // near lists then hold little more than the touching pairs, and the contact law runs on them
 // without first sorting out the pairs that do not touch; in a fluidised bed the skin is
@@ -133,8 +139,10 @@ constexpr double kMinNearSkin_r = 1e-3;
 
 void System::refresh() {
   finish_kick();
-  rebuild_neighbors();
+  // the cavity where it is now before the lists are built in its frame (a prescribed cavity may
+  // have been elsewhere: a continued point at another amplitude, a motion just switched on)
   if (motion_ == CavityMotion::prescribed) prescribe_cavity(t_);
+  rebuild_neighbors();
   compute_forces<true>(g_.v, g_.w, cav_.zdot);
   last_.F = cavity_force(cav_.zdot);
   if (motion_ == CavityMotion::spring_mass)
@@ -181,32 +189,37 @@ void System::step_leaving_kick(bool track_energy) {
 
   // Half kick with the forces of the last evaluation, drift and (predicted) the end-of-step
   // velocity estimates; one pass over the grains.
-  // The largest speed relative to the cavity bounds every grain's displacement in the cavity
-  // frame, which is what the list criterion needs.
+  // It returns this step's displacement bounds of eq. (8), from the drift velocities.
   const double zdot_drift = motion_ == CavityMotion::held ? 0.0 : (motion_ == CavityMotion::spring_mass ? cav_.zdot + h * cav_.zacc : cav_.zdot);
-  const double vmax2 = kick_drift(h, inv_m, inv_I, g, zdot_drift, predicted);
+  DisplacementBound moved = kick_drift(h, inv_m, inv_I, g, zdot_drift, predicted);
   if (motion_ == CavityMotion::spring_mass) {
     cav_.zdot += h * cav_.zacc;
     cav_.z += dt_ * cav_.zdot;
   }
   t_ += dt_;
   ++step_;
-  double moved = dt_ * std::sqrt(vmax2);
   if (motion_ == CavityMotion::prescribed) {
     prescribe_cavity(t_);
-    // the cavity's velocity changed during the step: widen the bound by the change
-    moved += std::abs(cav_.zdot - zdot_drift) * dt_;
+    // the cavity's velocity changed during the step: widen the surfaces' bound by the change
+    moved.surface += std::abs(cav_.zdot - zdot_drift) * dt_;
   }
-  disp_bound_ += moved;
-  near_bound_ += moved;
-  const bool rebuild = 2.0 * disp_bound_ > scene_.neighbor.skin_m;
-  if (rebuild || 2.0 * near_bound_ > near_skin_) {
-    // (moved > 0 is false for a NaN speed: the widest skin; the watchdogs report the NaN)
-    const double widest = scene_.neighbor.inner_skin_m;
-    const double skin = moved > 0 ? std::clamp(2.0 * kNearListSteps * moved, std::min(kMinNearSkin_r * mat_.radius_m, widest), widest) : widest;
-    if (rebuild) rebuild_neighbors(skin);
-    else refine_near(skin);
+  // The lists of eq. (8): the outer ones rebuilt, the near pairs and surfaces refined, each when
+  // a grain may have reached its skin. A refine picks its skin from this step's bound.
+  outer_moved_.pair += moved.pair;
+  outer_moved_.surface += moved.surface;
+  near_moved_.pair += moved.pair;
+  near_moved_.surface += moved.surface;
+  const double outer_skin = scene_.neighbor.skin_m, widest = scene_.neighbor.inner_skin_m;
+  const bool rebuild = 2.0 * outer_moved_.pair > outer_skin || outer_moved_.surface > outer_skin;
+  // (reach > 0 is false for a NaN speed: the widest skin; the watchdogs report the NaN)
+  auto skin_for = [&](double reach) { return reach > 0 ? std::clamp(kNearListSteps * reach, std::min(kMinNearSkin_r * mat_.radius_m, widest), widest) : widest; };
+  if (rebuild) {
+    builder_.build(g_.x, cav_.z, lists_);
+    outer_moved_ = {};
+    ++rebuilds_;
   }
+  if (rebuild || 2.0 * near_moved_.pair > near_pair_skin_) refine_near_pairs(skin_for(2.0 * moved.pair));
+  if (rebuild || near_moved_.surface > near_surface_skin_) refine_near_surfaces(skin_for(moved.surface));
 
   // Forces at the new positions, with the half-step or the predicted end-of-step velocities.
   double zdot_est = cav_.zdot;
@@ -286,21 +299,38 @@ GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* 
   }
 }
 
-double max_speed2(long n, const double* __restrict vx, const double* __restrict vy, const double* __restrict vz, double zdot);
+// The speeds behind eq. (8), over the grains' drift velocities: the largest |v - z' e_z|^2 (relative
+// to the cavity), the largest v_x^2 + v_y^2, and the range of v_z. A NaN speed is skipped (the
+// watchdogs report it); with no grain left the range is -inf.. and the pair bound infinite.
+struct SpeedExtent {
+  double cavity2 = 0, horizontal2 = 0;
+  double vz_max = -std::numeric_limits<double>::infinity(), vz_min = std::numeric_limits<double>::infinity();
+};
+
+// The step's bounds of eq. (8) from the extents: relative to the cavity, and relative to the
+// common velocity u = (0, 0, (max v_z + min v_z) / 2), for which every grain's
+// |v - u|^2 <= max (v_x^2 + v_y^2) + ((max v_z - min v_z) / 2)^2.
+DisplacementBound step_bound(const SpeedExtent& e, double dt) {
+  const double half_range = 0.5 * (e.vz_max - e.vz_min);
+  return {dt * std::sqrt(e.horizontal2 + half_range * half_range), dt * std::sqrt(e.cavity2)};
+}
+
+SpeedExtent speed_extent(long n, const double* __restrict vx, const double* __restrict vy, const double* __restrict vz, double zdot);
 
 #if GDS_HAVE_AVX512
 GDS_AVX512_DIAGNOSTICS_PUSH
 // The vertical component's sweep of kick_drift_component (same operations, same order) with
-// max_speed2 folded in: the horizontal velocities were just written by the sweeps of x and y, and
+// speed_extent folded in: the horizontal velocities were just written by the sweeps of x and y, and
 // the new vertical one is in a register, so the separate pass over the three columns goes.
 template <bool kPredict, bool kPending>
-__attribute__((target("avx512f"))) double kick_drift_z_max_speed2_avx512(long n, double* __restrict x, double* __restrict v, double* __restrict w,
+__attribute__((target("avx512f"))) SpeedExtent kick_drift_z_speed_extent_avx512(long n, double* __restrict x, double* __restrict v, double* __restrict w,
                                                                          const double* __restrict f, const double* __restrict tau,
                                                                          double* __restrict ve, double* __restrict we, double kv, double kw,
                                                                          double dv, double dt, const double* __restrict vx,
                                                                          const double* __restrict vy, double zdot) {
   const __m512d KV = _mm512_set1_pd(kv), KW = _mm512_set1_pd(kw), DV = _mm512_set1_pd(dv), DT = _mm512_set1_pd(dt), ZD = _mm512_set1_pd(zdot);
-  __m512d m0 = _mm512_setzero_pd();
+  __m512d m0 = _mm512_setzero_pd(), mh = _mm512_setzero_pd();
+  __m512d hi = _mm512_set1_pd(-std::numeric_limits<double>::infinity()), lo = _mm512_set1_pd(std::numeric_limits<double>::infinity());
   long i = 0;
   for (; i + 8 <= n; i += 8) {
     const __m512d fi = _mm512_loadu_pd(f + i), ti = _mm512_loadu_pd(tau + i);
@@ -319,58 +349,83 @@ __attribute__((target("avx512f"))) double kick_drift_z_max_speed2_avx512(long n,
       _mm512_storeu_pd(we + i, _mm512_add_pd(wi, kt));
     }
     const __m512d hx = _mm512_loadu_pd(vx + i), hy = _mm512_loadu_pd(vy + i), rz = _mm512_sub_pd(vi, ZD);
-    m0 = _mm512_max_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(hx, hx), _mm512_mul_pd(hy, hy)), _mm512_mul_pd(rz, rz)), m0);
+    const __m512d h2 = _mm512_add_pd(_mm512_mul_pd(hx, hx), _mm512_mul_pd(hy, hy));
+    m0 = _mm512_max_pd(_mm512_add_pd(h2, _mm512_mul_pd(rz, rz)), m0);  // (max_pd(a, b) is b where a is NaN)
+    mh = _mm512_max_pd(h2, mh);
+    hi = _mm512_max_pd(vi, hi);
+    lo = _mm512_min_pd(vi, lo);
   }
   // the last n % 8 grains: the same sweep and the same maximum, by the scalar loops
   kick_drift_component<kPredict, kPending>(n - i, x + i, v + i, w + i, f + i, tau + i, kPredict ? ve + i : nullptr,
                                            kPredict ? we + i : nullptr, kv, kw, dv, dt);
-  const double m = _mm512_reduce_max_pd(m0);  // >= 0 and free of NaN (a NaN speed is skipped, as in max_speed2)
-  const double tail = max_speed2(n - i, vx + i, vy + i, v + i, zdot);
-  return tail > m ? tail : m;
+  // the maxima are free of NaN (a NaN speed is skipped, as in speed_extent); they do not depend
+  // on the order, so the result is speed_extent's
+  SpeedExtent e = speed_extent(n - i, vx + i, vy + i, v + i, zdot);
+  e.cavity2 = std::max(e.cavity2, _mm512_reduce_max_pd(m0));
+  e.horizontal2 = std::max(e.horizontal2, _mm512_reduce_max_pd(mh));
+  e.vz_max = std::max(e.vz_max, _mm512_reduce_max_pd(hi));
+  e.vz_min = std::min(e.vz_min, _mm512_reduce_min_pd(lo));
+  return e;
 }
 
 GDS_AVX512_DIAGNOSTICS_POP
 #endif
 
-// max |v - zdot e_z|^2, each term s = (vx^2 + vy^2) + (vz - zdot)^2, folded as m = s > m ? s : m
-// (a NaN speed is skipped). Written so, the scalar loop carries its maximum from one grain to the
-// next through a compare and a move between register files, ~10 cycles a grain, the largest
-// single cost of a step in a fluidised bed; _mm_max_pd(s, m) is that same expression per lane,
-// with two lanes in each of two independent accumulators. The maximum does not depend on the
-// order, so the result is the same. Where the CPU has AVX-512F the vertical sweep finds it on the
-// way instead (kick_drift_z_max_speed2_avx512).
-double max_speed2(long n, const double* __restrict vx, const double* __restrict vy, const double* __restrict vz, double zdot) {
-  double m = 0;
+// The extents of SpeedExtent, each maximum folded as m = s > m ? s : m (a NaN is skipped).
+// Written so, the scalar loop carries its maximum from one grain to the next through a compare
+// and a move between register files, ~10 cycles a grain, once the largest single cost of a step
+// in a fluidised bed; _mm_max_pd(s, m) / _mm_min_pd(s, m) are those same expressions per lane,
+// with two lanes in each of two independent accumulators. Maxima and minima do not depend on
+// the order, so the result is the same. Where the CPU has AVX-512F the vertical sweep finds them
+// on the way instead (kick_drift_z_speed_extent_avx512).
+SpeedExtent speed_extent(long n, const double* __restrict vx, const double* __restrict vy, const double* __restrict vz, double zdot) {
+  SpeedExtent e;
   long i = 0;
 #if defined(__SSE2__)
-  __m128d m0 = _mm_setzero_pd(), m1 = _mm_setzero_pd();
+  __m128d m[2] = {_mm_setzero_pd(), _mm_setzero_pd()}, mh[2] = {m[0], m[0]};
+  __m128d hi[2] = {_mm_set1_pd(e.vz_max), _mm_set1_pd(e.vz_max)}, lo[2] = {_mm_set1_pd(e.vz_min), _mm_set1_pd(e.vz_min)};
   const __m128d zd = _mm_set1_pd(zdot);
-  auto s2 = [&](long k) {
-    const __m128d x = _mm_loadu_pd(vx + k), y = _mm_loadu_pd(vy + k), rz = _mm_sub_pd(_mm_loadu_pd(vz + k), zd);
-    return _mm_add_pd(_mm_add_pd(_mm_mul_pd(x, x), _mm_mul_pd(y, y)), _mm_mul_pd(rz, rz));
-  };
-  for (; i + 4 <= n; i += 4) {
-    m0 = _mm_max_pd(s2(i), m0);
-    m1 = _mm_max_pd(s2(i + 2), m1);
+  for (; i + 4 <= n; i += 4)
+    for (int a = 0; a < 2; ++a) {
+      const long k = i + 2 * a;
+      const __m128d x = _mm_loadu_pd(vx + k), y = _mm_loadu_pd(vy + k), z = _mm_loadu_pd(vz + k), rz = _mm_sub_pd(z, zd);
+      const __m128d h2 = _mm_add_pd(_mm_mul_pd(x, x), _mm_mul_pd(y, y));
+      m[a] = _mm_max_pd(_mm_add_pd(h2, _mm_mul_pd(rz, rz)), m[a]);
+      mh[a] = _mm_max_pd(h2, mh[a]);
+      hi[a] = _mm_max_pd(z, hi[a]);
+      lo[a] = _mm_min_pd(z, lo[a]);
+    }
+  alignas(16) double lanes[4][4];
+  for (int a = 0; a < 2; ++a) {
+    _mm_store_pd(lanes[0] + 2 * a, m[a]);
+    _mm_store_pd(lanes[1] + 2 * a, mh[a]);
+    _mm_store_pd(lanes[2] + 2 * a, hi[a]);
+    _mm_store_pd(lanes[3] + 2 * a, lo[a]);
   }
-  alignas(16) double lanes[4];
-  _mm_store_pd(lanes, m0);
-  _mm_store_pd(lanes + 2, m1);
-  for (const double l : lanes) m = l > m ? l : m;
+  for (int l = 0; l < 4; ++l) {
+    e.cavity2 = lanes[0][l] > e.cavity2 ? lanes[0][l] : e.cavity2;
+    e.horizontal2 = lanes[1][l] > e.horizontal2 ? lanes[1][l] : e.horizontal2;
+    e.vz_max = lanes[2][l] > e.vz_max ? lanes[2][l] : e.vz_max;
+    e.vz_min = lanes[3][l] < e.vz_min ? lanes[3][l] : e.vz_min;
+  }
 #endif
   for (; i < n; ++i) {
     const double rz = vz[i] - zdot;
-    const double s = vx[i] * vx[i] + vy[i] * vy[i] + rz * rz;
-    m = s > m ? s : m;
+    const double h2 = vx[i] * vx[i] + vy[i] * vy[i];
+    const double s = h2 + rz * rz;
+    e.cavity2 = s > e.cavity2 ? s : e.cavity2;
+    e.horizontal2 = h2 > e.horizontal2 ? h2 : e.horizontal2;
+    e.vz_max = vz[i] > e.vz_max ? vz[i] : e.vz_max;
+    e.vz_min = vz[i] < e.vz_min ? vz[i] : e.vz_min;
   }
-  return m;
+  return e;
 }
 
 }  // namespace
 
 // v += h f/m - h g e_z, w += h tau/I, x += dt v, with `predict` the end-of-step estimates
-// v + h f/m - h g e_z and w + h tau/I; returns max |v - zdot e_z|^2 over the grains.
-double System::kick_drift(double h, double inv_m, double inv_I, double g, double zdot, bool predict) {
+// v + h f/m - h g e_z and w + h tau/I; returns the step's displacement bounds (eq. 8).
+DisplacementBound System::kick_drift(double h, double inv_m, double inv_I, double g, double zdot, bool predict) {
   const long n = g_.size();
   for (int c = 0; c < 3; ++c) {
     double* x = g_.x.col(c).data();
@@ -382,16 +437,16 @@ double System::kick_drift(double h, double inv_m, double inv_I, double g, double
     double* ve = predict ? v_est_.col(c).data() : nullptr;
     double* we = predict ? w_est_.col(c).data() : nullptr;
 #if GDS_HAVE_AVX512
-    if (c == 2 && cpu_has_avx512f()) {  // the last sweep also finds the largest speed
+    if (c == 2 && cpu_has_avx512f()) {  // the last sweep also finds the speeds' extents
       const double* vx = g_.v.col(0).data();
       const double* vy = g_.v.col(1).data();
-      double m;
-      if (predict && kick_pending_) m = kick_drift_z_max_speed2_avx512<true, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
-      else if (predict) m = kick_drift_z_max_speed2_avx512<true, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
-      else if (kick_pending_) m = kick_drift_z_max_speed2_avx512<false, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
-      else m = kick_drift_z_max_speed2_avx512<false, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
+      SpeedExtent m;
+      if (predict && kick_pending_) m = kick_drift_z_speed_extent_avx512<true, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
+      else if (predict) m = kick_drift_z_speed_extent_avx512<true, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
+      else if (kick_pending_) m = kick_drift_z_speed_extent_avx512<false, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
+      else m = kick_drift_z_speed_extent_avx512<false, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
       kick_pending_ = false;
-      return m;
+      return step_bound(m, dt_);
     }
 #endif
     if (predict && kick_pending_) kick_drift_component<true, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
@@ -400,7 +455,7 @@ double System::kick_drift(double h, double inv_m, double inv_I, double g, double
     else kick_drift_component<false, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
   }
   kick_pending_ = false;
-  return max_speed2(n, g_.v.col(0).data(), g_.v.col(1).data(), g_.v.col(2).data(), zdot);
+  return step_bound(speed_extent(n, g_.v.col(0).data(), g_.v.col(1).data(), g_.v.col(2).data(), zdot), dt_);
 }
 
 void System::finish_kick() const {
@@ -767,14 +822,14 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   std::size_t n = np;
   const bool compact = pair_pass_ == PairPass::touching_only || (pair_pass_ == PairPass::adaptive && 4 * last_touching_ < 3 * np);
   if (compact) {
-    // Pass 1: the near pairs that touch (engine/pair_filter.hpp). Since the refine each grain has
-    // moved at most near_bound_ relative to the cavity, so no pair's distance has changed by more
-    // than twice that: a pair that touches now was closer than 2r + 2 near_bound_ at the refine.
+    // Pass 1: the near pairs that touch (engine/pair_filter.hpp). Since the refine no pair's
+    // distance has changed by more than 2 near_moved_.pair (eq. 8): a pair that touches now was
+    // closer than 2r + 2 near_moved_.pair at the refine.
     // Those first, from the squares the refine kept (contiguous, no positions read), then the
     // distance test on them alone. (The margin, 1e-6 r, covers the round-off of the squares.)
     std::size_t nc = np;
     if (near_.pair_d2.size() == np) {
-      const double reach = 2.0 * r + 2.0 * near_bound_ + 1e-6 * r;
+      const double reach = 2.0 * r + 2.0 * near_moved_.pair + 1e-6 * r;
       nc = pairs_below(np, pi, pj, near_.pair_d2.data(), reach * reach, maybe_i_.data(), maybe_j_.data());
       pi = maybe_i_.data();
       pj = maybe_j_.data();

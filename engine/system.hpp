@@ -57,6 +57,17 @@ struct EnergyAccount {
   double power_D = 0;      // D at the last step
 };
 
+// How far the grains may have moved since a list was made, each a sum over the steps of dt times
+// a speed bound (engine/MODEL.md §4.2). `pair` bounds every grain's displacement relative to one
+// motion common to all grains: a pair's distance has changed by at most 2 pair, in any frame,
+// so a bed that moves as one body does not age the pair lists. `surface` bounds every grain's
+// displacement relative to the cavity: its distance to a wall, the cone or an obstacle has
+// changed by at most that.
+struct DisplacementBound {
+  double pair = 0;
+  double surface = 0;
+};
+
 // What the force evaluation produced in the last step.
 struct StepForces {
   double F = 0;          // eq. (2), N
@@ -95,8 +106,8 @@ class System {
   double dt() const { return dt_; }
   double omega() const { return omega_; }
   int rebuild_count() const { return rebuilds_; }
-  double displacement_bound() const { return disp_bound_; }
-  double near_bound() const { return near_bound_; }  // the same since the near lists' refine
+  DisplacementBound displacement_bound() const { return outer_moved_; }  // since the outer lists' build
+  DisplacementBound near_bound() const { return near_moved_; }  // since the near pairs' and surfaces' refines
   // Totals over all steps: candidate pairs examined and grain-grain contacts evaluated.
   long long pair_candidates() const { return pair_candidates_; }
   long long pair_contacts() const { return pair_contacts_; }
@@ -117,18 +128,17 @@ class System {
   CavityMotion motion() const { return motion_; }
   // Puts the clock at drive time t (and step index), for the start of the drive and for restore.
   void set_clock(double t, long long step) { t_ = t; step_ = step; }
-  void set_displacement_bound(double b) { disp_bound_ = b; }
   // Restores what a checkpoint holds beyond the grain and cavity state: the outer neighbour
   // lists and their bookkeeping (so that a resumed run rebuilds when the uninterrupted one
   // would), and the last force evaluation. The near lists are not saved: their skin is chosen as
   // the run goes (step), so they are refined here from the outer lists at the widest skin. The
   // forces do not depend on which non-touching pairs a list holds (ForcePasses, NeighborList).
-  void restore_internals(const NeighborLists& lists, const StepForces& last, double displacement_bound, int rebuilds) {
+  void restore_internals(const NeighborLists& lists, const StepForces& last, DisplacementBound moved, int rebuilds) {
     lists_ = lists;
     last_ = last;
-    disp_bound_ = displacement_bound;
+    outer_moved_ = moved;
     rebuilds_ = rebuilds;
-    refine_near(scene_.neighbor.inner_skin_m);
+    refine_near_lists();
   }
 
   // Twin runs (engine/twins.hpp): a System is copied whole (grains, cavity, lists, last forces,
@@ -143,8 +153,7 @@ class System {
 
   // Rebuilds neighbour lists and evaluates forces at the current state (after a state change).
   void refresh();
-  void rebuild_neighbors();                 // outer and near lists at the widest skins
-  void rebuild_neighbors(double near_skin);
+  void rebuild_neighbors();  // outer and near lists, the near ones at the widest skin
   // One velocity-Verlet step of dt; track_energy adds the dissipation accounting.
   void step(bool track_energy);
   // The same step with the grains' second half kick left pending: the next step does it in its
@@ -158,8 +167,13 @@ class System {
   void evaluate_forces();
   void evaluate_pair_forces();
   void evaluate_boundary_forces();
-  void refine_near_lists() { refine_near(scene_.neighbor.inner_skin_m); }
-  double near_skin() const { return near_skin_; }  // the near lists' present skin (<= neighbor.inner_skin)
+  void refine_near_lists() {
+    refine_near_pairs(scene_.neighbor.inner_skin_m);
+    refine_near_surfaces(scene_.neighbor.inner_skin_m);
+  }
+  // the present skins of the near pair and surface lists (each <= neighbor.inner_skin)
+  double near_pair_skin() const { return near_pair_skin_; }
+  double near_surface_skin() const { return near_surface_skin_; }
 
   // Device energy of §6: KE of M and grains, gravitational PE, elastic contact energy (J).
   double device_energy() const;
@@ -181,11 +195,12 @@ class System {
   bool sums_in_rows() const { return grain_sums_ != GrainSums::blocks && block_rows_supported(); }
   void collect_cavity_contacts() const;  // into cavity_ (scratch: also for elastic_energy)
   void prescribe_cavity(double t);
-  double kick_drift(double h, double inv_m, double inv_I, double g, double zdot_drift, bool predict);
+  DisplacementBound kick_drift(double h, double inv_m, double inv_I, double g, double zdot_drift, bool predict);
   void kick(double h, double inv_m, double inv_I, double g) const;
   void finish_kick() const;  // the grains' deferred second half kick, if one is pending
   double cavity_force(double zdot_estimate) const;
-  void refine_near(double skin);
+  void refine_near_pairs(double skin);
+  void refine_near_surfaces(double skin);
 
   Scene scene_;
   CavityGeometry geo_;
@@ -204,8 +219,8 @@ class System {
   CavityMotion motion_ = CavityMotion::held;
   double dt_, omega_, t_ = 0;
   long long step_ = 0;
-  double disp_bound_ = 0, near_bound_ = 0;
-  double near_skin_ = 0;  // the skin the near lists were refined with
+  DisplacementBound outer_moved_, near_moved_;
+  double near_pair_skin_ = 0, near_surface_skin_ = 0;  // the skins the near lists were refined with
   int rebuilds_ = 0;
   long long pair_candidates_ = 0, pair_contacts_ = 0;
   std::vector<int> maybe_i_, maybe_j_;  // pass 1 of the pair loop: near pairs that may touch this step,

@@ -138,7 +138,8 @@ TEST(Checkpoint, StateOfOtherSkinsIsReadWithListsForTheReadersSkin) {
   EXPECT_EQ(other.lists().pair_i, fresh.pair_i);
   EXPECT_EQ(other.lists().pair_j, fresh.pair_j);
   EXPECT_GT(fresh.pair_count(), r.final_state->lists().pair_count());  // the wider lists hold more pairs
-  EXPECT_EQ(other.displacement_bound(), 0.0);
+  EXPECT_EQ(other.displacement_bound().pair, 0.0);
+  EXPECT_EQ(other.displacement_bound().surface, 0.0);
 }
 
 TEST(Checkpoint, ForeignOrGarbageCheckpointIsIgnored) {

@@ -197,11 +197,11 @@ TEST(ForcePasses, TouchingPairsFoundWhereOnlySomeCandidatesTouch) {
   EXPECT_GT(partial_blocks, 0) << "no seed left a partial block of sixteen pairs";
 }
 
-// Pass 1 tests the distance only of the near pairs that were closer than 2r + 2 near_bound at the
-// refine (no grain has moved more than near_bound since, relative to the cavity). That must drop no
-// pair that touches now: between refines, grains close their gaps and new contacts form; at every
+// Pass 1 tests the distance only of the near pairs that were closer than 2r + 2 near_bound().pair at
+// the refine (no pair's distance has changed by more than twice that since, eq. 8). That must drop
+// no pair that touches now: between refines, grains close their gaps and new contacts form; at every
 // step the forces must equal the plain loop's over the whole near lists, bit for bit. (Taking
-// 1 near_bound instead of 2 fails this test.)
+// 1 near_bound().pair instead of 2 fails this test.)
 TEST(ForcePasses, PassOneMissesNoContactThatFormsBetweenRefines) {
   // 120 grains in rows of five pressed between the side walls of a plain cavity, the layers 9 um
   // apart, sent at each other at up to 0.5 m/s: layers collide tens of steps in.
@@ -235,8 +235,8 @@ TEST(ForcePasses, PassOneMissesNoContactThatFormsBetweenRefines) {
     ASSERT_TRUE(same_bits(sys.grains().tau, ref.tau)) << "step " << k;
     const auto& L = sys.near_lists();
     ASSERT_EQ(L.pair_d2.size(), L.pair_count());
-    if (sys.near_bound() < last_bound) ++refines_seen;  // the bound starts again from 0 at a refine
-    last_bound = sys.near_bound();
+    if (sys.near_bound().pair < last_bound) ++refines_seen;  // the bound starts again from 0 at a refine
+    last_bound = sys.near_bound().pair;
     for (std::size_t q = 0; q < L.pair_count(); ++q) {  // contacts that did not exist at the refine
       const Eigen::Vector3d d = row3(sys.grains().x, L.pair_i[q]) - row3(sys.grains().x, L.pair_j[q]);
       formed += d.squaredNorm() < 4 * r * r && !(L.pair_d2[q] < 4 * r * r) ? 1 : 0;
@@ -283,14 +283,15 @@ TEST(ForcePasses, StepsLeavingTheirKickEqualCompleteStepsBitForBit) {
   }
 }
 
-// The neighbour lists' displacement bound grows each step by dt times the largest grain speed
-// relative to the cavity at the half step (MODEL.md §4: v + h f/m - h g e_z against the cavity's
-// z' at the step's start), plus dt times the change of the prescribed z' in the step. The first
-// sweep finds that speed on the way (folded into the vertical sweep where the CPU has AVX-512F).
-// Checked exactly against the maximum taken here from the state before the step, in a dense
-// packing with random velocities, a quarter period into the drive (the cavity at its fastest),
-// over the steps that rebuild no list.
-TEST(ForcePasses, DisplacementBoundGrowsByTheLargestHalfStepSpeed) {
+// The neighbour lists' displacement bounds (eq. 8) grow each step from the half-step velocities
+// (MODEL.md §4: v + h f/m - h g e_z): the surfaces' by dt times the largest grain speed relative to
+// the cavity's z' at the step's start, plus dt times the change of the prescribed z' in the step;
+// the pairs' by dt sqrt(max (v_x^2 + v_y^2) + ((max v_z - min v_z) / 2)^2), the largest speed
+// relative to the grains' mid vertical velocity. The first sweep finds them on the way (folded
+// into the vertical sweep where the CPU has AVX-512F). Checked exactly against the extents taken
+// here from the state before the step, in a dense packing with random velocities, a quarter period
+// into the drive (the cavity at its fastest), over the steps that rebuild no list.
+TEST(ForcePasses, DisplacementBoundsGrowByTheHalfStepSpeeds) {
   System sys = dense_system(5);
   sys.set_clock(0.25 / sys.scene().drive.frequency_Hz, 0);
   sys.refresh();
@@ -301,21 +302,23 @@ TEST(ForcePasses, DisplacementBoundGrowsByTheLargestHalfStepSpeed) {
   for (int k = 0; k < 40; ++k) {
     const GrainState before = sys.grains();
     const double zdot0 = sys.cavity().zdot;
-    double m = 0;
+    double m = 0, mh = 0, hi = -1e300, lo = 1e300;
     for (int i = 0; i < before.size(); ++i) {
-      double s2 = 0;
-      for (int c = 0; c < 3; ++c) {
-        double vh = before.v(i, c) + (kv * before.f(i, c) - (c == 2 ? h * g : 0.0));
-        if (c == 2) vh -= zdot0;
-        s2 = c == 0 ? vh * vh : s2 + vh * vh;
-      }
-      m = std::max(m, s2);
+      double vh[3];
+      for (int c = 0; c < 3; ++c) vh[c] = before.v(i, c) + (kv * before.f(i, c) - (c == 2 ? h * g : 0.0));
+      const double h2 = vh[0] * vh[0] + vh[1] * vh[1], rz = vh[2] - zdot0;
+      m = std::max(m, h2 + rz * rz);
+      mh = std::max(mh, h2);
+      hi = std::max(hi, vh[2]);
+      lo = std::min(lo, vh[2]);
     }
-    const double bound0 = sys.displacement_bound();
+    const DisplacementBound bound0 = sys.displacement_bound();
     const int rebuilds0 = sys.rebuild_count();
     sys.step(true);
-    if (sys.rebuild_count() != rebuilds0) continue;  // the bound starts again from 0
-    EXPECT_EQ(sys.displacement_bound(), bound0 + (dt * std::sqrt(m) + std::abs(sys.cavity().zdot - zdot0) * dt)) << "step " << k;
+    if (sys.rebuild_count() != rebuilds0) continue;  // the bounds start again from 0
+    const double half_range = 0.5 * (hi - lo);
+    EXPECT_EQ(sys.displacement_bound().surface, bound0.surface + (dt * std::sqrt(m) + std::abs(sys.cavity().zdot - zdot0) * dt)) << "step " << k;
+    EXPECT_EQ(sys.displacement_bound().pair, bound0.pair + dt * std::sqrt(mh + half_range * half_range)) << "step " << k;
     ++checked;
   }
   EXPECT_GT(checked, 10);

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <random>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -105,32 +106,52 @@ System packing(double speed, bool dense, std::uint64_t seed) {
   return sys;
 }
 
+// Steps sys and checks at every step that the near lists hold every touching pair and every grain
+// touching a wall; returns the contacts checked, the narrowest near skin, and the steps whose pair
+// skin was narrower than their surface skin.
+struct Checked {
+  long long contacts = 0;
+  double narrowest = 1e300;
+  int pair_skin_narrower = 0;
+};
+Checked check_near_lists_hold_every_contact(System& sys, int steps, const std::string& label) {
+  const double r = sys.material().radius_m;
+  const auto planes = box_planes(sys.geometry());
+  Checked out;
+  for (int step = 0; step < steps; ++step) {
+    sys.step(false);
+    out.pair_skin_narrower += sys.near_pair_skin() < sys.near_surface_skin() ? 1 : 0;
+    out.narrowest = std::min({out.narrowest, sys.near_pair_skin(), sys.near_surface_skin()});
+    const auto& g = sys.grains();
+    const auto& L = sys.near_lists();
+    std::vector<std::pair<int, int>> listed;
+    for (std::size_t q = 0; q < L.pair_i.size(); ++q) listed.emplace_back(L.pair_i[q], L.pair_j[q]);
+    for (const auto& pr : all_pairs_within(g.x, 2 * r)) {
+      ++out.contacts;
+      if (!std::binary_search(listed.begin(), listed.end(), pr)) {
+        ADD_FAILURE() << "pair " << pr.first << "-" << pr.second << " touches at step " << step << " (" << label << ") but is not in the near list";
+        return out;
+      }
+    }
+    for (int w = 0; w < kWallCount; ++w)
+      for (int i = 0; i < g.size(); ++i)
+        if (planes[w].overlap(g.x(i, 0), g.x(i, 1), g.x(i, 2) - sys.cavity().z, r) > 0) {
+          ++out.contacts;
+          if (!std::binary_search(L.wall[w].begin(), L.wall[w].end(), i)) {
+            ADD_FAILURE() << "grain " << i << " touches wall " << w << " at step " << step << " (" << label << ") but is not in its near list";
+            return out;
+          }
+        }
+  }
+  return out;
+}
+
 TEST(NeighborList, NearListsHoldEveryContactAtEveryStepSlowOrFast) {
   for (const double speed : {0.002, 0.05, 2.0}) {
     System sys = packing(speed, speed < 1.0, 11);
-    const double r = sys.material().radius_m;
-    const auto planes = box_planes(sys.geometry());
-    double narrowest = sys.scene().neighbor.inner_skin_m;
-    long long contacts = 0;
-    for (int step = 0; step < 3000; ++step) {
-      sys.step(false);
-      narrowest = std::min(narrowest, sys.near_skin());
-      const auto& g = sys.grains();
-      const auto& L = sys.near_lists();
-      std::vector<std::pair<int, int>> listed;
-      for (std::size_t q = 0; q < L.pair_i.size(); ++q) listed.emplace_back(L.pair_i[q], L.pair_j[q]);
-      for (const auto& pr : all_pairs_within(g.x, 2 * r)) {
-        ++contacts;
-        ASSERT_TRUE(std::binary_search(listed.begin(), listed.end(), pr))
-            << "pair " << pr.first << "-" << pr.second << " touches at step " << step << " (speed " << speed << " m/s) but is not in the near list";
-      }
-      for (int w = 0; w < kWallCount; ++w)
-        for (int i = 0; i < g.size(); ++i)
-          if (planes[w].overlap(g.x(i, 0), g.x(i, 1), g.x(i, 2) - sys.cavity().z, r) > 0) {
-            ++contacts;
-            ASSERT_TRUE(std::binary_search(L.wall[w].begin(), L.wall[w].end(), i)) << "grain " << i << " touches wall " << w << " at step " << step;
-          }
-    }
+    const Checked c = check_near_lists_hold_every_contact(sys, 3000, "speed " + std::to_string(speed) + " m/s");
+    const long long contacts = c.contacts;
+    const double narrowest = c.narrowest;
     EXPECT_GT(contacts, 100) << "speed " << speed << ": the grains must collide for the check to mean anything";
     // the slow gas must have used a narrower near skin than the widest one (the adaptive path)
     if (speed < 0.01) {
@@ -139,6 +160,32 @@ TEST(NeighborList, NearListsHoldEveryContactAtEveryStepSlowOrFast) {
   }
 }
 
+// Eq. (8): a bed that moves as one body does not age the pair lists, only the surface lists. The
+// dense packing's layers set 2.003r apart, its velocities spread by 0.2 m/s, and the whole bed
+// sent down at 1.5 m/s from 0.3r above the floor of the cavity driven at its preset motion: the
+// layers close their gaps at up to the spread's speed, the bottom layer lands at the bed's. The
+// pair skin follows the spread (narrower than the surface skin, which follows the speed relative
+// to the cavity) in flight, and no contact is missed, between the grains or on the floor. (Leaving out the
+// factor 2 on the pairs, or halving the vertical range in the pair bound, or aging the surface
+// lists by the pair bound, fails this test.)
+TEST(NeighborList, NearListsHoldEveryContactInABedMovingAsOneBody) {
+  System sys = packing(0.2, true, 13);
+  sys.set_motion(CavityMotion::prescribed);  // the cavity starts at z = u(0), at rest
+  const double r = sys.material().radius_m;
+  auto& g = sys.grains();
+  for (int k = 0; k < g.size(); ++k) {
+    g.x(k, 2) = sys.u(0.0) + 1.3 * r + (k / 25) * 2.003 * r;  // packing's layers of 25
+    g.v(k, 2) -= 1.5;
+  }
+  sys.refresh();  // (builds the lists with the cavity at u(0): System::refresh prescribes it first)
+  const Checked flight = check_near_lists_hold_every_contact(sys, 400, "a bed moving as one body, in flight");
+  // (both start at the widest skin; the pairs' first refine comes about 110 steps in, the
+  // surfaces' about 20; with the surfaces' bound on the pairs it would never be narrower)
+  EXPECT_GT(flight.pair_skin_narrower, 250) << "the pair skin must follow the spread of the velocities, not the bed's motion";
+  const Checked landing = check_near_lists_hold_every_contact(sys, 2600, "a bed moving as one body, landing");
+  EXPECT_GT(flight.contacts, 1000);
+  EXPECT_GT(landing.contacts, 10000);
+}
 
 // The law that lets the skins out of a run's identity (scene_identity_text): which pairs a list
 // holds beyond the touching ones changes no force, so whole runs under different skins give the
