@@ -141,7 +141,7 @@ struct SettleConfig {
 };
 
 struct NeighborConfig {
-  // outer Verlet skin; rebuild when grains may have moved skin/2. 0.6r, for the default fast step:
+  // outer Verlet skin; rebuild when a grain may have crossed it (MODEL.md eq. 8). 0.6r, for the default fast step:
   // up to 4 % faster than 0.3r in fluidised beds, the same in dense ones; at the paper's step 0.3r
   // is 4 % faster (tests/bench/study/README.md). Changes no result.
   double skin_m = 0.6 * 0.003;

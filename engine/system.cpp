@@ -301,7 +301,8 @@ GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* 
 
 // The speeds behind eq. (8), over the grains' drift velocities: the largest |v - z' e_z|^2 (relative
 // to the cavity), the largest v_x^2 + v_y^2, and the range of v_z. A NaN speed is skipped (the
-// watchdogs report it); with no grain left the range is -inf.. and the pair bound infinite.
+// watchdogs report it); when every v_z is NaN the range is -inf and the pair bound infinite (the
+// lists are then rebuilt at every step until the watchdogs stop the run).
 struct SpeedExtent {
   double cavity2 = 0, horizontal2 = 0;
   double vz_max = -std::numeric_limits<double>::infinity(), vz_min = std::numeric_limits<double>::infinity();

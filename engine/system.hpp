@@ -58,7 +58,7 @@ struct EnergyAccount {
 };
 
 // How far the grains may have moved since a list was made, each a sum over the steps of dt times
-// a speed bound (engine/MODEL.md §4.2). `pair` bounds every grain's displacement relative to one
+// a speed bound (engine/MODEL.md §4, eq. 8). `pair` bounds every grain's displacement relative to one
 // motion common to all grains: a pair's distance has changed by at most 2 pair, in any frame,
 // so a bed that moves as one body does not age the pair lists. `surface` bounds every grain's
 // displacement relative to the cavity: its distance to a wall, the cone or an obstacle has
