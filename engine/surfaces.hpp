@@ -22,10 +22,8 @@ struct PlaneSurface {
   int axis;
   double sign;
   double pos;
-  double overlap(double x, double y, double zr, double radius) const {
-    const double coord = axis == 0 ? x : (axis == 1 ? y : zr);
-    return radius - sign * (coord - pos);
-  }
+  double overlap(double x, double y, double zr, double radius) const { return overlap_at(axis == 0 ? x : (axis == 1 ? y : zr), radius); }
+  double overlap_at(double coord, double radius) const { return radius - sign * (coord - pos); }  // coord: along axis
 };
 
 // The six walls in the order of enum Wall: floor z = 0, ceiling, x = -+half side, y = -+half side.

@@ -921,12 +921,27 @@ void System::collect_cavity_contacts() const {
     idx[m] = i; A[m] = a; nx[m] = ux; ny[m] = uy; nz[m] = uz; K[m] = k;
     m += !(a <= 0) ? 1 : 0;
   };
+  // A plane wall reads one coordinate and has one normal and stiffness: its candidates write the
+  // grain and the overlap only, and its contacts take the constants afterwards (a third of the
+  // stores; the same overlaps, x - 0.0 being x).
   const auto planes = box_planes(geo_);
   for (int wall = 0; wall < kWallCount; ++wall) {
     const PlaneSurface& pl = planes[wall];
+    const double* __restrict coord = pl.axis == 0 ? x0 : (pl.axis == 1 ? x1 : x2);
+    const double shift = pl.axis == 2 ? z_cav : 0.0;
+    const std::size_t first = m;
+    for (const int i : near_.wall[wall]) {
+      const double a = pl.overlap_at(coord[i] - shift, r);
+      idx[m] = i;
+      A[m] = a;
+      m += !(a <= 0) ? 1 : 0;
+    }
     double u[3] = {0.0, 0.0, 0.0};
     u[pl.axis] = pl.sign;
-    for (const int i : near_.wall[wall]) keep(i, pl.overlap(x0[i], x1[i], x2[i] - z_cav, r), u[0], u[1], u[2], mat_.k_wall);
+    std::fill(nx + first, nx + m, u[0]);
+    std::fill(ny + first, ny + m, u[1]);
+    std::fill(nz + first, nz + m, u[2]);
+    std::fill(K + first, K + m, mat_.k_wall);
     c.segment_end[seg++] = m;
   }
   const ConeSurface cone{geo_.cone};
