@@ -383,14 +383,21 @@ TEST(ContinuationDem, UpDownPathIsDeterministicAndResumesMidPath) {
   const std::string digest = store_digest(Paths{ref}.store());
   EXPECT_EQ(store_digest(Paths{two}.store()), digest);
 
+  // A stop once two runs are stored, the two paths on two threads: which points are stored by
+  // then depends on the runs' timing (each path's first; or one path's first two, the other's
+  // first checkpointed; or a third finished while the stop was being stored). Wherever it falls,
+  // it falls in the middle of the paths, and the resumed sweep must reuse what was stored and give
+  // the same store bit for bit.
   SweepOptions o = tiny::quiet(cut, 2);
-  o.stop_after = 2;  // both paths are under way: each has stored its first point only
+  o.stop_after = 2;
   const auto first = run_sweep(plan, o);
   EXPECT_FALSE(first.complete);
-  EXPECT_EQ(first.ran, 2u);
+  EXPECT_GE(first.ran, 2u);
+  EXPECT_LT(first.ran, plan.runs.size()) << "the stop must leave a path unfinished";
   const auto rest = run_sweep(plan, tiny::quiet(cut, 1));
   EXPECT_TRUE(rest.complete);
-  EXPECT_EQ(rest.reused, 2u);
+  EXPECT_EQ(rest.reused, first.ran);
+  EXPECT_EQ(rest.reused + rest.ran, plan.runs.size());
   EXPECT_EQ(store_digest(Paths{cut}.store()), digest);
 
   const auto m = read_manifest(Paths{ref});
