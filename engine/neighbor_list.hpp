@@ -1,7 +1,9 @@
 #pragma once
 // Neighbour search in the cavity frame, on two levels. A cell grid bins the grains into outer
 // Verlet lists (contact distance + skin) of grain pairs and of grains near each wall, the cone
-// and each obstacle, rebuilt when grains may have moved half the skin relative to the cavity.
+// and each obstacle, rebuilt when a grain may have crossed the skin (MODEL.md eq. 8: a pair's
+// distance changes with its grains' motion relative to each other, a grain's distance to a
+// surface with its motion relative to the cavity).
 // Near lists (contact distance + a thin inner skin) are refined from the outer ones whenever
 // grains may have moved far enough to reach the inner skin; the System picks that skin from the
 // grains' speeds (about 20 steps between refines, at most neighbor.inner_skin), so that in a slow
