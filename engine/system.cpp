@@ -106,8 +106,12 @@ double System::cavity_force(double zdot_est) const {
 }
 
 void System::rebuild_neighbors() {
-  builder_.build(g_.x, cav_.z, lists_);
+  rebuild_outer_lists();
   refine_near_lists();
+}
+
+void System::rebuild_outer_lists() {
+  builder_.build(g_.x, cav_.z, lists_);
   outer_moved_ = {};
   ++rebuilds_;
 }
@@ -213,11 +217,7 @@ void System::step_leaving_kick(bool track_energy) {
   const bool rebuild = 2.0 * outer_moved_.pair > outer_skin || outer_moved_.surface > outer_skin;
   // (reach > 0 is false for a NaN speed: the widest skin; the watchdogs report the NaN)
   auto skin_for = [&](double reach) { return reach > 0 ? std::clamp(kNearListSteps * reach, std::min(kMinNearSkin_r * mat_.radius_m, widest), widest) : widest; };
-  if (rebuild) {
-    builder_.build(g_.x, cav_.z, lists_);
-    outer_moved_ = {};
-    ++rebuilds_;
-  }
+  if (rebuild) rebuild_outer_lists();
   if (rebuild || 2.0 * near_moved_.pair > near_pair_skin_) refine_near_pairs(skin_for(2.0 * moved.pair));
   if (rebuild || near_moved_.surface > near_surface_skin_) refine_near_surfaces(skin_for(moved.surface));
 

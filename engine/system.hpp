@@ -199,6 +199,7 @@ class System {
   void kick(double h, double inv_m, double inv_I, double g) const;
   void finish_kick() const;  // the grains' deferred second half kick, if one is pending
   double cavity_force(double zdot_estimate) const;
+  void rebuild_outer_lists();  // the near lists are refined by the caller
   void refine_near_pairs(double skin);
   void refine_near_surfaces(double skin);
 
