@@ -188,7 +188,10 @@ run_case() {
   local dir=$1 first=$2 second=$3
   mkdir -p "$dir/checkpoints"
   local ck=$dir/checkpoints/ck out=$dir/out.h5 step
-  local run=("$BIN" run "$WORK/scene.toml" -o "$out" -q --checkpoint "$ck" --checkpoint-every 0.05)
+  # A checkpoint every 0.01 s of wall time: the driven phase (0.4 s of drive) takes only about
+  # 0.15 s after the settling, and the first attempt needs a third checkpoint to be due before the
+  # output is written (at 0.05 s a faster engine wrote only two, and the output failed first).
+  local run=("$BIN" run "$WORK/scene.toml" -o "$out" -q --checkpoint "$ck" --checkpoint-every 0.01)
   echo "  gdsweep run --checkpoint:"
   if [ "$MECH" = ulimit ]; then
     # a good checkpoint first: with space, killed once both files exist
