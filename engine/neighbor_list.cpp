@@ -139,15 +139,15 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
       if (SphereSurface{geo_.obstacles[k]}.overlap(x0[i], x1[i], x2[i] - z_cav, reach) > 0) out.obstacle.emplace_back(i, static_cast<int>(k));
 }
 
-void NeighborBuilder::refine_pairs(const SoA3& x, const NeighborLists& outer, double inner_skin, NeighborLists& near) const {
+void NeighborBuilder::refine_pairs(const double* position_rows, const NeighborLists& outer, double inner_skin, NeighborLists& near) const {
   const double cut = 2.0 * radius_ + inner_skin, cut2 = cut * cut;
   const std::size_t np = outer.pair_i.size();
   near.pair_i.resize(np + kPairFilterSlack);
   near.pair_j.resize(np + kPairFilterSlack);
   near.pair_d2.resize(np + kPairFilterSlack);
   const std::size_t kept =
-      pairs_closer_than(np, outer.pair_i.data(), outer.pair_j.data(), x.col(0).data(), x.col(1).data(), x.col(2).data(),
-                        cut2, near.pair_i.data(), near.pair_j.data(), near.pair_d2.data());
+      pairs_closer_than_rows(np, outer.pair_i.data(), outer.pair_j.data(), position_rows, cut2, near.pair_i.data(),
+                             near.pair_j.data(), near.pair_d2.data());
   near.pair_i.resize(kept);
   near.pair_j.resize(kept);
   near.pair_d2.resize(kept);

@@ -39,7 +39,8 @@ class NeighborBuilder {
   // over them; they are refreshed far more often than the outer lists are rebuilt, and each
   // refresh is one pass over the outer lists (no cell search). The pairs and the surfaces are
   // refined apart (their skins and schedules differ: DisplacementBound).
-  void refine_pairs(const SoA3& x, const NeighborLists& outer, double inner_skin, NeighborLists& near) const;
+  // position_rows: the grains' positions as pack_position_rows writes them (engine/pair_filter.hpp).
+  void refine_pairs(const double* position_rows, const NeighborLists& outer, double inner_skin, NeighborLists& near) const;
   void refine_surfaces(const SoA3& x, double z_cavity, const NeighborLists& outer, double inner_skin, NeighborLists& near) const;
 
  private:

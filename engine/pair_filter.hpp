@@ -22,6 +22,16 @@ std::size_t pairs_closer_than(std::size_t n, const int* pi, const int* pj, const
 std::size_t pairs_closer_than_scalar(std::size_t n, const int* pi, const int* pj, const double* x0, const double* x1,
                                      const double* x2, double cut2, int* oi, int* oj, double* od2 = nullptr);
 
+// The same from the positions in rows of kPositionRow doubles per grain, (x, y, z, 0) on 32-byte
+// boundaries (pack_position_rows): the same pairs and squares as pairs_closer_than on the columns.
+inline constexpr long kPositionRow = 4;
+void pack_position_rows(long n, const double* x0, const double* x1, const double* x2, double* rows);
+void pack_position_rows_scalar(long n, const double* x0, const double* x1, const double* x2, double* rows);
+std::size_t pairs_closer_than_rows(std::size_t n, const int* pi, const int* pj, const double* rows, double cut2, int* oi,
+                                   int* oj, double* od2 = nullptr);
+std::size_t pairs_closer_than_rows_scalar(std::size_t n, const int* pi, const int* pj, const double* rows, double cut2,
+                                          int* oi, int* oj, double* od2 = nullptr);
+
 // The pairs q with d2[q] < limit (a stored square, no positions read), into (oi, oj) as above.
 std::size_t pairs_below(std::size_t n, const int* pi, const int* pj, const double* d2, double limit, int* oi, int* oj);
 std::size_t pairs_below_scalar(std::size_t n, const int* pi, const int* pj, const double* d2, double limit, int* oi,

@@ -53,7 +53,8 @@ System::System(const Scene& scene)
       dt_(effective_dt(scene)),
       omega_(2.0 * std::numbers::pi * scene.drive.frequency_Hz),
       pair_acc_(kBlock * g_.size(), 0.0),
-      pair_rows_(kBlock * g_.size(), 0.0) {
+      pair_rows_(kBlock * g_.size(), 0.0),
+      position_rows_(kPositionRow * g_.size(), 0.0) {
   if (scene.time.velocity_estimate == VelocityEstimate::predicted) {
     v_est_.setZero(g_.size(), 3);
     w_est_.setZero(g_.size(), 3);
@@ -116,9 +117,14 @@ void System::rebuild_outer_lists() {
   ++rebuilds_;
 }
 
+void System::pack_positions() {
+  pack_position_rows(g_.size(), g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), position_rows_.data());
+}
+
 void System::refine_near_pairs(double skin) {
   near_pair_skin_ = skin;
-  builder_.refine_pairs(g_.x, lists_, skin, near_);
+  pack_positions();
+  builder_.refine_pairs(position_rows_.data(), lists_, skin, near_);
   near_moved_.pair = 0;
 }
 
@@ -835,8 +841,8 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
       pi = maybe_i_.data();
       pj = maybe_j_.data();
     }
-    n = pairs_closer_than(nc, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), 4.0 * r * r,
-                          touch_i_.data(), touch_j_.data());
+    pack_positions();
+    n = pairs_closer_than_rows(nc, pi, pj, position_rows_.data(), 4.0 * r * r, touch_i_.data(), touch_j_.data());
     pi = touch_i_.data();
     pj = touch_j_.data();
   }

@@ -201,6 +201,7 @@ class System {
   double cavity_force(double zdot_estimate) const;
   void rebuild_outer_lists();  // the near lists are refined by the caller
   void refine_near_pairs(double skin);
+  void pack_positions();  // into position_rows_
   void refine_near_surfaces(double skin);
 
   Scene scene_;
@@ -248,6 +249,9 @@ class System {
   // line; per pair the columns x_i - x_j (3), v_i - v_j (3), w_i + w_j (x, y)
   std::vector<double, CacheLineAllocator<double>> pair_rows_;
   std::array<std::vector<double>, 8> geometry_;
+  // the grains' positions in rows (engine/pair_filter.hpp), for the distance tests of the refine
+  // and of pass 1; packed by each before it reads them
+  std::vector<double, CacheLineAllocator<double>> position_rows_;
   // accumulators of the force loops (per step)
   double acc_Fpart_ = 0, acc_D_ = 0, acc_overlap_ = 0;
 };

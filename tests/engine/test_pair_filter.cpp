@@ -2,7 +2,8 @@
 // the CPU runs (sixteen pairs at a time where it has AVX-512F) must keep exactly the pairs the
 // definition keeps, |x_i - x_j|^2 < cut2 with the square formed as (dx dx + dy dy) + dz dz: at
 // every list length around the blocks of sixteen, with pairs kept and dropped anywhere in a
-// block, at exactly the cut (not kept) and with NaN positions (not kept).
+// block, at exactly the cut (not kept) and with NaN positions (not kept); and the same from the
+// positions packed in rows (pack_position_rows, eight grains and pairs at a time).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,6 +12,8 @@
 #include <ostream>
 #include <iostream>
 #include <limits>
+#include <memory>
+#include <cstdlib>
 #include <random>
 #include <string>
 #include <vector>
@@ -85,6 +88,19 @@ std::vector<Kept> filtered(Filter f, const Case& c, double cut2) {
   return out;
 }
 
+// The filters on position rows (pack_position_rows), called as the column filters are: the rows
+// packed from the columns first, for the grains the pairs name, in a 64-byte aligned buffer.
+template <std::size_t (*Rows)(std::size_t, const int*, const int*, const double*, double, int*, int*, double*)>
+std::size_t from_rows(std::size_t n, const int* pi, const int* pj, const double* x0, const double* x1, const double* x2,
+                      double cut2, int* oi, int* oj, double* od2) {
+  int grains = 0;
+  for (std::size_t q = 0; q < n; ++q) grains = std::max({grains, pi[q] + 1, pj[q] + 1});
+  const std::size_t bytes = (sizeof(double) * kPositionRow * grains + 63) / 64 * 64 + 64;
+  std::unique_ptr<double, decltype(&std::free)> rows(static_cast<double*>(std::aligned_alloc(64, bytes)), &std::free);
+  pack_position_rows(grains, x0, x1, x2, rows.get());
+  return Rows(n, pi, pj, rows.get(), cut2, oi, oj, od2);
+}
+
 // pairs_below on stored squares: the pairs with d2 < limit, in order.
 using Below = std::size_t (*)(std::size_t, const int*, const int*, const double*, double, int*, int*);
 std::vector<std::pair<int, int>> below(Below f, const Case& c, const std::vector<double>& d2, double limit) {
@@ -116,6 +132,8 @@ TEST(PairFilter, KeepsExactlyThePairsCloserThanTheCutInListOrder) {
       const std::string where = std::to_string(pairs) + " pairs, cut at fraction " + std::to_string(keep_fraction);
       EXPECT_EQ(filtered(pairs_closer_than, c, cut2), want) << where;
       EXPECT_EQ(filtered(pairs_closer_than_scalar, c, cut2), want) << where;
+      EXPECT_EQ(filtered(from_rows<pairs_closer_than_rows>, c, cut2), want) << where;
+      EXPECT_EQ(filtered(from_rows<pairs_closer_than_rows_scalar>, c, cut2), want) << where;
       partly_kept += !want.empty() && want.size() < pairs ? 1 : 0;
       // the same cut on the squares themselves
       std::vector<double> sq(pairs);
@@ -145,6 +163,26 @@ TEST(PairFilter, APairAtExactlyTheCutOrWithANaNPositionIsNotKept) {
   for (int rep = 0; rep < 5; ++rep) want.insert(want.end(), one_block.begin(), one_block.end());
   EXPECT_EQ(filtered(pairs_closer_than, c, 0.25), want);
   EXPECT_EQ(filtered(pairs_closer_than_scalar, c, 0.25), want);
+  EXPECT_EQ(filtered(from_rows<pairs_closer_than_rows>, c, 0.25), want);
+  EXPECT_EQ(filtered(from_rows<pairs_closer_than_rows_scalar>, c, 0.25), want);
+}
+
+// The rows hold each grain's (x, y, z, 0) whatever the grain count around the blocks of eight.
+TEST(PairFilter, PositionRowsHoldEachGrainsPosition) {
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (long n = 0; n <= 27; ++n) {
+    std::vector<double> x0(n), x1(n), x2(n);
+    for (long k = 0; k < n; ++k) x0[k] = u(rng), x1[k] = u(rng), x2[k] = u(rng);
+    const std::size_t bytes = (sizeof(double) * kPositionRow * n + 63) / 64 * 64 + 64;
+    std::unique_ptr<double, decltype(&std::free)> rows(static_cast<double*>(std::aligned_alloc(64, bytes)), &std::free);
+    std::fill(rows.get(), rows.get() + kPositionRow * n, -7.0);
+    pack_position_rows(n, x0.data(), x1.data(), x2.data(), rows.get());
+    for (long k = 0; k < n; ++k) {
+      const double* r = rows.get() + kPositionRow * k;
+      EXPECT_TRUE(r[0] == x0[k] && r[1] == x1[k] && r[2] == x2[k] && r[3] == 0.0) << n << " grains, grain " << k;
+    }
+  }
 }
 
 }  // namespace
