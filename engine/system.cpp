@@ -842,7 +842,7 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
       pj = maybe_j_.data();
     }
     pack_positions();
-    n = pairs_closer_than_rows(nc, pi, pj, position_rows_.data(), 4.0 * r * r, touch_i_.data(), touch_j_.data());
+    n = pairs_closer_than(nc, pi, pj, position_rows_.data(), 4.0 * r * r, touch_i_.data(), touch_j_.data());
     pi = touch_i_.data();
     pj = touch_j_.data();
   }

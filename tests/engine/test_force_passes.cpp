@@ -163,7 +163,8 @@ TEST(ForcePasses, BothPairPassesEqualThePlainLoopBitForBit) {
   }
 }
 
-// Pass 1 compacts the near pairs that touch (sixteen at a time where the CPU has AVX-512F). In the
+// Pass 1 compacts the near pairs that touch (sixteen at a time from the stored squares, then eight
+// at a time from the position rows, where the CPU has AVX-512F). In the
 // dense packing above nearly all touch; here the grains are shaken apart until only part of the
 // near pairs touch, as in a fluidised bed, so that the compaction drops pairs everywhere in its
 // blocks, and the packing is cut to a pair count that leaves a partial last block. The touching-
@@ -183,7 +184,7 @@ TEST(ForcePasses, TouchingPairsFoundWhereOnlySomeCandidatesTouch) {
     const auto pairs = static_cast<long long>(sys.near_lists().pair_count());
     ASSERT_GT(ref.touching, pairs / 5) << "seed " << seed;
     ASSERT_LT(ref.touching, 4 * pairs / 5) << "seed " << seed;
-    partial_blocks += pairs % 16 != 0 ? 1 : 0;
+    partial_blocks += pairs % 8 != 0 ? 1 : 0;
     sys.set_pair_pass(System::PairPass::touching_only);
     for (const auto sums : {System::GrainSums::arrays, System::GrainSums::block_rows}) {
       sys.set_grain_sums(sums);
@@ -194,7 +195,7 @@ TEST(ForcePasses, TouchingPairsFoundWhereOnlySomeCandidatesTouch) {
       EXPECT_EQ(sys.forces().max_overlap_m, ref.amax) << "seed " << seed;
     }
   }
-  EXPECT_GT(partial_blocks, 0) << "no seed left a partial block of sixteen pairs";
+  EXPECT_GT(partial_blocks, 0) << "no seed left a partial block of eight pairs";
 }
 
 // Pass 1 tests the distance only of the near pairs that were closer than 2r + 2 near_bound().pair at

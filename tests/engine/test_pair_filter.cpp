@@ -1,9 +1,9 @@
 // engine/pair_filter.hpp: the pairs of a list closer than a distance, in list order. The version
-// the CPU runs (sixteen pairs at a time where it has AVX-512F) must keep exactly the pairs the
-// definition keeps, |x_i - x_j|^2 < cut2 with the square formed as (dx dx + dy dy) + dz dz: at
-// every list length around the blocks of sixteen, with pairs kept and dropped anywhere in a
-// block, at exactly the cut (not kept) and with NaN positions (not kept); and the same from the
-// positions packed in rows (pack_position_rows, eight grains and pairs at a time).
+// the CPU runs (eight pairs at a time from the position rows where it has AVX-512F; pairs_below
+// sixteen at a time) must keep exactly the pairs the definition keeps, |x_i - x_j|^2 < cut2 with
+// the square formed as (dx dx + dy dy) + dz dz: at every list length around the blocks, with
+// pairs kept and dropped anywhere in a block, at exactly the cut (not kept) and with NaN
+// positions (not kept). The rows themselves must hold every grain's position.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -88,8 +88,8 @@ std::vector<Kept> filtered(Filter f, const Case& c, double cut2) {
   return out;
 }
 
-// The filters on position rows (pack_position_rows), called as the column filters are: the rows
-// packed from the columns first, for the grains the pairs name, in a 64-byte aligned buffer.
+// A filter called with position columns: the rows packed from them first (pack_position_rows),
+// for the grains the pairs name, in a 64-byte aligned buffer.
 template <std::size_t (*Rows)(std::size_t, const int*, const int*, const double*, double, int*, int*, double*)>
 std::size_t from_rows(std::size_t n, const int* pi, const int* pj, const double* x0, const double* x1, const double* x2,
                       double cut2, int* oi, int* oj, double* od2) {
@@ -130,10 +130,8 @@ TEST(PairFilter, KeepsExactlyThePairsCloserThanTheCutInListOrder) {
       const double cut2 = pairs == 0 ? 1.0 : keep_fraction >= 1.0 ? 4.0 : d2[static_cast<std::size_t>(keep_fraction * (pairs - 1))];
       const auto want = by_definition(c, cut2);
       const std::string where = std::to_string(pairs) + " pairs, cut at fraction " + std::to_string(keep_fraction);
-      EXPECT_EQ(filtered(pairs_closer_than, c, cut2), want) << where;
-      EXPECT_EQ(filtered(pairs_closer_than_scalar, c, cut2), want) << where;
-      EXPECT_EQ(filtered(from_rows<pairs_closer_than_rows>, c, cut2), want) << where;
-      EXPECT_EQ(filtered(from_rows<pairs_closer_than_rows_scalar>, c, cut2), want) << where;
+      EXPECT_EQ(filtered(from_rows<pairs_closer_than>, c, cut2), want) << where;
+      EXPECT_EQ(filtered(from_rows<pairs_closer_than_scalar>, c, cut2), want) << where;
       partly_kept += !want.empty() && want.size() < pairs ? 1 : 0;
       // the same cut on the squares themselves
       std::vector<double> sq(pairs);
@@ -161,10 +159,8 @@ TEST(PairFilter, APairAtExactlyTheCutOrWithANaNPositionIsNotKept) {
   const std::vector<Kept> one_block = {{0, 2, inside}, {0, 4, 0.1 * 0.1}};
   std::vector<Kept> want;
   for (int rep = 0; rep < 5; ++rep) want.insert(want.end(), one_block.begin(), one_block.end());
-  EXPECT_EQ(filtered(pairs_closer_than, c, 0.25), want);
-  EXPECT_EQ(filtered(pairs_closer_than_scalar, c, 0.25), want);
-  EXPECT_EQ(filtered(from_rows<pairs_closer_than_rows>, c, 0.25), want);
-  EXPECT_EQ(filtered(from_rows<pairs_closer_than_rows_scalar>, c, 0.25), want);
+  EXPECT_EQ(filtered(from_rows<pairs_closer_than>, c, 0.25), want);
+  EXPECT_EQ(filtered(from_rows<pairs_closer_than_scalar>, c, 0.25), want);
 }
 
 // The rows hold each grain's (x, y, z, 0) whatever the grain count around the blocks of eight.
