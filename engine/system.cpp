@@ -5,6 +5,7 @@
 #include <complex>
 #include <limits>
 #include <numbers>
+#include <type_traits>
 #include "engine/pair_filter.hpp"
 #include "engine/scene_io.hpp"
 #include "engine/simd.hpp"
@@ -305,6 +306,14 @@ GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* 
   }
 }
 
+// The sweeps above are instantiated for each (kPredict, kPending): calls sweep(kPredict, kPending)
+// with the two flags as std::bool_constant, so that each call site names its sweep once.
+template <class Sweep>
+auto with_sweep_flags(bool predict, bool pending, Sweep&& sweep) {
+  if (predict) return pending ? sweep(std::true_type{}, std::true_type{}) : sweep(std::true_type{}, std::false_type{});
+  return pending ? sweep(std::false_type{}, std::true_type{}) : sweep(std::false_type{}, std::false_type{});
+}
+
 // The speeds behind eq. (8), over the grains' drift velocities: the largest |v - z' e_z|^2 (relative
 // to the cavity), the largest v_x^2 + v_y^2, and the range of v_z. A NaN speed is skipped (the
 // watchdogs report it); when every v_z is NaN the range is -inf and the pair bound infinite (the
@@ -447,19 +456,16 @@ DisplacementBound System::kick_drift(double h, double inv_m, double inv_I, doubl
     if (c == 2 && cpu_has_avx512f()) {  // the last sweep also finds the speeds' extents
       const double* vx = g_.v.col(0).data();
       const double* vy = g_.v.col(1).data();
-      SpeedExtent m;
-      if (predict && kick_pending_) m = kick_drift_z_speed_extent_avx512<true, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
-      else if (predict) m = kick_drift_z_speed_extent_avx512<true, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
-      else if (kick_pending_) m = kick_drift_z_speed_extent_avx512<false, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
-      else m = kick_drift_z_speed_extent_avx512<false, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
+      const SpeedExtent m = with_sweep_flags(predict, kick_pending_, [&](auto kPredict, auto kPending) {
+        return kick_drift_z_speed_extent_avx512<kPredict(), kPending()>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
+      });
       kick_pending_ = false;
       return step_bound(m, dt_);
     }
 #endif
-    if (predict && kick_pending_) kick_drift_component<true, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
-    else if (predict) kick_drift_component<true, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
-    else if (kick_pending_) kick_drift_component<false, true>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
-    else kick_drift_component<false, false>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
+    with_sweep_flags(predict, kick_pending_, [&](auto kPredict, auto kPending) {
+      kick_drift_component<kPredict(), kPending()>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
+    });
   }
   kick_pending_ = false;
   return step_bound(speed_extent(n, g_.v.col(0).data(), g_.v.col(1).data(), g_.v.col(2).data(), zdot), dt_);
