@@ -147,7 +147,7 @@ void NeighborBuilder::refine_pairs(const double* position_rows, const NeighborLi
   near.pair_d2.resize(np + kPairFilterSlack);
   const std::size_t kept =
       pairs_closer_than(np, outer.pair_i.data(), outer.pair_j.data(), position_rows, cut2, near.pair_i.data(),
-                             near.pair_j.data(), near.pair_d2.data());
+                        near.pair_j.data(), near.pair_d2.data());
   near.pair_i.resize(kept);
   near.pair_j.resize(kept);
   near.pair_d2.resize(kept);

@@ -457,14 +457,15 @@ DisplacementBound System::kick_drift(double h, double inv_m, double inv_I, doubl
       const double* vx = g_.v.col(0).data();
       const double* vy = g_.v.col(1).data();
       const SpeedExtent m = with_sweep_flags(predict, kick_pending_, [&](auto kPredict, auto kPending) {
-        return kick_drift_z_speed_extent_avx512<kPredict(), kPending()>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_, vx, vy, zdot);
+        return kick_drift_z_speed_extent_avx512<decltype(kPredict)::value, decltype(kPending)::value>(n, x, v, w, f, tau, ve, we, kv,
+                                                                                                      kw, dv, dt_, vx, vy, zdot);
       });
       kick_pending_ = false;
       return step_bound(m, dt_);
     }
 #endif
     with_sweep_flags(predict, kick_pending_, [&](auto kPredict, auto kPending) {
-      kick_drift_component<kPredict(), kPending()>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
+      kick_drift_component<decltype(kPredict)::value, decltype(kPending)::value>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
     });
   }
   kick_pending_ = false;
