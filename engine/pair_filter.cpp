@@ -17,8 +17,8 @@ void pack_position_rows_scalar(long n, const double* __restrict x0, const double
 // Compacted without branches (when about half the pairs stay, a branch per pair would mispredict
 // on every other one).
 std::size_t pairs_closer_than_scalar(std::size_t n, const int* __restrict pi, const int* __restrict pj,
-                                          const double* __restrict rows, double cut2, int* __restrict oi, int* __restrict oj,
-                                          double* __restrict od2) {
+                                     const double* __restrict rows, double cut2, int* __restrict oi, int* __restrict oj,
+                                     double* __restrict od2) {
   std::size_t m = 0;
   for (std::size_t q = 0; q < n; ++q) {
     const int i = pi[q], j = pj[q];
@@ -72,11 +72,12 @@ __attribute__((target("avx512f"))) void pack_position_rows_avx512(long n, const 
 // scalar loop's operations in its order, the kept pairs compressed in a register and stored whole
 // (hence kPairFilterSlack). Gathering the six coordinates of a pair from the position columns
 // instead (vgatherdpd, sixteen pairs at a time) was a fifth of a fluidised step on the Zen 5 of
-// the benchmarks, and the rows took 10-11 % off the whole step (the cost of packing them included).
+// the benchmarks; the rows, their packing included, took 4 % off the chaos map (its cells
+// 0.98-1.19x) and 1.2-1.3x off the fluidised benchmark (tests/bench/peer_lammps).
 __attribute__((target("avx512f"))) std::size_t pairs_closer_than_avx512(std::size_t n, const int* __restrict pi,
-                                                                           const int* __restrict pj, const double* __restrict rows,
-                                                                           double cut2, int* __restrict oi, int* __restrict oj,
-                                                                           double* __restrict od2) {
+                                                                      const int* __restrict pj, const double* __restrict rows,
+                                                                      double cut2, int* __restrict oi, int* __restrict oj,
+                                                                      double* __restrict od2) {
   const __m512d c2 = _mm512_set1_pd(cut2);
   const __m512i lo = _mm512_set_epi64(13, 9, 12, 8, 5, 1, 4, 0);    // lanes 0, 1 of each half: pairs in order
   const __m512i hi = _mm512_set_epi64(15, 11, 14, 10, 7, 3, 6, 2);  // lanes 2, 3

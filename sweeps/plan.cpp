@@ -333,7 +333,9 @@ void build_paths(Plan& plan, std::size_t grid_runs, std::set<std::string>& seen)
       for (std::size_t k = 0; k < members.size(); ++k) {
         PlannedRun r = grid[members[k]];
         check_whole_periods(r);
-        if (k > 0 && c.transient_periods >= 0) {
+        // (an invalid point only ends its path: its times are not taken, and may not even be
+        // finite periods, as the fuzzer's f = 1.5e43 Hz, whose period count overflowed)
+        if (k > 0 && c.transient_periods >= 0 && r.valid) {
           const long long measured = last_measured_period(r.scene) - first_measured_period(r.scene);
           r.scene.time.transient_periods = c.transient_periods;
           if (c.transient_periods == 0) r.scene.time.transient_s = 0;

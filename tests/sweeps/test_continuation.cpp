@@ -108,6 +108,36 @@ TEST(ContinuationPlan, BadKeysAreRefusedNamingTheKey) {
   EXPECT_EQ(tiny::plan_error_key("base = \"flat\"\n[axes]\nU_r = [0.5, 1.0]\n[continuation]\naxis = \"U_r\"\n"), "(no error)");
 }
 
+// A point whose scene is invalid stays in the plan, marked invalid, and ends its path; the plan
+// does not retime it (the fuzzer's f = 1.5e43 Hz: converting its period count, 1.8e43, to an
+// integer for the retiming was undefined behaviour). A valid continued point is retimed: the
+// path's transient, then as many periods as the grid's run measures.
+TEST(ContinuationPlan, AnInvalidPointIsKeptInvalidAndNotRetimed) {
+  const Plan plan =
+      parse_plan(path_plan("U_r = [0.5, 1.0]\nf = [15.0, 1.5e43]", "axis = \"U_r\"\ntransient_periods = 2"), "bad.toml", ".", 64);
+  ASSERT_EQ(plan.runs.size(), 8u);  // two points on two paths, up and down
+  int invalid = 0, retimed = 0;
+  for (const auto& r : plan.runs) {
+    const auto& t = r.scene.time;
+    if (r.scene.drive.frequency_Hz > 1e40) {
+      ++invalid;
+      EXPECT_FALSE(r.valid);
+      EXPECT_NE(r.invalid_reason.find("invalid scene"), std::string::npos) << r.invalid_reason;
+      EXPECT_EQ(t.periods, 4);  // the grid's timing ([set])
+      EXPECT_EQ(t.transient_periods, 1);
+    } else {
+      EXPECT_TRUE(r.valid) << r.invalid_reason;
+      if (r.order > 0) {
+        ++retimed;
+        EXPECT_EQ(t.transient_periods, 2);
+        EXPECT_EQ(t.periods, 2 + 3);  // 3 measured periods, as the grid's run of 4 after 1
+      }
+    }
+  }
+  EXPECT_EQ(invalid, 4);
+  EXPECT_EQ(retimed, 2);
+}
+
 // The run cap holds for the runs a plan actually makes: direction = "both" runs the grid twice
 // (the fuzzer found the packaged paper-hysteresis plan, 60 grid points and 120 runs, accepted
 // under a cap of 64).
