@@ -142,7 +142,7 @@ void pack_position_rows(long n, const double* x0, const double* x1, const double
 }
 
 std::size_t pairs_closer_than(std::size_t n, const int* pi, const int* pj, const double* rows, double cut2, int* oi,
-                                   int* oj, double* od2) {
+                              int* oj, double* od2) {
 #if GDS_HAVE_AVX512
   if (cpu_has_avx512f()) return pairs_closer_than_avx512(n, pi, pj, rows, cut2, oi, oj, od2);
 #endif
