@@ -1,8 +1,6 @@
 #include "engine/geometry.hpp"
 
-#include <algorithm>
 #include <cmath>
-#include <limits>
 #include <numbers>
 
 namespace gds {
@@ -10,7 +8,7 @@ namespace gds {
 namespace {
 
 ProfileSegment make_segment(Eigen::Vector2d a, Eigen::Vector2d b, Eigen::Vector2d toward_free) {
-  ProfileSegment s{a, b, {}};
+  ProfileSegment s{a, b, {}, b - a, (b - a).squaredNorm()};
   const Eigen::Vector2d t = (b - a).normalized();
   Eigen::Vector2d n(-t.y(), t.x());
   if (n.dot(toward_free) < 0) n = -n;
@@ -82,26 +80,6 @@ double CavityGeometry::free_volume_m3() const {
   if (has_cone) v -= cone.solid_volume_m3;
   for (const auto& o : obstacles) v -= 4.0 / 3.0 * std::numbers::pi * o.radius_m * o.radius_m * o.radius_m;
   return v;
-}
-
-double cone_distance(const ConeProfile& cone, double rho, double z, Eigen::Vector2d& dir) {
-  double best = std::numeric_limits<double>::infinity();
-  const Eigen::Vector2d p(rho, z);
-  for (const auto& s : cone.segments) {
-    const Eigen::Vector2d ab = s.b - s.a;
-    const double t = std::clamp((p - s.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-    const Eigen::Vector2d d = p - (s.a + t * ab);
-    // On the segment's interior the distance is signed along the normal (negative once a centre
-    // has crossed the surface, which the overlap check then flags); at an end point it is the
-    // distance to that point.
-    const bool interior = t > 0.0 && t < 1.0;
-    const double dist = interior ? d.dot(s.normal) : d.norm();
-    if (dist < best) {
-      best = dist;
-      dir = interior || dist == 0.0 ? s.normal : Eigen::Vector2d(d / dist);
-    }
-  }
-  return best;
 }
 
 }  // namespace gds

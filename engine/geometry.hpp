@@ -3,6 +3,8 @@
 // the box walls, the cone as an axisymmetric profile and the fixed obstacles (MODEL.md §2).
 // Everything here is fixed to the primary mass and moves with it.
 #include <Eigen/Core>
+#include <algorithm>
+#include <limits>
 #include <vector>
 
 #include "engine/scene.hpp"
@@ -14,6 +16,8 @@ namespace gds {
 struct ProfileSegment {
   Eigen::Vector2d a, b;   // end points (rho, z)
   Eigen::Vector2d normal;
+  Eigen::Vector2d ab;     // b - a and its squared length, kept for cone_distance (the same numbers
+  double ab2 = 0;         // as computed at each call)
 };
 
 struct ConeProfile {
@@ -40,7 +44,25 @@ std::vector<Obstacle> layered_obstacles(const ObstacleConfig& cfg, double half_s
 
 // Closest point of a cone profile to the point (rho, z): returns the distance and writes the
 // unit direction, in (rho, z), from the surface to the point. The point is assumed to be in the
-// free space (a grain's centre).
-double cone_distance(const ConeProfile& cone, double rho, double z, Eigen::Vector2d& dir);
+// free space (a grain's centre). Inline: the cavity's contacts call it for every grain near the
+// cone at every step.
+inline double cone_distance(const ConeProfile& cone, double rho, double z, Eigen::Vector2d& dir) {
+  double best = std::numeric_limits<double>::infinity();
+  const Eigen::Vector2d p(rho, z);
+  for (const auto& s : cone.segments) {
+    const double t = std::clamp((p - s.a).dot(s.ab) / s.ab2, 0.0, 1.0);
+    const Eigen::Vector2d d = p - (s.a + t * s.ab);
+    // On the segment's interior the distance is signed along the normal (negative once a centre
+    // has crossed the surface, which the overlap check then flags); at an end point it is the
+    // distance to that point.
+    const bool interior = t > 0.0 && t < 1.0;
+    const double dist = interior ? d.dot(s.normal) : d.norm();
+    if (dist < best) {
+      best = dist;
+      dir = interior || dist == 0.0 ? s.normal : Eigen::Vector2d(d / dist);
+    }
+  }
+  return best;
+}
 
 }  // namespace gds

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <type_traits>
@@ -306,6 +307,27 @@ GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* 
   }
 }
 
+// The grains before p's first 64-byte boundary (at most n). The build puts Eigen's arrays on 64-byte
+// boundaries (cmake/GdsweepDependencies.cmake), so column c of every grain array starts at the
+// same offset within a cache line: a sweep that does these grains first meets all its later
+// vector loads and stores within one line each (one across two costs two; the bare sweep over
+// 250 grains measured 1.6x slower unaligned). Only the speed depends on it.
+inline long until_cache_line(const double* p, long n) {
+  const auto h = static_cast<long>(((64 - (reinterpret_cast<std::uintptr_t>(p) & 63u)) & 63u) / sizeof(double));
+  return std::min(h, n);
+}
+
+// kick_drift_component over n grains, the first until_cache_line(x) of them apart (the same
+// operations on each grain).
+template <bool kPredict, bool kPending>
+void kick_drift_sweep(long n, double* x, double* v, double* w, const double* f, const double* tau, double* ve, double* we, double kv,
+                      double kw, double dv, double dt) {
+  const long h = until_cache_line(x, n);
+  kick_drift_component<kPredict, kPending>(h, x, v, w, f, tau, ve, we, kv, kw, dv, dt);
+  kick_drift_component<kPredict, kPending>(n - h, x + h, v + h, w + h, f + h, tau + h, kPredict ? ve + h : nullptr,
+                                           kPredict ? we + h : nullptr, kv, kw, dv, dt);
+}
+
 // The sweeps above are instantiated for each (kPredict, kPending): calls sweep(kPredict, kPending)
 // with the two flags as std::bool_constant, so that each call site names its sweep once.
 template <class Sweep>
@@ -347,7 +369,10 @@ __attribute__((target("avx512f"))) SpeedExtent kick_drift_z_speed_extent_avx512(
   const __m512d KV = _mm512_set1_pd(kv), KW = _mm512_set1_pd(kw), DV = _mm512_set1_pd(dv), DT = _mm512_set1_pd(dt), ZD = _mm512_set1_pd(zdot);
   __m512d m0 = _mm512_setzero_pd(), mh = _mm512_setzero_pd();
   __m512d hi = _mm512_set1_pd(-std::numeric_limits<double>::infinity()), lo = _mm512_set1_pd(std::numeric_limits<double>::infinity());
-  long i = 0;
+  // the grains before the first cache-line boundary by the scalar loops (until_cache_line)
+  long i = until_cache_line(x, n);
+  kick_drift_component<kPredict, kPending>(i, x, v, w, f, tau, ve, we, kv, kw, dv, dt);
+  const SpeedExtent head = speed_extent(i, vx, vy, v, zdot);
   for (; i + 8 <= n; i += 8) {
     const __m512d fi = _mm512_loadu_pd(f + i), ti = _mm512_loadu_pd(tau + i);
     const __m512d kf = _mm512_sub_pd(_mm512_mul_pd(KV, fi), DV), kt = _mm512_mul_pd(KW, ti);  // kv f - dv, kw tau
@@ -377,7 +402,10 @@ __attribute__((target("avx512f"))) SpeedExtent kick_drift_z_speed_extent_avx512(
   // the maxima are free of NaN (a NaN speed is skipped, as in speed_extent); they do not depend
   // on the order, so the result is speed_extent's
   SpeedExtent e = speed_extent(n - i, vx + i, vy + i, v + i, zdot);
-  e.cavity2 = std::max(e.cavity2, _mm512_reduce_max_pd(m0));
+  e.cavity2 = std::max({e.cavity2, head.cavity2, _mm512_reduce_max_pd(m0)});
+  e.horizontal2 = std::max(e.horizontal2, head.horizontal2);
+  e.vz_max = std::max(e.vz_max, head.vz_max);
+  e.vz_min = std::min(e.vz_min, head.vz_min);
   e.horizontal2 = std::max(e.horizontal2, _mm512_reduce_max_pd(mh));
   e.vz_max = std::max(e.vz_max, _mm512_reduce_max_pd(hi));
   e.vz_min = std::min(e.vz_min, _mm512_reduce_min_pd(lo));
@@ -465,7 +493,7 @@ DisplacementBound System::kick_drift(double h, double inv_m, double inv_I, doubl
     }
 #endif
     with_sweep_flags(predict, kick_pending_, [&](auto kPredict, auto kPending) {
-      kick_drift_component<decltype(kPredict)::value, decltype(kPending)::value>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
+      kick_drift_sweep<decltype(kPredict)::value, decltype(kPending)::value>(n, x, v, w, f, tau, ve, we, kv, kw, dv, dt_);
     });
   }
   kick_pending_ = false;
@@ -698,6 +726,10 @@ __attribute__((target("avx512f"))) inline void add_row(double* block, __m512d ro
   _mm512_storeu_pd(block, _mm512_add_pd(_mm512_loadu_pd(block), row));
 }
 
+// Pairs per chunk of passes 2 and 3 in rows (grain_pair_forces): the chunk's geometry and forces,
+// 16 columns of it, 16 KiB, stay in L1 between the passes.
+constexpr std::size_t kRowsChunk = 128;
+
 __attribute__((target("avx512f"))) void scatter_rows_avx512(std::size_t nt, const int* __restrict ti, const int* __restrict tj,
                                                             const double* const* __restrict col, double* __restrict acc,
                                                             double& D_out, double& amax_out, std::size_t& touching_out,
@@ -858,43 +890,48 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   const bool in_blocks = grain_sums_ == GrainSums::blocks || grain_sums_ == GrainSums::block_rows ||
                          (grain_sums_ == GrainSums::adaptive && n > static_cast<std::size_t>(ng));
   const bool in_rows = in_blocks && sums_in_rows();
+  double D = 0, amax = acc_overlap_;
+  std::size_t touching = 0;
 #if GDS_HAVE_AVX512
   if (in_rows) {
     const double* state[8] = {g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), v.col(0).data(),
                               v.col(1).data(),    v.col(2).data(),    w.col(0).data(),    w.col(1).data()};
     pack_grain_rows_avx512(ng, state, pair_rows_.data());
+    // Passes 2 and 3 chunk by chunk, so that the chunk's geometry and forces stay in L1 between
+    // the passes; the same operations in the same order (the scatter's sums and D run on from one
+    // chunk to the next), so the same bits.
     auto& G = geometry_;
-    if (G[0].size() < n)
-      for (auto& c : G) c.resize(n);
+    if (G[0].size() < kRowsChunk)
+      for (auto& c : G) c.resize(kRowsChunk);
     double* geo[8] = {G[0].data(), G[1].data(), G[2].data(), G[3].data(), G[4].data(), G[5].data(), G[6].data(), G[7].data()};
-    pair_geometry_rows_avx512(n, pi, pj, pair_rows_.data(), geo);
-    pair_contact_law_columns(n, r, mat_.k_grain, mat_.law, pi, pj, G[0].data(), G[1].data(), G[2].data(), G[3].data(), G[4].data(),
-                             G[5].data(), G[6].data(), G[7].data(), w.col(2).data(), C[0].data(), C[1].data(), C[2].data(),
-                             C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data());
+    const double* cols[8] = {C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data()};
+    for (std::size_t base = 0; base < n; base += kRowsChunk) {
+      const std::size_t m = std::min(kRowsChunk, n - base);
+      pair_geometry_rows_avx512(m, pi + base, pj + base, pair_rows_.data(), geo);
+      pair_contact_law_columns(m, r, mat_.k_grain, mat_.law, pi + base, pj + base, G[0].data(), G[1].data(), G[2].data(), G[3].data(),
+                               G[4].data(), G[5].data(), G[6].data(), G[7].data(), w.col(2).data(), C[0].data(), C[1].data(),
+                               C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data());
+      scatter_rows_avx512(m, pi + base, pj + base, cols, pair_acc_.data(), D, amax, touching, kEnergy);
+    }
+    sums_in_blocks_ = true;
   } else
 #endif
-  pair_contact_law(n, r, mat_.k_grain, mat_.law, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(),
-                   v.col(0).data(), v.col(1).data(), v.col(2).data(), w.col(0).data(), w.col(1).data(), w.col(2).data(),
-                   C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data());
-  double D = 0, amax = acc_overlap_;
-  std::size_t touching = 0;
-  if (in_blocks) {
-#if GDS_HAVE_AVX512
-    if (in_rows) {
-      const double* cols[8] = {C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data()};
-      scatter_rows_avx512(n, pi, pj, cols, pair_acc_.data(), D, amax, touching, kEnergy);
-    } else
-#endif
-    scatter_to_blocks<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
-                               C[6].data(), C[7].data(), pair_acc_.data(), D, amax, touching);
-    sums_in_blocks_ = true;  // copied into f and tau by finish_grain_sums, after the cavity's contacts
-  } else {
-    sums_in_blocks_ = false;
-    g_.f.setZero();
-    g_.tau.setZero();
-    scatter_to_arrays<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
-                               C[6].data(), C[7].data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(),
-                               g_.tau.col(0).data(), g_.tau.col(1).data(), g_.tau.col(2).data(), D, amax, touching);
+  {
+    pair_contact_law(n, r, mat_.k_grain, mat_.law, pi, pj, g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(),
+                     v.col(0).data(), v.col(1).data(), v.col(2).data(), w.col(0).data(), w.col(1).data(), w.col(2).data(),
+                     C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(), C[6].data(), C[7].data());
+    if (in_blocks) {
+      scatter_to_blocks<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
+                                 C[6].data(), C[7].data(), pair_acc_.data(), D, amax, touching);
+      sums_in_blocks_ = true;  // copied into f and tau by finish_grain_sums, after the cavity's contacts
+    } else {
+      sums_in_blocks_ = false;
+      g_.f.setZero();
+      g_.tau.setZero();
+      scatter_to_arrays<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
+                                 C[6].data(), C[7].data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(),
+                                 g_.tau.col(0).data(), g_.tau.col(1).data(), g_.tau.col(2).data(), D, amax, touching);
+    }
   }
   last_touching_ = touching;
   pair_candidates_ += static_cast<long long>(np);
