@@ -281,16 +281,19 @@ void kick_component(long n, double* __restrict v, double* __restrict w, const do
 // kPredict the end-of-step estimates ve = (v + kv f) - dv and we = w + kw tau (VelocityEstimate::
 // predicted; x - 0.0 is x, so the horizontal components are exact too). Each value is computed by
 // the same operations in the same order as in separate loops, so the results are the same bit for
-// bit. (Clearing f and tau here as well measured slower: the force loops' scalar loads of f then
-// wait on these vector stores; the separate clear before the force evaluation stays.)
+// bit. f and tau are cleared once read, for this step's sums (forces_cleared_; in place of a
+// memset before the pair forces: fluidised cone, 6.92 -> 6.66 ns per grain-step, with the sweeps
+// aligned to cache lines; unaligned, the force loops' scalar loads of f had waited on these stores).
 // With kPending, the last step's second half kick (the same forces) comes first, in the same
 // sweep: v = (v + (kv f - dv)) + (kv f - dv), the two kicks' operations in their order.
 template <bool kPredict, bool kPending>
 GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* __restrict v, double* __restrict w,
-                                          const double* __restrict f, const double* __restrict tau, double* __restrict ve,
+                                          double* __restrict f, double* __restrict tau, double* __restrict ve,
                                           double* __restrict we, double kv, double kw, double dv, double dt) {
   for (long i = 0; i < n; ++i) {
     const double fi = f[i], ti = tau[i];
+    f[i] = 0.0;
+    tau[i] = 0.0;
     double v0 = v[i], w0 = w[i];
     if constexpr (kPending) {
       v0 = kicked_v(v0, fi, kv, dv);
@@ -320,7 +323,7 @@ inline long until_cache_line(const double* p, long n) {
 // kick_drift_component over n grains, the first until_cache_line(x) of them apart (the same
 // operations on each grain).
 template <bool kPredict, bool kPending>
-void kick_drift_sweep(long n, double* x, double* v, double* w, const double* f, const double* tau, double* ve, double* we, double kv,
+void kick_drift_sweep(long n, double* x, double* v, double* w, double* f, double* tau, double* ve, double* we, double kv,
                       double kw, double dv, double dt) {
   const long h = until_cache_line(x, n);
   kick_drift_component<kPredict, kPending>(h, x, v, w, f, tau, ve, we, kv, kw, dv, dt);
@@ -362,7 +365,7 @@ GDS_AVX512_DIAGNOSTICS_PUSH
 // the new vertical one is in a register, so the separate pass over the three columns goes.
 template <bool kPredict, bool kPending>
 __attribute__((target("avx512f"))) SpeedExtent kick_drift_z_speed_extent_avx512(long n, double* __restrict x, double* __restrict v, double* __restrict w,
-                                                                         const double* __restrict f, const double* __restrict tau,
+                                                                         double* __restrict f, double* __restrict tau,
                                                                          double* __restrict ve, double* __restrict we, double kv, double kw,
                                                                          double dv, double dt, const double* __restrict vx,
                                                                          const double* __restrict vy, double zdot) {
@@ -375,6 +378,8 @@ __attribute__((target("avx512f"))) SpeedExtent kick_drift_z_speed_extent_avx512(
   const SpeedExtent head = speed_extent(i, vx, vy, v, zdot);
   for (; i + 8 <= n; i += 8) {
     const __m512d fi = _mm512_loadu_pd(f + i), ti = _mm512_loadu_pd(tau + i);
+    _mm512_storeu_pd(f + i, _mm512_setzero_pd());
+    _mm512_storeu_pd(tau + i, _mm512_setzero_pd());
     const __m512d kf = _mm512_sub_pd(_mm512_mul_pd(KV, fi), DV), kt = _mm512_mul_pd(KW, ti);  // kv f - dv, kw tau
     __m512d v0 = _mm512_loadu_pd(v + i), w0 = _mm512_loadu_pd(w + i);
     if constexpr (kPending) {
@@ -475,8 +480,8 @@ DisplacementBound System::kick_drift(double h, double inv_m, double inv_I, doubl
     double* x = g_.x.col(c).data();
     double* v = g_.v.col(c).data();
     double* w = g_.w.col(c).data();
-    const double* f = g_.f.col(c).data();
-    const double* tau = g_.tau.col(c).data();
+    double* f = g_.f.col(c).data();
+    double* tau = g_.tau.col(c).data();
     const double dv = c == 2 ? h * g : 0.0, kv = h * inv_m, kw = h * inv_I;
     double* ve = predict ? v_est_.col(c).data() : nullptr;
     double* we = predict ? w_est_.col(c).data() : nullptr;
@@ -489,6 +494,7 @@ DisplacementBound System::kick_drift(double h, double inv_m, double inv_I, doubl
                                                                                                       kw, dv, dt_, vx, vy, zdot);
       });
       kick_pending_ = false;
+      forces_cleared_ = true;
       return step_bound(m, dt_);
     }
 #endif
@@ -497,6 +503,7 @@ DisplacementBound System::kick_drift(double h, double inv_m, double inv_I, doubl
     });
   }
   kick_pending_ = false;
+  forces_cleared_ = true;
   return step_bound(speed_extent(n, g_.v.col(0).data(), g_.v.col(1).data(), g_.v.col(2).data(), zdot), dt_);
 }
 
@@ -926,13 +933,16 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
       sums_in_blocks_ = true;  // copied into f and tau by finish_grain_sums, after the cavity's contacts
     } else {
       sums_in_blocks_ = false;
-      g_.f.setZero();
-      g_.tau.setZero();
+      if (!forces_cleared_) {
+        g_.f.setZero();
+        g_.tau.setZero();
+      }
       scatter_to_arrays<kEnergy>(n, pi, pj, C[0].data(), C[1].data(), C[2].data(), C[3].data(), C[4].data(), C[5].data(),
                                  C[6].data(), C[7].data(), g_.f.col(0).data(), g_.f.col(1).data(), g_.f.col(2).data(),
                                  g_.tau.col(0).data(), g_.tau.col(1).data(), g_.tau.col(2).data(), D, amax, touching);
     }
   }
+  forces_cleared_ = false;
   last_touching_ = touching;
   pair_candidates_ += static_cast<long long>(np);
   pair_contacts_ += static_cast<long long>(touching);
