@@ -4,6 +4,7 @@
 // Everything here is fixed to the primary mass and moves with it.
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <vector>
 
@@ -42,26 +43,30 @@ CavityGeometry build_geometry(const Scene& scene);
 // Obstacle centres of the layered layout of §2.3 (used by build_geometry and the tests).
 std::vector<Obstacle> layered_obstacles(const ObstacleConfig& cfg, double half_side_m, double height_m);
 
+// One segment's part of cone_distance: (best, dir) becomes this segment's distance and direction
+// where it is closer. On the segment's interior the distance is signed along the normal (negative
+// once a centre has crossed the surface, which the overlap check then flags); at an end point it
+// is the distance to that point. Written without a branch, so that a loop over many points
+// vectorises (the numbers of the Eigen form, (p - a).dot(b - a) / |b - a|^2 etc., lane by lane).
+inline void closer_segment(const ProfileSegment& s, double rho, double z, double& best, double& dir_rho, double& dir_z) {
+  const double t = std::clamp(((rho - s.a.x()) * s.ab.x() + (z - s.a.y()) * s.ab.y()) / s.ab2, 0.0, 1.0);
+  const double d_rho = rho - (s.a.x() + t * s.ab.x()), d_z = z - (s.a.y() + t * s.ab.y());
+  const bool interior = t > 0.0 && t < 1.0;
+  const double dist = interior ? d_rho * s.normal.x() + d_z * s.normal.y() : std::sqrt(d_rho * d_rho + d_z * d_z);
+  const bool along_normal = interior || dist == 0.0;
+  const bool closer = dist < best;
+  best = closer ? dist : best;
+  dir_rho = closer ? (along_normal ? s.normal.x() : d_rho / dist) : dir_rho;
+  dir_z = closer ? (along_normal ? s.normal.y() : d_z / dist) : dir_z;
+}
+
 // Closest point of a cone profile to the point (rho, z): returns the distance and writes the
 // unit direction, in (rho, z), from the surface to the point. The point is assumed to be in the
-// free space (a grain's centre). Inline: the cavity's contacts call it for every grain near the
-// cone at every step.
+// free space (a grain's centre).
 inline double cone_distance(const ConeProfile& cone, double rho, double z, Eigen::Vector2d& dir) {
-  double best = std::numeric_limits<double>::infinity();
-  const Eigen::Vector2d p(rho, z);
-  for (const auto& s : cone.segments) {
-    const double t = std::clamp((p - s.a).dot(s.ab) / s.ab2, 0.0, 1.0);
-    const Eigen::Vector2d d = p - (s.a + t * s.ab);
-    // On the segment's interior the distance is signed along the normal (negative once a centre
-    // has crossed the surface, which the overlap check then flags); at an end point it is the
-    // distance to that point.
-    const bool interior = t > 0.0 && t < 1.0;
-    const double dist = interior ? d.dot(s.normal) : d.norm();
-    if (dist < best) {
-      best = dist;
-      dir = interior || dist == 0.0 ? s.normal : Eigen::Vector2d(d / dist);
-    }
-  }
+  double best = std::numeric_limits<double>::infinity(), dir_rho = 0.0, dir_z = 0.0;
+  for (const auto& s : cone.segments) closer_segment(s, rho, z, best, dir_rho, dir_z);
+  dir = {dir_rho, dir_z};
   return best;
 }
 

@@ -10,6 +10,8 @@
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
+#include <cstddef>
+#include <limits>
 
 #include "engine/geometry.hpp"
 
@@ -41,11 +43,33 @@ struct ConeSurface {
     const double rho = std::hypot(x, y);
     Eigen::Vector2d dir;
     const double a = radius - cone_distance(profile, rho, zr, dir);
-    const double ex = rho > 0 ? x / rho : 1.0, ey = rho > 0 ? y / rho : 0.0;  // on the axis: any e_rho
-    n = Eigen::Vector3d(dir.x() * ex, dir.x() * ey, dir.y());
+    normal_from(x, y, rho, dir.x(), dir.y(), n.x(), n.y(), n.z());
     return a;
   }
+  // The normal in the cavity frame from its (rho, z) direction: e_rho dir_rho + e_z dir_z.
+  static void normal_from(double x, double y, double rho, double dir_rho, double dir_z, double& nx, double& ny, double& nz) {
+    const double ex = rho > 0 ? x / rho : 1.0, ey = rho > 0 ? y / rho : 0.0;  // on the axis: any e_rho
+    nx = dir_rho * ex;
+    ny = dir_rho * ey;
+    nz = dir_z;
+  }
 };
+
+// overlap() for n points at once, of a profile of kSegments segments (s): the points' x, y, z
+// (cavity frame) and rho = hypot(x, y) in columns (hypot, a library call, is left to the caller's
+// loop), out the overlap A and the normal N. The same operations point by point, without a
+// branch, so that the loop vectorises.
+template <int kSegments>
+inline void cone_overlaps(std::size_t n, const ProfileSegment* s, double radius, const double* __restrict x, const double* __restrict y,
+                          const double* __restrict z, const double* __restrict rho, double* __restrict A, double* __restrict Nx,
+                          double* __restrict Ny, double* __restrict Nz) {
+  for (std::size_t q = 0; q < n; ++q) {
+    double best = std::numeric_limits<double>::infinity(), dir_rho = 0.0, dir_z = 0.0;
+    for (int k = 0; k < kSegments; ++k) closer_segment(s[k], rho[q], z[q], best, dir_rho, dir_z);
+    A[q] = radius - best;
+    ConeSurface::normal_from(x[q], y[q], rho[q], dir_rho, dir_z, Nx[q], Ny[q], Nz[q]);
+  }
+}
 
 // A fixed spherical obstacle of its own radius.
 struct SphereSurface {

@@ -950,6 +950,22 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   acc_overlap_ = amax;
 }
 
+namespace {
+
+// cone_overlaps (engine/surfaces.hpp) for the profiles of one and of two segments (apex up; funnel).
+GDS_SIMD_CLONES
+void cone_overlaps_1(std::size_t n, const ProfileSegment* s, double radius, const double* x, const double* y, const double* z,
+                     const double* rho, double* A, double* Nx, double* Ny, double* Nz) {
+  cone_overlaps<1>(n, s, radius, x, y, z, rho, A, Nx, Ny, Nz);
+}
+GDS_SIMD_CLONES
+void cone_overlaps_2(std::size_t n, const ProfileSegment* s, double radius, const double* x, const double* y, const double* z,
+                     const double* rho, double* A, double* Nx, double* Ny, double* Nz) {
+  cone_overlaps<2>(n, s, radius, x, y, z, rho, A, Nx, Ny, Nz);
+}
+
+}  // namespace
+
 // The contacts of the grains with the cavity's surfaces (walls, cone, obstacles), in three
 // passes like the pairs: collect the touching (grain, surface) contacts with their overlap,
 // normal and stiffness (engine/surfaces.hpp has each surface's formula), evaluate the law on all
@@ -1004,11 +1020,34 @@ void System::collect_cavity_contacts() const {
     std::fill(K + first, K + m, mat_.k_wall);
     c.segment_end[seg++] = m;
   }
-  const ConeSurface cone{geo_.cone};
-  for (const int i : near_.cone) {
-    Eigen::Vector3d n;
-    const double a = cone.overlap(x0[i], x1[i], x2[i] - z_cav, r, n);
-    keep(i, a, n.x(), n.y(), n.z(), mat_.k_wall);
+  // The cone in three loops: the candidates' coordinates and rho (hypot), the overlaps and normals
+  // of them all (cone_overlaps, vectorised, where one at a time took ~13 % of a cone cell at 10 Hz,
+  // most of it in the branches of the profile search), then the touching ones kept.
+  const std::size_t nc = near_.cone.size();
+  if (nc > 0) {
+    auto& P = cone_points_;  // x, y, z, rho, A, n_x, n_y, n_z
+    if (P[0].size() < nc)
+      for (auto& col : P) col.resize(nc);
+    for (std::size_t q = 0; q < nc; ++q) {
+      const int i = near_.cone[q];
+      P[0][q] = x0[i];
+      P[1][q] = x1[i];
+      P[2][q] = x2[i] - z_cav;
+      P[3][q] = std::hypot(P[0][q], P[1][q]);
+    }
+    const auto& segs = geo_.cone.segments;
+    if (segs.size() == 1 || segs.size() == 2) {
+      (segs.size() == 1 ? cone_overlaps_1 : cone_overlaps_2)(nc, segs.data(), r, P[0].data(), P[1].data(), P[2].data(), P[3].data(),
+                                                             P[4].data(), P[5].data(), P[6].data(), P[7].data());
+    } else {
+      const ConeSurface cone{geo_.cone};
+      for (std::size_t q = 0; q < nc; ++q) {
+        Eigen::Vector3d n;
+        P[4][q] = cone.overlap(P[0][q], P[1][q], P[2][q], r, n);
+        P[5][q] = n.x(); P[6][q] = n.y(); P[7][q] = n.z();
+      }
+    }
+    for (std::size_t q = 0; q < nc; ++q) keep(near_.cone[q], P[4][q], P[5][q], P[6][q], P[7][q], mat_.k_wall);
   }
   c.segment_end[seg++] = m;
   for (const auto& [i, o] : near_.obstacle) {

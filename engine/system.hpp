@@ -239,12 +239,13 @@ class System {
     std::array<std::size_t, kWallCount + 2> segment_end{};
   };
   mutable CavityContacts cavity_;
+  mutable std::array<std::vector<double>, 8> cone_points_;  // the cone's candidates: x, y, z, rho, overlap, normal (3)
   // per grain: force (3), torque (3), 2 unused (pass 3); zero between evaluations. Each block on
   // its own 64-byte cache line: a block loaded or stored whole (scatter_rows_avx512) must not
   // straddle two.
   std::vector<double, CacheLineAllocator<double>> pair_acc_;
-  bool sums_in_blocks_ = false;
-  bool forces_cleared_ = false;  // kick_drift left f and tau zero (after reading them) for this step's sums   // this evaluation's sums are in pair_acc_, not yet in f and tau (false between evaluations)
+  bool sums_in_blocks_ = false;   // this evaluation's sums are in pair_acc_, not yet in f and tau (false between evaluations)
+  bool forces_cleared_ = false;   // kick_drift left f and tau zero (after reading them) for this step's sums
   std::array<std::vector<double>, 8> contact_;  // per pair: F (3), torque (3), overlap, dissipation (pass 2)
   // pass 2's inputs in rows (AVX-512F, dense beds): per grain (x, v, w_x, w_y) on its own cache
   // line; per pair the columns x_i - x_j (3), v_i - v_j (3), w_i + w_j (x, y)

@@ -1,13 +1,18 @@
 // MODEL.md §2: the three cavities, and a driven run that keeps every grain inside.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
 #include <numbers>
 #include <string>
 
 #include "engine/geometry.hpp"
 #include "engine/run.hpp"
 #include "engine/scene_io.hpp"
+#include "engine/surfaces.hpp"
 
 namespace gds {
 namespace {
@@ -38,6 +43,80 @@ TEST(Presets, ConeRaisedCeilingKeepsFreeVolume) {
   const double h = 12.25 * r, R = 6.125 * r, rho = R / 2 + 1e-3;
   const double expected = (rho - R / 2) * h / std::hypot(h, R);
   EXPECT_NEAR(cone_distance(g.cone, rho, h / 2, dir), expected, 1e-15);
+}
+
+// The cone's distance as geometry says it, in Eigen's vector form: the closest point of each
+// profile segment (the projection onto ab clamped to the segment), the signed distance along the
+// normal on the interior, the distance to the end point at an end; the closest segment wins. The
+// force loop's branch-free batch (cone_overlaps, the one a step uses) must give these numbers bit
+// for bit, or the digests of every cone run change.
+double readable_cone_overlap(const ConeProfile& cone, double x, double y, double z, double radius, Eigen::Vector3d& n) {
+  const double rho = std::hypot(x, y);
+  const Eigen::Vector2d p(rho, z);
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::Vector2d dir(0, 0);
+  for (const auto& s : cone.segments) {
+    const Eigen::Vector2d ab = s.b - s.a;
+    const double t = std::clamp((p - s.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    const Eigen::Vector2d d = p - (s.a + t * ab);
+    const bool interior = t > 0.0 && t < 1.0;
+    const double dist = interior ? d.dot(s.normal) : d.norm();
+    if (dist < best) {
+      best = dist;
+      dir = interior || dist == 0.0 ? s.normal : Eigen::Vector2d(d / dist);
+    }
+  }
+  const double ex = rho > 0 ? x / rho : 1.0, ey = rho > 0 ? y / rho : 0.0;
+  n = Eigen::Vector3d(dir.x() * ex, dir.x() * ey, dir.y());
+  return radius - best;
+}
+
+TEST(Presets, ConeOverlapsInBatchAreTheClosestPointsBitForBit) {
+  for (const char* orientation : {"apex_up", "funnel"}) {
+    Scene s = preset_scene("cone");
+    s.cone.orientation = std::string(orientation) == "funnel" ? ConeOrientation::funnel : ConeOrientation::apex_up;
+    const CavityGeometry g = build_geometry(s);
+    const std::size_t segments = g.cone.segments.size();
+    ASSERT_EQ(segments, std::string(orientation) == "funnel" ? 2u : 1u);
+    // random points over the box up to the cone's top, plus the axis, the end points and the
+    // points straight above and beside them (t exactly 0 or 1)
+    std::vector<double> x, y, z;
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> side(-g.half_side_m, g.half_side_m), up(-0.5 * r, g.cone.z_top + 2 * r);
+    for (int k = 0; k < 4000; ++k) {
+      x.push_back(side(rng));
+      y.push_back(side(rng));
+      z.push_back(up(rng));
+    }
+    for (const auto& seg : g.cone.segments)
+      for (const Eigen::Vector2d& e : {seg.a, seg.b})
+        for (const double dz : {0.0, 0.5 * r, -0.5 * r})
+          for (const double drho : {0.0, 0.5 * r}) {
+            x.push_back(e.x() + drho);
+            y.push_back(0.0);
+            z.push_back(e.y() + dz);
+          }
+    x.push_back(0.0); y.push_back(0.0); z.push_back(g.cone.z_top + r);  // on the axis
+    const std::size_t n = x.size();
+    std::vector<double> rho(n), A(n), nx(n), ny(n), nz(n);
+    for (std::size_t q = 0; q < n; ++q) rho[q] = std::hypot(x[q], y[q]);
+    if (segments == 1) cone_overlaps<1>(n, g.cone.segments.data(), r, x.data(), y.data(), z.data(), rho.data(), A.data(), nx.data(), ny.data(), nz.data());
+    else cone_overlaps<2>(n, g.cone.segments.data(), r, x.data(), y.data(), z.data(), rho.data(), A.data(), nx.data(), ny.data(), nz.data());
+    int touching = 0;
+    for (std::size_t q = 0; q < n; ++q) {
+      Eigen::Vector3d want;
+      const double a = readable_cone_overlap(g.cone, x[q], y[q], z[q], r, want);
+      ASSERT_EQ(A[q], a) << orientation << " point " << q;
+      ASSERT_EQ(nx[q], want.x()) << orientation << " point " << q;
+      ASSERT_EQ(ny[q], want.y()) << orientation << " point " << q;
+      ASSERT_EQ(nz[q], want.z()) << orientation << " point " << q;
+      Eigen::Vector3d one;  // and the one-at-a-time form (placement, the lists, validation)
+      ASSERT_EQ(ConeSurface{g.cone}.overlap(x[q], y[q], z[q], r, one), a);
+      ASSERT_EQ(one, want);
+      touching += a > 0;
+    }
+    EXPECT_GT(touching, 100) << orientation;  // the points do reach the surface
+  }
 }
 
 // §2.3: 8 obstacles of radius 0.25r in 4 layers at z_k = k 36.5r/5, 2r from both nearest
