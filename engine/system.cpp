@@ -284,10 +284,12 @@ void kick_component(long n, double* __restrict v, double* __restrict w, const do
 // bit. f and tau are cleared once read, for this step's sums (forces_cleared_; in place of a
 // memset before the pair forces: fluidised cone, 6.92 -> 6.66 ns per grain-step, with the sweeps
 // aligned to cache lines; unaligned, the force loops' scalar loads of f had waited on these stores).
+// The clearing stays in the loop (no-tree-loop-distribute-patterns): GCC would otherwise split it
+// off into two memset calls per component, 2 % of a fluidised step slower.
 // With kPending, the last step's second half kick (the same forces) comes first, in the same
 // sweep: v = (v + (kv f - dv)) + (kv f - dv), the two kicks' operations in their order.
 template <bool kPredict, bool kPending>
-GDS_SIMD_CLONES void kick_drift_component(long n, double* __restrict x, double* __restrict v, double* __restrict w,
+GDS_SIMD_CLONES __attribute__((optimize("no-tree-loop-distribute-patterns"))) void kick_drift_component(long n, double* __restrict x, double* __restrict v, double* __restrict w,
                                           double* __restrict f, double* __restrict tau, double* __restrict ve,
                                           double* __restrict we, double kv, double kw, double dv, double dt) {
   for (long i = 0; i < n; ++i) {
