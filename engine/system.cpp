@@ -289,9 +289,9 @@ void kick_component(long n, double* __restrict v, double* __restrict w, const do
 // With kPending, the last step's second half kick (the same forces) comes first, in the same
 // sweep: v = (v + (kv f - dv)) + (kv f - dv), the two kicks' operations in their order.
 template <bool kPredict, bool kPending>
-GDS_SIMD_CLONES __attribute__((optimize("no-tree-loop-distribute-patterns"))) void kick_drift_component(long n, double* __restrict x, double* __restrict v, double* __restrict w,
-                                          double* __restrict f, double* __restrict tau, double* __restrict ve,
-                                          double* __restrict we, double kv, double kw, double dv, double dt) {
+GDS_SIMD_CLONES __attribute__((optimize("no-tree-loop-distribute-patterns"))) void kick_drift_component(
+    long n, double* __restrict x, double* __restrict v, double* __restrict w, double* __restrict f, double* __restrict tau,
+    double* __restrict ve, double* __restrict we, double kv, double kw, double dv, double dt) {
   for (long i = 0; i < n; ++i) {
     const double fi = f[i], ti = tau[i];
     f[i] = 0.0;
