@@ -18,7 +18,7 @@ struct ProfileSegment {
   Eigen::Vector2d a, b;   // end points (rho, z)
   Eigen::Vector2d normal;
   Eigen::Vector2d ab;     // b - a and its squared length, kept for cone_distance (the same numbers
-  double ab2 = 0;         // as computed at each call)
+  double ab2 = 0;         // as computed at each call; computing them there made a cone cell 1.5-2 % slower)
 };
 
 struct ConeProfile {

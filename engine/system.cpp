@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 #include <type_traits>
 #include "engine/pair_filter.hpp"
 #include "engine/scene_io.hpp"
@@ -350,6 +352,15 @@ struct SpeedExtent {
   double vz_max = -std::numeric_limits<double>::infinity(), vz_min = std::numeric_limits<double>::infinity();
 };
 
+// The extents of two sets of grains together (maxima and minima: the order does not matter).
+SpeedExtent merged(SpeedExtent a, const SpeedExtent& b) {
+  a.cavity2 = std::max(a.cavity2, b.cavity2);
+  a.horizontal2 = std::max(a.horizontal2, b.horizontal2);
+  a.vz_max = std::max(a.vz_max, b.vz_max);
+  a.vz_min = std::min(a.vz_min, b.vz_min);
+  return a;
+}
+
 // The step's bounds of eq. (8) from the extents: relative to the cavity, and relative to the
 // common velocity u = (0, 0, (max v_z + min v_z) / 2), for which every grain's
 // |v - u|^2 <= max (v_x^2 + v_y^2) + ((max v_z - min v_z) / 2)^2.
@@ -408,15 +419,12 @@ __attribute__((target("avx512f"))) SpeedExtent kick_drift_z_speed_extent_avx512(
                                            kPredict ? we + i : nullptr, kv, kw, dv, dt);
   // the maxima are free of NaN (a NaN speed is skipped, as in speed_extent); they do not depend
   // on the order, so the result is speed_extent's
-  SpeedExtent e = speed_extent(n - i, vx + i, vy + i, v + i, zdot);
-  e.cavity2 = std::max({e.cavity2, head.cavity2, _mm512_reduce_max_pd(m0)});
-  e.horizontal2 = std::max(e.horizontal2, head.horizontal2);
-  e.vz_max = std::max(e.vz_max, head.vz_max);
-  e.vz_min = std::min(e.vz_min, head.vz_min);
-  e.horizontal2 = std::max(e.horizontal2, _mm512_reduce_max_pd(mh));
-  e.vz_max = std::max(e.vz_max, _mm512_reduce_max_pd(hi));
-  e.vz_min = std::min(e.vz_min, _mm512_reduce_min_pd(lo));
-  return e;
+  SpeedExtent body;
+  body.cavity2 = _mm512_reduce_max_pd(m0);
+  body.horizontal2 = _mm512_reduce_max_pd(mh);
+  body.vz_max = _mm512_reduce_max_pd(hi);
+  body.vz_min = _mm512_reduce_min_pd(lo);
+  return merged(merged(head, body), speed_extent(n - i, vx + i, vy + i, v + i, zdot));
 }
 
 GDS_AVX512_DIAGNOSTICS_POP
@@ -1037,18 +1045,11 @@ void System::collect_cavity_contacts() const {
       P[2][q] = x2[i] - z_cav;
       P[3][q] = std::hypot(P[0][q], P[1][q]);
     }
+    // make_cone (engine/geometry.cpp) builds these two profiles only
     const auto& segs = geo_.cone.segments;
-    if (segs.size() == 1 || segs.size() == 2) {
-      (segs.size() == 1 ? cone_overlaps_1 : cone_overlaps_2)(nc, segs.data(), r, P[0].data(), P[1].data(), P[2].data(), P[3].data(),
-                                                             P[4].data(), P[5].data(), P[6].data(), P[7].data());
-    } else {
-      const ConeSurface cone{geo_.cone};
-      for (std::size_t q = 0; q < nc; ++q) {
-        Eigen::Vector3d n;
-        P[4][q] = cone.overlap(P[0][q], P[1][q], P[2][q], r, n);
-        P[5][q] = n.x(); P[6][q] = n.y(); P[7][q] = n.z();
-      }
-    }
+    if (segs.size() != 1 && segs.size() != 2) throw std::logic_error("cone profile of " + std::to_string(segs.size()) + " segments");
+    (segs.size() == 1 ? cone_overlaps_1 : cone_overlaps_2)(nc, segs.data(), r, P[0].data(), P[1].data(), P[2].data(), P[3].data(),
+                                                           P[4].data(), P[5].data(), P[6].data(), P[7].data());
     for (std::size_t q = 0; q < nc; ++q) keep(near_.cone[q], P[4][q], P[5][q], P[6][q], P[7][q], mat_.k_wall);
   }
   c.segment_end[seg++] = m;
