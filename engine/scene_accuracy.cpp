@@ -8,6 +8,9 @@
 namespace gds {
 
 std::string outside_validated_protocol(const Scene& s) {
+  // eq. (5)-(6) divide by the fundamentals of the drive's response: with no drive they are noise
+  if (s.drive.amplitude_m == 0)
+    return "undriven (drive.amplitude = 0): the fundamentals are then noise, so eta, m/m_p and the chaos verdict are meaningless";
   if (s.drive.mode != DriveMode::spring_mass || s.drive.frequency_Hz <= 0) return {};
   // Under the impact rule the study validated the stretch (tests/bench/study/rule/) on top of the
   // fast step: time.dt is what must lie within the validated step.

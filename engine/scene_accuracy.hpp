@@ -27,7 +27,8 @@ struct ValidatedProtocol {
 };
 
 // Empty if the scene's run length and step are within what the study validated (spring-mass
-// drive); otherwise one sentence naming what falls short, by how much, and the reference.
+// drive); otherwise one sentence naming what falls short, by how much, and the reference. An
+// undriven scene (amplitude 0) is named as such: its results mean nothing.
 std::string outside_validated_protocol(const Scene& scene);
 
 }  // namespace gds

@@ -123,7 +123,8 @@ std::size_t schedule(const std::vector<std::size_t>& order, const MultiWork& wor
 
 std::size_t run_tasks(const std::vector<std::size_t>& order, int threads, const MultiWork& work, const std::function<void(Outcome&&)>& sink,
                       const ScheduleHooks& hooks, const std::function<std::size_t()>& next_task) {
-  const int nt = std::max(1, threads);
+  // no more threads than tasks: each idle one would only hold a stack
+  const int nt = static_cast<int>(std::clamp<long long>(threads, 1, std::max<long long>(1, static_cast<long long>(order.size()))));
   if (next_task) {
     const std::size_t n = order.size();
     return schedule(order, work, sink, hooks, [&](const std::function<void(long long)>& body) {

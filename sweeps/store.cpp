@@ -176,13 +176,26 @@ void write_manifest(const Paths& p, const Manifest& m) {
 }
 
 std::optional<Manifest> read_manifest(const Paths& p) {
-  if (!fs::exists(p.manifest())) return std::nullopt;
+  std::error_code ec;
+  const auto st = fs::status(p.manifest(), ec);
+  if (ec && st.type() != fs::file_type::not_found) throw InputError("DIR", "\"" + p.dir + "\"", "cannot be read: " + ec.message());
+  if (!fs::exists(st)) return std::nullopt;
+  // the way out of a damaged manifest: the plan copy beside it (or the user's plan) rewrites it,
+  // and every stored run that is still planned is kept (run files carry their own identity)
+  const std::string repair = "; rewrite it from the plan with `gdsweep sweep " + p.plan_copy() + " -o " + p.dir +
+                             " --force` (every stored run of the plan is kept)";
+  const auto damaged = [&](const std::string& why) { return InputError("sweep manifest", "\"" + p.manifest() + "\"", why + repair); };
+  if (fs::file_size(p.manifest(), ec) == 0 && !ec) throw damaged("is empty");
   toml::table t;
   try {
     t = toml::parse_file(p.manifest());
   } catch (const toml::parse_error& e) {
-    throw InputError(p.manifest(), "(file)", "is not a readable sweep manifest: " + std::string(e.description()));
+    throw damaged("is not a readable sweep manifest (truncated or edited?): " + std::string(e.description()));
   }
+  if (t["format"].value_or(std::string()) != "gdsweep-sweep-manifest") throw damaged("is not a gdsweep sweep manifest (no format = \"gdsweep-sweep-manifest\")");
+  if (const auto v = t["format_version"].value<std::int64_t>(); !v || *v != kStoreFormatVersion)
+    throw damaged("has format_version " + (v ? std::to_string(*v) : std::string("(none)")) + "; this gdsweep reads version " +
+                  std::to_string(kStoreFormatVersion));
   Manifest m;
   m.name = t["name"].value_or(std::string());
   m.base_hash = t["base_hash"].value_or(std::string());
@@ -278,41 +291,95 @@ std::shared_ptr<const System> read_final_state(const std::string& run_file, cons
   return sys;
 }
 
+namespace {
+
+// The reading of a run file's result columns; nullopt if it is not a complete run file.
+std::optional<RunRow> read_row_of(const h5::Group& root) {
+  if (!root.has_attr("status") || !root.exists("results")) return std::nullopt;
+  RunRow r;
+  r.status = root.attr_string("status");
+  const auto res = root.open_group("results");
+  if (res.has_attr("failure_reason")) r.reason = res.attr_string("failure_reason");
+  if (r.status == "unstable") {
+    if (res.has_attr("failure_time_s")) r.reason += " (t = " + table_text(res.attr_double("failure_time_s")) + " s)";
+    if (res.has_attr("hint") && !res.attr_string("hint").empty()) r.reason += "; hint: " + res.attr_string("hint");
+  }
+  for (std::size_t c = 0; c < kRunColumnCount; ++c) {  // every result column of the table
+    const RunColumn& col = kRunColumns[c];
+    if (!root.exists(col.group)) continue;
+    const auto g = root.open_group(col.group);
+    const bool is_attr = col.item[0] == '@';
+    const std::string item = is_attr ? col.item + 1 : col.item;
+    if (is_attr ? !g.has_attr(item) : !g.exists(item)) continue;
+    if (col.kind == ColumnKind::text) r.texts[c] = is_attr ? g.attr_string(item) : g.read_string(item);
+    else r.numbers[c] = is_attr ? g.attr_double(item) : g.read_scalar(item);
+  }
+  return r;
+}
+
+// Why the run file `root` is not the run `id`, or "" when it is: its /sweep@run_id must be `id`,
+// and so must the id of the resolved scene it holds (with its predecessor, on a continuation
+// path), so that a file copied or restored under another run's name is never taken for it.
+std::string identity_mismatch(const h5::Group& root, const std::string& id) {
+  if (!root.exists("sweep") || !root.open_group("sweep").has_attr("run_id")) return "it has no /sweep@run_id (not a run file of a sweep)";
+  const auto sw = root.open_group("sweep");
+  const std::string own = sw.attr_string("run_id");
+  if (own != id) return "it holds run " + own + " (its /sweep@run_id)";
+  if (!root.exists("scene") || !root.open_group("scene").has_attr("toml")) return "it has no resolved scene (/scene@toml)";
+  Scene scene;
+  try {
+    scene = parse_scene_toml(root.open_group("scene").attr_string("toml"), "run file");
+  } catch (const InputError&) {
+    // a run refused as invalid keeps the scene it was refused for: its id attribute must do
+    return root.attr_string("status") == "invalid" ? std::string() : "its resolved scene cannot be read back";
+  }
+  const std::string from = sw.has_attr("predecessor") ? continued_run_id(scene, sw.attr_string("predecessor")) : run_id(scene);
+  return from == id ? std::string() : "its resolved scene is that of run " + from;
+}
+
+}  // namespace
+
 std::optional<RunRow> read_run_row(const std::string& path) {
   if (!fs::exists(path)) return std::nullopt;
   try {
     h5::File f(path, h5::File::Mode::read);
-    const auto root = f.root();
-    if (!root.has_attr("status") || !root.exists("results")) return std::nullopt;
-    RunRow r;
-    r.status = root.attr_string("status");
-    const auto res = root.open_group("results");
-    if (res.has_attr("failure_reason")) r.reason = res.attr_string("failure_reason");
-    if (r.status == "unstable") {
-      if (res.has_attr("failure_time_s")) r.reason += " (t = " + table_text(res.attr_double("failure_time_s")) + " s)";
-      if (res.has_attr("hint") && !res.attr_string("hint").empty()) r.reason += "; hint: " + res.attr_string("hint");
-    }
-    for (std::size_t c = 0; c < kRunColumnCount; ++c) {  // every result column of the table
-      const RunColumn& col = kRunColumns[c];
-      if (!root.exists(col.group)) continue;
-      const auto g = root.open_group(col.group);
-      const bool is_attr = col.item[0] == '@';
-      const std::string item = is_attr ? col.item + 1 : col.item;
-      if (is_attr ? !g.has_attr(item) : !g.exists(item)) continue;
-      if (col.kind == ColumnKind::text) r.texts[c] = is_attr ? g.attr_string(item) : g.read_string(item);
-      else r.numbers[c] = is_attr ? g.attr_double(item) : g.read_scalar(item);
-    }
-    return r;
+    return read_row_of(f.root());
   } catch (const h5::Error&) {
     return std::nullopt;
   }
 }
 
-std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m) {
+RunFile read_run_file(const std::string& path, const std::string& id) {
+  RunFile out;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return out;
+  try {
+    h5::File f(path, h5::File::Mode::read);
+    out.row = read_row_of(f.root());
+    if (out.row) out.foreign = identity_mismatch(f.root(), id);
+  } catch (const h5::Error&) {
+    out.row.reset();
+  }
+  if (!out.foreign.empty()) out.row.reset();
+  return out;
+}
+
+std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m, std::vector<ForeignRunFile>* foreign) {
   std::map<std::string, RunRow> rows;
-  for (const auto& r : m.runs)
-    if (auto row = read_run_row(p.run_file(r.id))) rows[r.id] = *row;
+  for (const auto& r : m.runs) {
+    RunFile rf = read_run_file(p.run_file(r.id), r.id);
+    if (rf.row) rows[r.id] = std::move(*rf.row);
+    else if (!rf.foreign.empty() && foreign) foreign->push_back({r.id, std::move(rf.foreign)});
+  }
   return rows;
+}
+
+std::string set_aside_run_file(const Paths& p, const std::string& id) {
+  fs::create_directories(p.set_aside_dir());
+  std::string to = p.set_aside_dir() + "/" + id + ".h5";
+  for (int k = 2; fs::exists(to); ++k) to = p.set_aside_dir() + "/" + id + "." + std::to_string(k) + ".h5";
+  fs::rename(p.run_file(id), to);
+  return to;
 }
 
 void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string, RunRow>& rows, const std::string& plan_text) {
@@ -378,6 +445,29 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
     write_maps(root, build_maps(m, rows));
     f.save();
   });
+}
+
+std::optional<std::size_t> store_missing_runs(const Paths& p, const Manifest& m, const std::map<std::string, RunRow>& rows) {
+  std::error_code ec;
+  if (!fs::exists(p.store(), ec)) return std::nullopt;
+  try {
+    const h5::File f(p.store(), h5::File::Mode::read);
+    const auto root = f.root();
+    if (!root.has_attr("format") || root.attr_string("format") != "gdsweep-sweep" || !root.exists("summary")) return std::nullopt;
+    const auto sum = root.open_group("summary");
+    const auto ids = sum.read_strings("id"), status = sum.read_strings("status");
+    if (ids.size() != m.runs.size() || status.size() != ids.size()) return std::nullopt;  // another plan's
+    std::size_t missing = 0;
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      if (ids[i] != m.runs[i].id) return std::nullopt;
+      const auto it = rows.find(ids[i]);
+      // a run stored since (or a file set aside since: the store shows a result it no longer has)
+      if ((it != rows.end()) != status_is_done(status[i]) || (it != rows.end() && it->second.status != status[i])) ++missing;
+    }
+    return missing;
+  } catch (const h5::Error&) {
+    return std::nullopt;
+  }
 }
 
 void remove_stale_temporaries(const Paths& p) {

@@ -5,6 +5,7 @@
 //   DIR/runs/<id>.h5        one file per finished run (written to a temporary file, then renamed)
 //   DIR/checkpoints/<id>.*  checkpoints of runs in progress (removed when the run is stored)
 //   DIR/settled/<key>.h5    settled packings shared by runs of the same geometry, grains and seed
+//   DIR/set_aside/<id>.h5   files found in runs/ under an id that is not theirs (kept, not used)
 //   DIR/store.h5            summary table + per-run groups (external links to runs/<id>.h5) + maps,
 //                           rebuilt from one thread into a temporary file and renamed
 // Every function that touches HDF5 must be called from one thread at a time.
@@ -36,6 +37,7 @@ struct Paths {
   std::string settled_file(std::uint64_t key) const { return settled_dir() + "/" + hex64(key) + ".h5"; }
   std::string store() const { return dir + "/store.h5"; }
   std::string maps_dir() const { return dir + "/maps"; }
+  std::string set_aside_dir() const { return dir + "/set_aside"; }  // run files found under another run's id
 };
 
 // What the summary table knows about a planned run before it has run.
@@ -76,12 +78,31 @@ std::shared_ptr<const System> read_final_state(const std::string& run_file, cons
 // Reads the result columns; nullopt if the file is missing or not a complete run file.
 std::optional<RunRow> read_run_row(const std::string& path);
 
-// Loads the rows of every run of the manifest that has a run file.
-std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m);
+// A run file read as the run `id`: its row, or why it is not that run's (`foreign`: another
+// run's /sweep@run_id or resolved scene; the row is then empty).
+struct RunFile {
+  std::optional<RunRow> row;
+  std::string foreign;
+};
+RunFile read_run_file(const std::string& path, const std::string& id);
+
+struct ForeignRunFile {
+  std::string id, why;
+};
+// Loads the rows of every run of the manifest that has a run file of its own; files under an id
+// that is not theirs are left out (and listed in `foreign` when given).
+std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m, std::vector<ForeignRunFile>* foreign = nullptr);
+// Moves runs/<id>.h5 to set_aside/<id>.h5 (or <id>.2.h5, ...); returns the new path.
+std::string set_aside_run_file(const Paths& p, const std::string& id);
 
 // Rebuilds DIR/store.h5 (summary, per-run links, maps) atomically. `checkpointed` lists runs
 // with a checkpoint (status "interrupted" in the summary).
 void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string, RunRow>& rows, const std::string& plan_text);
+
+// How many runs store.h5 shows otherwise than their run files (`rows`: load_rows), 0 when it is
+// up to date; nothing when it is missing, damaged or of another plan (that is for `gdsweep maps`
+// to rebuild, and for `status --digest` to refuse: a reader never overwrites it silently).
+std::optional<std::size_t> store_missing_runs(const Paths& p, const Manifest& m, const std::map<std::string, RunRow>& rows);
 
 // Deletes leftovers of killed writers (*.tmp.* files) in the sweep folder.
 void remove_stale_temporaries(const Paths& p);

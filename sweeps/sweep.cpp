@@ -31,7 +31,7 @@ namespace fs = std::filesystem;
 
 namespace {
 std::atomic<int> g_signal{0};
-struct sigaction g_old_int, g_old_term;
+struct sigaction g_old_int, g_old_term, g_old_hup;
 
 extern "C" void on_signal(int sig) {
   if (g_signal.exchange(sig) != 0) {
@@ -51,10 +51,12 @@ SignalGuard::SignalGuard() {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, &g_old_int);
   sigaction(SIGTERM, &sa, &g_old_term);
+  sigaction(SIGHUP, &sa, &g_old_hup);  // a closed terminal or ssh session: a clean stop too
 }
 SignalGuard::~SignalGuard() {
   sigaction(SIGINT, &g_old_int, nullptr);
   sigaction(SIGTERM, &g_old_term, nullptr);
+  sigaction(SIGHUP, &g_old_hup, nullptr);
 }
 bool stop_signalled() { return g_signal.load() != 0; }
 int stop_signal_number() { return g_signal.load(); }
@@ -97,9 +99,11 @@ bool folder_is_empty_or_an_unfinished_start(const Paths& p) {
 
 std::unique_ptr<FolderLock> lock_sweep_folder(const std::string& dir, const std::string& command, bool& created) {
   created = false;
-  if (fs::exists(dir) && !fs::is_directory(dir)) throw InputError("-o", "\"" + dir + "\"", "exists and is not a folder");
-  if (!fs::exists(dir)) {
-    std::error_code ec;
+  std::error_code ec;  // a symlink loop, a name too long: refused with the key, not a raw filesystem error
+  const auto st = fs::status(dir, ec);
+  if (ec && st.type() != fs::file_type::not_found) throw InputError("-o", "\"" + dir + "\"", "cannot be used: " + ec.message());
+  if (fs::exists(st) && !fs::is_directory(st)) throw InputError("-o", "\"" + dir + "\"", "exists and is not a folder");
+  if (!fs::exists(st)) {
     fs::create_directories(dir, ec);
     if (ec) throw InputError("-o", "\"" + dir + "\"", "cannot be created: " + ec.message());
     created = true;
@@ -111,7 +115,14 @@ void prepare_dir(const Plan& plan, const Paths& p, bool force) {
   const std::string shown = "\"" + p.dir + "\"";
   if (fs::exists(p.dir) && !fs::is_directory(p.dir)) throw InputError("-o", shown, "exists and is not a folder");
   if (fs::is_directory(p.dir)) {
-    const auto old = read_manifest(p);
+    std::optional<Manifest> old;
+    try {
+      old = read_manifest(p);
+    } catch (const InputError&) {
+      if (!force) throw;  // damaged: --force rewrites it from this plan below
+      std::fprintf(stderr, "gdsweep: note: %s is damaged: rewritten from the plan (--force); stored runs of the plan are kept\n",
+                   p.manifest().c_str());
+    }
     if (old) {
       if (old->base_hash != hex64(plan.base_hash) && !force) {
         std::string diff;
@@ -242,6 +253,18 @@ class DemPath : public PathPoints {
   std::string load_error_;
 };
 
+// A file in runs/ under an id that is not its own (copied or restored by hand, another plan's) is
+// moved to set_aside/ and the run is done again: it must never pass for that run's result.
+void set_aside_foreign_run_files(const Plan& plan, const Paths& paths) {
+  std::vector<ForeignRunFile> foreign;
+  load_rows(paths, make_manifest(plan), &foreign);
+  for (const auto& f : foreign) {
+    const std::string to = set_aside_run_file(paths, f.id);
+    std::fprintf(stderr, "gdsweep: note: %s is not the run it is filed as: %s; set aside as %s, and the run is done again\n",
+                 paths.run_file(f.id).c_str(), f.why.c_str(), to.c_str());
+  }
+}
+
 // The folder, locked and prepared by rank 0: nothing in it is read or written without the lock,
 // so a second sweep cannot delete this one's temporaries or interleave store updates.
 std::unique_ptr<FolderLock> lock_and_prepare(const Plan& plan, const Paths& paths, const SweepOptions& opt) {
@@ -257,7 +280,9 @@ std::unique_ptr<FolderLock> lock_and_prepare(const Plan& plan, const Paths& path
     }
     throw;
   }
+  lock->keep_record();  // (a refused start above puts the previous holder's record back)
   remove_stale_temporaries(paths);
+  set_aside_foreign_run_files(plan, paths);
   return lock;
 }
 
@@ -359,6 +384,7 @@ class SweepSession {
         totals_{rep.total, rep.reused, pending.cost_todo} {
     counts_.done = rep.reused;
     counts_.failed = rep.failed;
+    built_done_ = rep.reused;  // (run_sweep rebuilt the store just before)
   }
   // Runs the tasks in `order`; returns how many were skipped because the sweep stopped.
   std::size_t run(const Tasks& tasks, const std::vector<std::size_t>& order, int threads) {
@@ -477,10 +503,7 @@ class SweepSession {
     if (opt_.stop_after >= 0 && static_cast<long long>(rep_.ran) >= opt_.stop_after) stop_ = true;
     counts_.running = running_.load();
     progress_.update([this] { return progress_text(); });
-    if (root_ && std::chrono::duration<double>(Clock::now() - last_rebuild_).count() >= opt_.rebuild_every_s) {
-      rebuild_store(paths_, manifest_, rows_, plan_.text);
-      last_rebuild_ = Clock::now();
-    }
+    refresh_store();
   }
 
   void tick() {
@@ -488,6 +511,23 @@ class SweepSession {
     count_all_ranks();
     counts_.running = running_.load();
     progress_.update([this] { return progress_text(); });
+    try {
+      refresh_store();
+    } catch (const std::exception&) {
+      // (full disk...): the store stays as it was, whole; the final rebuild reports the error
+    }
+  }
+  // store.h5 at most rebuild_every_s behind the run files (sweeps/README.md): rebuilt when a run
+  // was stored since the last rebuild and that was at least rebuild_every_s ago, from the stored
+  // run's outcome or from the writer's tick (every 0.5 s), so a run stored just after a rebuild
+  // is in the store within the interval. Under MPI the other ranks' runs are read from their files.
+  void refresh_store() {
+    if (!root_ || counts_.done == built_done_) return;
+    if (std::chrono::duration<double>(Clock::now() - last_rebuild_).count() < opt_.rebuild_every_s) return;
+    const std::size_t done = counts_.done;
+    rebuild_store(paths_, manifest_, opt_.ranks > 1 ? load_rows(paths_, manifest_) : rows_, plan_.text);
+    last_rebuild_ = Clock::now();
+    built_done_ = done;
   }
   // Under MPI each rank stores its own runs: rank 0's progress line counts every rank's from the
   // run files in the folder (stored files only appear whole, by rename), at most once a second.
@@ -524,6 +564,7 @@ class SweepSession {
   Progress progress_;
   const ProgressTotals totals_;
   ProgressCounts counts_;
+  std::size_t built_done_ = 0;  // runs done when store.h5 was last rebuilt
   Clock::time_point last_rebuild_ = Clock::now(), last_scan_ = Clock::now();
 };
 
@@ -620,10 +661,31 @@ void print_dry_run(const Plan& plan, const Paths& p, int threads, std::ostream& 
       << " on " << threads << " thread(s), settling not included\n";
 }
 
+namespace {
+
+// A store found behind its run files (a sweep killed between two refreshes) is rebuilt by a
+// reader when no sweep holds the folder; a live sweep refreshes it itself within
+// rebuild_every_s. Returns how many runs it was behind (0: up to date or left to the sweep).
+std::size_t rebuild_store_if_behind(const Paths& p, const Manifest& m, const std::map<std::string, RunRow>& rows, const std::string& command) {
+  const std::size_t behind = store_missing_runs(p, m, rows).value_or(0);
+  if (behind == 0 || FolderLock::held_by_another(p.dir) || ::access(p.dir.c_str(), W_OK) != 0) return 0;
+  try {
+    const FolderLock lock(p.dir, command);
+    rebuild_store(p, m, load_rows(p, m), read_text(p.plan_copy()));  // (read again under the lock)
+  } catch (const FolderBusy&) {
+    return 0;  // a sweep started meanwhile: it rebuilds the store at its start
+  }
+  return behind;
+}
+
+}  // namespace
+
 int print_status(const Paths& p, bool digest, std::ostream& out) {
   const auto m = read_manifest(p);
   if (!m) throw InputError("DIR", "\"" + p.dir + "\"", "is not a gdsweep sweep folder (no sweep.toml)");
-  const auto rows = load_rows(p, *m);
+  std::vector<ForeignRunFile> foreign;
+  const auto rows = load_rows(p, *m, &foreign);
+  const bool live = FolderLock::held_by_another(p.dir);  // a sweep is running in the folder
   std::size_t ok = 0, failed = 0, ck = 0, pending = 0;
   for (const auto& r : m->runs) {
     auto it = rows.find(r.id);
@@ -638,13 +700,20 @@ int print_status(const Paths& p, bool digest, std::ostream& out) {
     for (const auto& e : fs::directory_iterator(p.runs_dir()))
       if (e.path().extension() == ".h5" && !ids.count(e.path().filename().string())) ++orphans;
   }
-  out << "sweep " << m->name << " in " << p.dir << ": " << m->runs.size() << " runs: " << ok << " done, " << failed << " failed, " << ck
-      << " interrupted (checkpointed), " << pending << " pending\n";
+  out << "sweep " << m->name << " in " << p.dir << ": " << m->runs.size() << " runs: " << ok << " done, " << failed << " failed, ";
+  if (live) out << ck << " running (with a checkpoint), " << pending << " running or pending; a sweep holds the folder now ("
+                << FolderLock::describe_holder(p.dir) << ")\n";
+  else out << ck << " interrupted (checkpointed), " << pending << " pending\n";
   if (orphans) out << orphans << " stored run(s) not in the current plan (kept in runs/, not in the summary)\n";
+  for (const auto& f : foreign)
+    out << "  not counted: " << p.run_file(f.id) << " is not the run it is filed as (" << f.why << "); the next sweep sets it aside and does the run again\n";
   for (const auto& r : m->runs)
     if (auto it = rows.find(r.id); it != rows.end() && it->second.failed())
       out << "  failed " << r.id << " (" << r.geometry << "): " << it->second.status << ": " << it->second.reason << "\n";
-  out << (ok + failed == m->runs.size() ? "complete" : "incomplete: rerun the same gdsweep sweep command to continue") << "\n";
+  out << (ok + failed == m->runs.size() ? "complete" : live ? "incomplete: a sweep is running" : "incomplete: rerun the same gdsweep sweep command to continue") << "\n";
+  if (!live)
+    if (const std::size_t behind = rebuild_store_if_behind(p, *m, rows, "gdsweep status " + p.dir))
+      out << "store.h5 was behind the run files (" << behind << " run(s)): rebuilt from them\n";
   if (fs::exists(p.store())) {
     out << "store: " << p.store() << "\n";
     if (digest) {

@@ -65,7 +65,7 @@ void print_results_guide(const Paths& p, std::ostream& out);
 // else a default measured on the development machine.
 double ns_per_grain_step(const Paths& p, const Manifest* m);
 
-// Installs SIGINT/SIGTERM handlers for the lifetime of the guard; a first signal requests a
+// Installs SIGINT/SIGTERM/SIGHUP handlers for the lifetime of the guard; a first signal requests a
 // clean stop (runs checkpoint), a second one exits at once.
 class SignalGuard {
  public:

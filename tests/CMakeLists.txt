@@ -8,7 +8,8 @@ set(GDSWEEP_LONG_TESTS
   [=[AllPresets/DrivenPreset.GrainsStayInsideAndRunIsDeterministic/"flat"]=] # cone and obstacles stay
   sweep_kill_resume                                                          # 12 kills; SweepCli.Sigkill* stays
   ContinuationDem.UpDownPathIsDeterministicAndResumesMidPath                # 6 paths x 3 sweeps; ZeroChangeStep and FailedPoint stay
-  analysis_plots)                                                            # mostly (unsanitized) python
+  analysis_plots                                                             # mostly (unsanitized) python
+  sweep_reliability)                                                         # timed cases (store age, signals); SweepCli/SweepLock stay
 # At the end of each test folder (deferred from gdsweep_add_test): every time limit is scaled by
 # GDSWEEP_TEST_TIMEOUT_SCALE (sanitized builds are slower), and the long tests are labelled. The
 # GoogleTest cases exist only at ctest time: theirs are set by a file read after their discovery.

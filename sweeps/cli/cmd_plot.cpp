@@ -6,6 +6,7 @@
 // The script: $GDSWEEP_PLOT_SCRIPT if set, else the source tree's copy (compile definition below).
 // The interpreter: $GDSWEEP_PYTHON if set, else /usr/bin/python3 (the one with h5py/matplotlib).
 #include <sys/wait.h>
+#include <csignal>
 #include <unistd.h>
 
 #include <cerrno>
@@ -51,7 +52,11 @@ std::string default_script() {
   return GDSWEEP_PLOT_SCRIPT_DEFAULT;
 }
 
-int plot_command(const std::vector<std::string>& args) {
+}  // namespace
+
+// Runs the plot script with `args` as its argument vector (fork + execv: no shell ever sees a
+// folder name or any other user text) and returns its exit code.
+int run_plot(const std::vector<std::string>& args) {
   const std::string script = env_or("GDSWEEP_PLOT_SCRIPT", default_script());
   const std::string python = env_or("GDSWEEP_PYTHON", "/usr/bin/python3");
   if (script.empty() || !std::filesystem::is_regular_file(script)) {
@@ -76,6 +81,7 @@ int plot_command(const std::vector<std::string>& args) {
     return kExitIoError;
   }
   if (pid == 0) {
+    ::signal(SIGPIPE, SIG_DFL);  // gdsweep ignores SIGPIPE (main.cpp); the script gets the default back
     ::execv(python.c_str(), argv.data());
     std::cerr << "gdsweep: error: cannot run " << python << ": " << std::strerror(errno) << "\n";
     ::_exit(127);
@@ -88,8 +94,6 @@ int plot_command(const std::vector<std::string>& args) {
   return kExitFailure;
 }
 
-}  // namespace
-
 Action add_plot_command(CLI::App& app) {
   auto args = std::make_shared<std::vector<std::string>>();
   CLI::App* cmd = app.add_subcommand(
@@ -101,7 +105,7 @@ Action add_plot_command(CLI::App& app) {
   cmd->set_help_flag();
   cmd->allow_extras();
   cmd->final_callback([cmd, args] { *args = cmd->remaining(); });
-  return [args] { return plot_command(*args); };
+  return [args] { return run_plot(*args); };
 }
 
 }  // namespace gds::cli

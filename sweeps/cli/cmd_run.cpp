@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "engine/atomic_file.hpp"
 #include "engine/checkpoint.hpp"
@@ -21,6 +22,7 @@
 #include "engine/scene_accuracy.hpp"
 #include "engine/scene_io.hpp"
 #include "sweeps/cli/commands.hpp"
+#include "sweeps/sweep.hpp"
 
 namespace gds::cli {
 
@@ -87,6 +89,30 @@ void check_output(const std::string& option, const std::string& out, bool force)
   ::unlink(probe.c_str());
 }
 
+// Refuse a checkpoint path whose folder is missing or not writable before the run starts, not at
+// its first checkpoint, 30 s of work later.
+void check_checkpoint_path(const std::string& base) {
+  namespace fs = std::filesystem;
+  const fs::path p(base);
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  const std::string shown = "\"" + base + "\"";
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) throw InputError("--checkpoint", shown, "the folder " + dir.string() + " does not exist");
+  if (!fs::is_directory(dir, ec)) throw InputError("--checkpoint", shown, dir.string() + " is not a folder");
+  for (const char* ext : {".a", ".b"})
+    if (fs::is_directory(base + ext, ec)) throw InputError("--checkpoint", shown, base + ext + " is a folder");
+  const std::string probe = base + ".tmp." + std::to_string(::getpid());
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
+  if (fd < 0) throw InputError("--checkpoint", shown, "the folder " + dir.string() + " is not writable (" + std::strerror(errno) + ")");
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
+bool checkpoint_exists(const std::string& base) {
+  std::error_code ec;
+  return !base.empty() && (std::filesystem::exists(base + ".a", ec) || std::filesystem::exists(base + ".b", ec));
+}
+
 struct RunArgs {
   std::string scene, out, settled_in, settled_out, checkpoint;
   double checkpoint_every_s = 30;
@@ -101,6 +127,7 @@ int run_command(const RunArgs& a) {
     scene = resolve(a.scene, a.overrides);
     check_output("-o", a.out, a.force);
     if (!a.settled_out.empty()) check_output("--save-settled", a.settled_out, a.force);
+    if (!a.checkpoint.empty()) check_checkpoint_path(a.checkpoint);
     if (!a.settled_in.empty()) {
       opt.settled = read_settled(a.settled_in);
       if (opt.settled->key != settle_key(scene))  // (run_scene checks it too, without the file name)
@@ -110,30 +137,48 @@ int run_command(const RunArgs& a) {
   } catch (const InputError& e) {
     return report_input_error(e);
   }
-  if (const std::string note = outside_validated_protocol(scene); !note.empty() && !a.quiet) {
+  if (const std::string note = outside_validated_protocol(scene); !note.empty()) {  // (also with -q: it is about the results)
     std::fprintf(stderr, "gdsweep: note: this run is %s\n", note.c_str());
   }
   opt.progress = !a.quiet;
   opt.checkpoint_path = a.checkpoint;  // resumed from when rerun; removed once OUT is written
   opt.checkpoint_every_wall_s = a.checkpoint_every_s;
-  const std::string resume = a.checkpoint.empty() ? "" : "\n  (the last good checkpoint is kept: rerun the same command to resume from it)";
+  // With a checkpoint, SIGINT, SIGTERM and SIGHUP stop the run at its next poll with a checkpoint
+  // (exit 5, resumed by the same command); without one there is nothing to keep and the default
+  // action ends the process at once.
+  std::optional<sweep::SignalGuard> guard;
+  if (!a.checkpoint.empty()) {
+    guard.emplace();
+    opt.stop_requested = [] { return sweep::stop_signalled(); };
+  }
+  const auto resume = [&a] {
+    return checkpoint_exists(a.checkpoint) ? std::string("\n  (the last good checkpoint is kept: rerun the same command to resume from it)")
+                                           : std::string();
+  };
   RunResult run;
   try {
     run = run_scene(scene, opt);
   } catch (const InputError& e) {
     return report_input_error(e);
   } catch (const IoError& e) {  // a checkpoint could not be written
-    std::cerr << "gdsweep: run stopped: " << e.what() << resume << "\n";
+    std::cerr << "gdsweep: run stopped: " << e.what() << resume() << "\n";
     return kExitIoError;
   } catch (const std::exception& e) {
     std::cerr << "gdsweep: run failed: " << e.what() << "\n";
     return kExitRunFailed;
   }
+  if (run.status == RunStatus::interrupted) {
+    const int sig = sweep::stop_signal_number();
+    std::cerr << "gdsweep: run interrupted" << (sig ? std::string(" by ") + ::strsignal(sig) : std::string()) << " at t = " << run.provenance.steps * run.provenance.dt_s
+              << " s of driving; " << (checkpoint_exists(a.checkpoint) ? "its checkpoint " + a.checkpoint + ".a/.b is kept" : std::string("no checkpoint was written"))
+              << ". Resume with the same command.\n";
+    return kExitInterrupted;
+  }
   try {
     write_run_file(run, a.out);
     if (!a.settled_out.empty()) save_settled(run.settled, a.settled_out);
   } catch (const std::exception& e) {
-    std::cerr << "gdsweep: cannot write results: " << e.what() << resume << "\n";
+    std::cerr << "gdsweep: cannot write results: " << e.what() << resume() << "\n";
     return kExitIoError;
   }
   if (!a.checkpoint.empty()) Checkpointer(a.checkpoint).remove();
@@ -172,7 +217,7 @@ Action add_run_command(CLI::App& app) {
                   "Checkpoint the run to PATH.a / PATH.b; rerun the same command to resume from it (removed once OUT is written)");
   cmd->add_option("--checkpoint-every", a->checkpoint_every_s, "Seconds of wall time between checkpoints (default 30)")->check(CLI::PositiveNumber);
   cmd->add_flag("--force", a->force, "Overwrite the output file (and the --save-settled file) if it exists");
-  cmd->add_flag("-q,--quiet", a->quiet, "No progress display");
+  cmd->add_flag("-q,--quiet", a->quiet, "No progress display (notes about the results and errors are still printed)");
   return [a] { return run_command(*a); };
 }
 

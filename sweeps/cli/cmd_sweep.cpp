@@ -10,6 +10,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "engine/atomic_file.hpp"
 #include "engine/input_error.hpp"
@@ -28,6 +29,7 @@ namespace {
 namespace fs = std::filesystem;
 using sweep::RunRow;
 constexpr double kHysteresisK = 3.0;  // branches differ beyond 3 seed standard deviations
+constexpr int kThreadsPerCore = 16;   // the most --threads per core a sweep accepts
 
 struct SweepArgs {
   std::string plan, dir, progress = "auto";
@@ -43,6 +45,14 @@ int sweep_command(const SweepArgs& a) {
   } catch (const InputError& e) {
     return report_input_error(e);
   }
+  const int threads = a.threads > 0 ? a.threads : omp_get_max_threads();
+  // Far more threads than cores only costs memory (each holds a run) and can exhaust the
+  // process's thread or stack limits: refused, with the rule.
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (const int most = kThreadsPerCore * cores; threads > most)
+    return report_input_error(InputError("--threads", std::to_string(threads),
+                                         "must be at most " + std::to_string(most) + " (" + std::to_string(kThreadsPerCore) + " per core; this machine has " +
+                                             std::to_string(cores) + " cores); leave --threads out to use every core"));
   sweep::MpiSession mpi;
   if (mpi.rank() == 0) {  // say at the start when runs are shorter or coarser than the study validated
     std::size_t noted = 0;
@@ -52,7 +62,6 @@ int sweep_command(const SweepArgs& a) {
         if (std::string n = outside_validated_protocol(r.scene); !n.empty() && noted++ == 0) first = n;
     if (noted) std::fprintf(stderr, "gdsweep: note: %zu of %zu runs are %s\n", noted, plan.runs.size(), first.c_str());
   }
-  const int threads = a.threads > 0 ? a.threads : omp_get_max_threads();
   if (a.dry_run) {
     if (mpi.rank() == 0) sweep::print_dry_run(plan, sweep::Paths{a.dir}, threads * mpi.ranks(), std::cout);
     return 0;
@@ -118,14 +127,53 @@ void write_hysteresis(const sweep::Paths& p, const sweep::Manifest& m, const std
   std::printf("hysteresis report: %s/hysteresis.txt, %s\n", p.maps_dir().c_str(), csv.c_str());
 }
 
+// A path as one argument of the plot script: "./-x" for "-x", so that no folder name is taken for
+// an option.
+std::string as_argument(const std::string& path) { return !path.empty() && path[0] == '-' ? "./" + path : path; }
+
+// The figures of `gdsweep maps`: `gdsweep plot maps`, `plot hysteresis` (continuation) and
+// `plot response` at each f (analysis/plots), each run with an argument vector.
+void draw_map_figures(const sweep::Paths& p) {
+  const auto m = sweep::read_manifest(p);
+  std::set<double> freqs;
+  if (const int c = m->column("f"); c >= 0)
+    for (const auto& r : m->runs) freqs.insert(r.numbers[static_cast<std::size_t>(c)]);
+  const std::string dir = as_argument(p.dir), out = as_argument(p.maps_dir());
+  std::vector<std::vector<std::string>> cmds = {{"maps", dir, "-o", out + "/maps"}};
+  if (!m->continuation_axis.empty()) cmds.push_back({"hysteresis", dir, "-o", out + "/hysteresis"});
+  for (double f : freqs) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%g", f);
+    cmds.push_back({"response", dir, "--frequency", buf, "-o", out + "/response_f" + buf});
+  }
+  std::fflush(stdout);
+  for (const auto& c : cmds)
+    if (const int rc = run_plot(c); rc != 0) {
+      std::string shown = "gdsweep plot";
+      for (const auto& a : c) shown += " " + a;
+      std::fprintf(stderr, "gdsweep: figures not drawn: `%s` exited with %d (it needs python3 with numpy and matplotlib; its message is above)\n",
+                   shown.c_str(), rc);
+      return;
+    }
+  std::error_code ec;
+  std::vector<std::string> figs;
+  for (const auto& e : fs::directory_iterator(p.maps_dir(), ec))
+    if (e.path().extension() == ".png") figs.push_back(e.path().string());
+  std::sort(figs.begin(), figs.end());
+  std::printf("figures (PNG, and PDF beside each):\n");
+  for (const auto& f : figs) std::printf("  %s\n", f.c_str());
+}
+
 int maps_command(const std::string& dir, bool plot) {
   const sweep::Paths p{dir};
   try {
     const auto m = sweep::read_manifest(p);
     if (!m) throw InputError("DIR", "\"" + dir + "\"", "is not a gdsweep sweep folder (no sweep.toml)");
-    const sweep::FolderLock lock(dir, "gdsweep maps " + dir);  // store.h5 is rewritten below
+    sweep::FolderLock lock(dir, "gdsweep maps " + dir);  // store.h5 is rewritten below
+    sweep::remove_stale_temporaries(p);  // a killed maps' store.h5.tmp.<pid>: no writer is alive (the lock)
     const auto rows = sweep::load_rows(p, *m);
     sweep::rebuild_store(p, *m, rows, read_text(p.plan_copy()));
+    lock.keep_record();
     const auto maps = sweep::build_maps(*m, rows);
     const auto files = sweep::write_maps_csv(p.maps_dir(), maps);
     std::printf("%zu map(s) written to %s (/maps, U and f as dimension scales)\n", maps.size(), p.store().c_str());
@@ -143,39 +191,7 @@ int maps_command(const std::string& dir, bool plot) {
     std::cerr << "gdsweep: maps failed: " << e.what() << "\n";
     return kExitIoError;
   }
-  if (plot) {
-    // figures: `gdsweep plot maps` (heat maps) and `gdsweep plot response` at each f (analysis/plots)
-    std::error_code ec;
-    const std::string self = fs::read_symlink("/proc/self/exe", ec).string();
-    const auto m = sweep::read_manifest(p);
-    std::set<double> freqs;
-    if (const int c = m->column("f"); c >= 0)
-      for (const auto& r : m->runs) freqs.insert(r.numbers[static_cast<std::size_t>(c)]);
-    std::vector<std::string> cmds = {"'" + self + "' plot maps '" + dir + "' -o '" + p.maps_dir() + "/maps'"};
-    if (!m->continuation_axis.empty())
-      cmds.push_back("'" + self + "' plot hysteresis '" + dir + "' -o '" + p.maps_dir() + "/hysteresis'");
-    for (double f : freqs) {
-      char buf[64];
-      std::snprintf(buf, sizeof buf, "%g", f);
-      cmds.push_back("'" + self + "' plot response '" + dir + "' --frequency " + buf + " -o '" + p.maps_dir() + "/response_f" + buf + "'");
-    }
-    std::fflush(stdout);
-    bool drawn = !ec;
-    for (const auto& c : cmds)
-      if (ec || std::system(c.c_str()) != 0) {
-        std::fprintf(stderr, "gdsweep: figures not drawn (needs `gdsweep plot`, python3, numpy, matplotlib): %s\n", c.c_str());
-        drawn = false;
-        break;
-      }
-    if (drawn) {
-      std::vector<std::string> figs;
-      for (const auto& e : fs::directory_iterator(p.maps_dir(), ec))
-        if (e.path().extension() == ".png") figs.push_back(e.path().string());
-      std::sort(figs.begin(), figs.end());
-      std::printf("figures (PNG, and PDF beside each):\n");
-      for (const auto& f : figs) std::printf("  %s\n", f.c_str());
-    }
-  }
+  if (plot) draw_map_figures(p);
   return 0;
 }
 

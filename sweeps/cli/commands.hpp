@@ -25,5 +25,8 @@ void add_override_option(CLI::App& cmd, Overrides& o);
 int report_input_error(const std::exception& e);
 // An option check: a number >= lo (a whole number if `integer`), else "VALUE: rule".
 CLI::Validator number_at_least(double lo, bool integer, const std::string& rule);
+// `gdsweep plot ARGS...`: runs the plot script with this argument vector (never through a shell)
+// and returns its exit code (cmd_plot.cpp).
+int run_plot(const std::vector<std::string>& args);
 
 }  // namespace gds::cli

@@ -1,5 +1,6 @@
 // gdsweep: granular-damper DEM runs and design-space sweeps.
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <iostream>
 
 #include "engine/input_error.hpp"
@@ -24,6 +25,9 @@ int run_action(const gds::cli::Action& action) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A closed pipe (`gdsweep sweep ... | head -1`) must not kill a sweep the way SIGKILL would:
+  // with SIGPIPE ignored, a write to it fails (EPIPE) and the work goes on to its end.
+  std::signal(SIGPIPE, SIG_IGN);
   CLI::App app{"gdsweep: simulate granular dampers (DEM coupled to a driven spring-mass) and sweep their design space"};
   app.require_subcommand(0, 1);
   app.set_version_flag("--version", std::string("gdsweep ") + gds::build::kVersion + " (" + gds::build::kGitCommit + ", " +

@@ -1,19 +1,42 @@
 // The command line: exit codes and "nothing half-written" on bad input.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 namespace {
 
 namespace fs = std::filesystem;
 
-int run(const std::string& args) {
-  const int st = std::system((std::string(GDSWEEP_BINARY) + " " + args + " >/dev/null 2>&1").c_str());
+// Runs `program` with the words of `args` as its argument vector (no shell: a path with a quote
+// or a space in it stays one argument), output discarded; its exit code, or -1.
+int spawn(const std::string& program, const std::string& args) {
+  std::vector<std::string> words{program};
+  std::istringstream in(args);
+  for (std::string w; in >> w;) words.push_back(w);
+  std::vector<char*> argv;
+  for (auto& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 1);
+    ::dup2(null, 2);
+    ::execvp(program.c_str(), argv.data());
+    ::_exit(127);
+  }
+  int st = 0;
+  if (pid < 0 || ::waitpid(pid, &st, 0) < 0) return -1;
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
+
+int run(const std::string& args) { return spawn(GDSWEEP_BINARY, args); }
 
 struct TmpDir {
   fs::path p = fs::temp_directory_path() / ("gdsweep_cli_" + std::to_string(::getpid()));
@@ -60,7 +83,7 @@ TEST(Cli, ShortRunWritesAReadableFile) {
                 " --set particles.count=30 --set time.dt=5e-7 --set time.duration=0.2 --set time.transient=0.1"),
             0);
   EXPECT_TRUE(fs::exists(out));
-  EXPECT_EQ(std::system(("h5dump -d /results/eta " + out.string() + " >/dev/null 2>&1").c_str()), 0) << "h5dump reads it";
+  EXPECT_EQ(spawn("h5dump", "-d /results/eta " + out.string()), 0) << "h5dump reads it";
 }
 
 }  // namespace

@@ -25,6 +25,12 @@ set_tests_properties(sweep_kill_resume PROPERTIES TIMEOUT 300)
 add_test(NAME bad_input_corpus COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/run_corpus.py $<TARGET_FILE:gdsweep>)
 set_tests_properties(bad_input_corpus PROPERTIES TIMEOUT 300)
 
+# Reliability and security (issue 31): shell-free figures, foreign run files set aside, a store
+# never more than ~2 s old, closed pipes, damaged manifests, every catchable stop checkpoints, and
+# the smaller ones. By hand (one case): /usr/bin/python3 tests/sweeps/test_reliability.py build/gdsweep --only NAME
+add_test(NAME sweep_reliability COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_reliability.py $<TARGET_FILE:gdsweep>)
+set_tests_properties(sweep_reliability PROPERTIES TIMEOUT 300)
+
 # Disk full: a small tmpfs (unshare -m, or mount), else RLIMIT_FSIZE; exit 4, last good state kept,
 # resume once there is space. By hand: bash tests/sweeps/test_disk_full.sh build/gdsweep --mechanism all
 add_test(NAME sweep_disk_full COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_disk_full.sh $<TARGET_FILE:gdsweep>)

@@ -332,6 +332,13 @@ TEST(SweepLock, AKilledHolderDoesNotKeepTheLock) {
   }
   kill(child, SIGKILL);
   waitpid(child, nullptr, 0);
-  EXPECT_NO_THROW(FolderLock(dir, "parent"));
+  {
+    FolderLock l(dir, "parent");  // the dead child's lock is taken over, its record replaced
+    EXPECT_NE(FolderLock::describe_holder(dir).find("parent"), std::string::npos);
+    l.keep_record();  // (a holder that did its work keeps its record)
+  }
   EXPECT_NE(FolderLock::describe_holder(dir).find("parent"), std::string::npos);
+  const std::string kept = FolderLock::describe_holder(dir);
+  { const FolderLock refused(dir, "refused"); }  // a holder that ends without its work (an error) puts the record back
+  EXPECT_EQ(FolderLock::describe_holder(dir), kept);
 }
