@@ -7,6 +7,7 @@
 #include <ostream>
 #include <set>
 #include <sstream>
+#include <utility>
 
 #include "engine/atomic_file.hpp"
 #include "engine/input_error.hpp"
@@ -34,7 +35,7 @@ bool pooled_column(const std::string& col, const std::string& axis) {
 
 }  // namespace
 
-std::vector<BranchPair> hysteresis_report(const Manifest& m, const std::map<std::string, RunRow>& rows, double k) {
+std::vector<BranchPair> hysteresis_report(const Paths& p, const Manifest& m, const std::map<std::string, RunRow>& rows, double k) {
   const int ax = m.column(m.continuation_axis);
   const int br = [&] {
     for (std::size_t c = 0; c < m.text_columns.size(); ++c)
@@ -42,7 +43,7 @@ std::vector<BranchPair> hysteresis_report(const Manifest& m, const std::map<std:
     return -1;
   }();
   if (m.continuation_axis.empty() || ax < 0 || br < 0)
-    throw InputError("DIR", "\"" + m.name + "\"", "holds no continuation paths (a plan with [continuation] axis = ... makes them)");
+    throw InputError("DIR", "\"" + p.dir + "\"", "holds no continuation paths (a plan with [continuation] axis = ... makes them)");
   struct Acc {
     std::set<double> x;
     std::vector<std::pair<std::string, const ManifestRun*>> runs;  // branch, run
@@ -70,9 +71,11 @@ std::vector<BranchPair> hysteresis_report(const Manifest& m, const std::map<std:
     analysis::BranchSamples up, down;
     up.values.assign(kMetrics, std::vector<std::vector<double>>(x.size()));
     down.values = up.values;
-    BranchPair pair{name, {}, {}, {}};
+    BranchPair pair{name, {}, {}, {}, 0};
+    std::map<std::pair<std::string, double>, std::size_t> seeds;  // (branch, value): the plan's runs there
     for (const auto& [branch, r] : a.runs) {
       const double xv = r->numbers[static_cast<std::size_t>(ax)];
+      ++seeds[{branch, xv}];
       if (po >= 0 && r->numbers[static_cast<std::size_t>(po)] == 0) {
         (branch == "up" ? pair.up_starts : pair.down_starts).insert(xv);
         continue;
@@ -85,6 +88,7 @@ std::vector<BranchPair> hysteresis_report(const Manifest& m, const std::map<std:
         if (std::isfinite(v)) (branch == "up" ? up : down).values[q][i].push_back(v);
       }
     }
+    for (const auto& e : seeds) pair.min_seeds = pair.min_seeds ? std::min(pair.min_seeds, e.second) : e.second;
     analysis::HysteresisSettings st;
     st.k = k;
     pair.result = analysis::find_hysteresis(x, up, down, st);
@@ -107,16 +111,29 @@ void print_hysteresis(std::ostream& out, const Manifest& m, const std::vector<Br
   };
   for (const auto& p : pairs) {
     const auto& r = p.result;
-    out << p.name << " (" << r.x.size() << " points, at least " << r.min_replicates << " seed(s) per point and branch):\n";
-    if (r.min_replicates < 2) out << "  note: fewer than 2 seeds somewhere: no scatter there, so no difference can be told from it\n";
+    // r.min_replicates: the fewest results compared at a point (0: no point had results on both branches)
+    out << p.name << " (" << r.x.size() << (r.x.size() == 1 ? " point" : " points") << ", at least " << p.min_seeds
+        << " seed(s) per point and branch):\n";
+    if (r.min_replicates == 0)
+      out << "  note: no point has continued results on both branches (a path's first point is an independent start), so none is compared\n";
+    else if (r.min_replicates < p.min_seeds)
+      out << "  note: as few as " << r.min_replicates << " result(s) per branch at a compared point (failed or not stored runs)\n";
+    if (r.min_replicates == 1) out << "  note: fewer than 2 seeds somewhere: no scatter there, so no difference can be told from it\n";
     auto values = [](const std::set<double>& v) {
       std::string t;
       for (const double x : v) t += (t.empty() ? "" : ", ") + g4(x);
       return t;
     };
-    if (!p.up_starts.empty() || !p.down_starts.empty())
-      out << "  not compared (a path's independent start): " << a << " = " << values(p.up_starts) << " (up), " << values(p.down_starts)
-          << " (down)\n";
+    if (!p.up_starts.empty() || !p.down_starts.empty()) {
+      out << "  not compared (a path's independent start): " << a << " = ";
+      if (!p.up_starts.empty()) out << values(p.up_starts) << " (up)" << (p.down_starts.empty() ? "" : ", ");
+      if (!p.down_starts.empty()) out << values(p.down_starts) << " (down)";
+      out << "\n";
+    }
+    if (r.min_replicates == 0) {
+      out << "  bistable interval: none (no point compared)\n";
+      continue;
+    }
     if (r.intervals.empty()) {
       std::size_t at = 0, metric = 0;
       for (std::size_t q = 0; q < r.separation.size(); ++q)

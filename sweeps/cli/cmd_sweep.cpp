@@ -118,7 +118,7 @@ std::string read_text(const std::string& path) {
 
 // The hysteresis report of a continuation sweep: printed, and kept as maps/hysteresis.txt and .csv.
 void write_hysteresis(const sweep::Paths& p, const sweep::Manifest& m, const std::map<std::string, RunRow>& rows, double k, bool print) {
-  const auto pairs = sweep::hysteresis_report(m, rows, k);
+  const auto pairs = sweep::hysteresis_report(p, m, rows, k);
   std::ostringstream os;
   sweep::print_hysteresis(os, m, pairs, k);
   const std::string csv = sweep::write_hysteresis_csv(p.maps_dir(), m, pairs);

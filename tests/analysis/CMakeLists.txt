@@ -20,6 +20,7 @@ add_test(NAME analysis_plots COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plots
 set_tests_properties(analysis_plots PROPERTIES TIMEOUT 180)
 
 # The Python package: a tiny real sweep read through gdsweep.open_sweep / open_run against the store
-# read with h5py, and the README's Python example as written (needs python3-xarray).
+# read with h5py, the README's Python example as written, and stores behind their run files or
+# damaged: refreshed with `gdsweep maps`, else a warning or a clear error (needs python3-xarray).
 add_test(NAME analysis_python_access COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_python_access.py $<TARGET_FILE:gdsweep> ${PROJECT_SOURCE_DIR})
 set_tests_properties(analysis_python_access PROPERTIES TIMEOUT 180)

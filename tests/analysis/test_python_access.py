@@ -5,17 +5,33 @@ explicit point off the grid) is opened with gdsweep.open_sweep, and every cell i
 the store's /summary read directly with h5py: the same values, units and run ids, NaN and
 'no run' where the plan has no run, every run file reachable. A run file opened with
 gdsweep.open_run has the stored signals, strobe and results. The plots' rows read from the store
-equal those read from the run files. Finally the README's Python example
-runs as written, in a folder that holds a sweep named `quick` as the README's first command makes.
+equal those read from the run files. The README's Python example runs as written, in a folder
+that holds a sweep named `quick` as the README's first command makes.
+
+A store behind its run files (issue 31, item 3), made deterministically: (1) a 2-run sweep whose
+store is rebuilt by `gdsweep maps` while one run file is set aside, then put back (the store calls
+that run pending); (2) a 1-run plan swept, its store kept, the plan swept again with a second
+point and the old store put back (the store lacks the new row). open_sweep refreshes both
+(runs_done equals the run files); with no gdsweep binary to be found it warns, naming how many runs
+are missing, and returns the store as it is; refresh=False reads it as it is, silently; a folder
+held by another process (its flock taken here) is waited for while the holder refreshes the store,
+and warned about when it does not. A truncated or non-HDF5 store, and a truncated run file, give
+DamagedFileError (an OSError) naming the file and the repair, not h5py's raw error; open_sweep
+rebuilds a damaged store of a sweep folder when it can, and says so.
 
     test_python_access.py GDSWEEP_BINARY REPO_ROOT
 """
+import fcntl
 import math
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
+import threading
+import time
+import warnings
 
 import h5py
 import numpy as np
@@ -46,6 +62,177 @@ def check(cond, what):
     if not cond:
         failures.append(what)
         print("FAIL:", what)
+
+def sweep(work, name, axes):
+    """A tiny sweep `name` with these axes into work/name; returns the folder."""
+    plan = os.path.join(work, name + ".toml")
+    with open(plan, "w") as fh:
+        fh.write(f'name = "{name}"\n' + TINY_SET + axes)
+    folder = os.path.join(work, name)
+    subprocess.run([BIN, "sweep", plan, "-o", folder, "--threads", "1", "--progress", "none"],
+                   check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return folder
+
+
+def run_files(folder):
+    return sorted(f for f in os.listdir(os.path.join(folder, "runs")) if f.endswith(".h5"))
+
+
+def opened(*args, **kw):
+    """(the Dataset or the exception, [warning messages]) of gdsweep.open_sweep(*args, **kw);
+    every warning must be a gdsweep.StaleStoreWarning."""
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        try:
+            ds = gdsweep.open_sweep(*args, **kw)
+        except Exception as e:  # noqa: BLE001 - the test looks at which
+            ds = e
+    category = getattr(gdsweep, "StaleStoreWarning", None)
+    check(all(category and issubclass(x.category, category) for x in w),
+          f"warnings of category gdsweep.StaleStoreWarning: {[x.category.__name__ for x in w]}")
+    return ds, [str(x.message) for x in w]
+
+
+class Env:
+    """os.environ with GDSWEEP_BINARY set (None: removed) and, with no_binary, PATH without any gdsweep."""
+
+    def __init__(self, binary, no_binary=False):
+        self.binary, self.no_binary = binary, no_binary
+
+    def __enter__(self):
+        self.saved = dict(os.environ)
+        if self.binary is None:
+            os.environ.pop("GDSWEEP_BINARY", None)
+        else:
+            os.environ["GDSWEEP_BINARY"] = self.binary
+        if self.no_binary:
+            os.environ["PATH"] = os.pathsep.join(d for d in os.environ.get("PATH", "").split(os.pathsep)
+                                                 if not os.access(os.path.join(d, "gdsweep"), os.X_OK))
+        return self
+
+    def __exit__(self, *exc):
+        os.environ.clear()
+        os.environ.update(self.saved)
+
+
+def is_damaged_error(e, path, advice):
+    """A clear error: an OSError that is not h5py's raw one, naming the file, 'damaged' and the repair."""
+    text = str(e)
+    return (isinstance(e, OSError) and type(e).__name__ == "DamagedFileError" and path in text and "damaged" in text
+            and advice in text and not text.startswith("Unable to open file"))
+
+
+def stale_and_damaged(work):
+    nowhere = os.path.join(work, "no-such-dir", "gdsweep")
+
+    # (1) the store calls a run pending whose run file is complete
+    one = sweep(work, "behind", "[axes]\nU_r = [0.5, 1.0]\nf = [15.0]\n")
+    files = run_files(one)
+    check(len(files) == 2, f"behind: {len(files)} run files, 2 planned")
+    aside = os.path.join(work, "aside.h5")
+    os.rename(os.path.join(one, "runs", files[1]), aside)
+    subprocess.run([BIN, "maps", one, "--no-plot"], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.rename(aside, os.path.join(one, "runs", files[1]))
+    with h5py.File(os.path.join(one, "store.h5"), "r") as f:
+        check(int(f.attrs["runs_done"]) == 1, "behind: the constructed store holds 1 run")
+    stale_copy = os.path.join(work, "behind-store.h5")
+    shutil.copy(os.path.join(one, "store.h5"), stale_copy)
+
+    ds, w = opened(one, refresh=False)
+    check(not isinstance(ds, Exception) and ds.attrs["runs_done"] == 1 and not w,
+          f"behind, refresh=False: the store as it is, no warning ({w})")
+    with Env(nowhere, no_binary=True):
+        check(shutil.which("gdsweep") is None, "no gdsweep on PATH for the no-binary case")
+        ds, w = opened(one)
+    check(not isinstance(ds, Exception) and ds.attrs["runs_done"] == 1, f"behind, no binary: the stale store returned ({ds!r:.200})")
+    check(len(w) == 1 and "1 run(s)" in w[0] and "gdsweep maps" in w[0] and nowhere in w[0],
+          f"behind, no binary: one warning naming 1 missing run, the binary tried and `gdsweep maps`: {w}")
+    with Env(BIN):
+        ds, w = opened(one)
+    check(not isinstance(ds, Exception) and ds.attrs["runs_done"] == 2 == len(run_files(one)),
+          f"behind: refreshed, runs_done {getattr(ds, 'attrs', {}).get('runs_done')} == 2 run files")
+    check(not isinstance(ds, Exception) and set(ds.status.values.ravel()) == {"completed"}, "behind: every status completed")
+    check(not w, f"behind: refreshed without a warning: {w}")
+    with h5py.File(os.path.join(one, "store.h5"), "r") as f:
+        check(int(f.attrs["runs_done"]) == 2, "behind: store.h5 itself refreshed")
+
+    # (2) a changed plan's store put back: the store lacks the new point's row
+    two = sweep(work, "grown", "[axes]\nU_r = [0.5]\nf = [15.0]\n")
+    old = os.path.join(work, "grown-store.h5")
+    shutil.copy(os.path.join(two, "store.h5"), old)
+    sweep(work, "grown", "[axes]\nU_r = [0.5, 1.0]\nf = [15.0]\n")
+    shutil.copy(old, os.path.join(two, "store.h5"))
+    with Env(nowhere, no_binary=True):
+        ds, w = opened(two)
+    check(not isinstance(ds, Exception) and ds.attrs["runs_total"] == 1 and len(w) == 1 and "1 run(s)" in w[0],
+          f"grown, no binary: the old store and one warning: {w}")
+    with Env(BIN):
+        ds, w = opened(two)
+    check(not isinstance(ds, Exception) and ds.attrs["runs_total"] == 2 and ds.attrs["runs_done"] == 2 == len(run_files(two)) and not w,
+          f"grown: refreshed to the plan of sweep.toml ({getattr(ds, 'attrs', {})}, {w})")
+
+    # (3) the folder held by another process (a live sweep, `gdsweep maps` exits 6): it refreshes
+    # the store itself (here a thread puts the up-to-date store in place after 1 s), else a warning
+    fresh = os.path.join(work, "fresh-store.h5")
+    shutil.copy(os.path.join(one, "store.h5"), fresh)
+    for holder_refreshes in (True, False):
+        shutil.copy(stale_copy, os.path.join(one, "store.h5"))
+        fd = os.open(os.path.join(one, ".gdsweep.lock"), os.O_RDWR | os.O_CREAT)
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        holder = threading.Timer(1.0, lambda: (shutil.copy(fresh, os.path.join(one, "store.h5.tmp.test")),
+                                               os.replace(os.path.join(one, "store.h5.tmp.test"), os.path.join(one, "store.h5"))))
+        if holder_refreshes:
+            holder.start()
+        t0 = time.monotonic()
+        with Env(BIN):
+            ds, w = opened(one)
+        waited = time.monotonic() - t0
+        holder.join() if holder_refreshes else None
+        os.close(fd)
+        if holder_refreshes:
+            check(not isinstance(ds, Exception) and ds.attrs["runs_done"] == 2 and not w and waited < 3.0,
+                  f"busy folder, refreshed by its holder: runs_done 2 after {waited:.1f} s, no warning ({w})")
+        else:
+            check(not isinstance(ds, Exception) and ds.attrs["runs_done"] == 1 and len(w) == 1 and "another gdsweep process" in w[0]
+                  and "1 run(s)" in w[0] and 2.5 < waited < 10, f"busy folder, not refreshed: warned after {waited:.1f} s: {w}")
+
+    # (4) a damaged store: truncated, or not HDF5 at all
+    good = os.path.join(one, "store.h5")
+    shutil.copy(fresh, good)
+    size = os.path.getsize(good)
+    for kind in ("truncated", "not HDF5"):
+        shutil.copy(fresh, good)
+        if kind == "truncated":
+            os.truncate(good, size // 2)
+        else:
+            with open(good, "w") as fh:
+                fh.write("runs_done = 2\n")
+        for what, call in (("open_sweep(refresh=False)", lambda: gdsweep.open_sweep(one, refresh=False)),
+                           ("axes_of", lambda: gdsweep.axes_of(one)),
+                           ("open_run through the store", lambda: gdsweep.open_run(good, "/runs/" + files[0][:-3]))):
+            try:
+                call()
+                check(False, f"{kind} store, {what}: no error")
+            except Exception as e:  # noqa: BLE001
+                check(is_damaged_error(e, good, "gdsweep maps"), f"{kind} store, {what}: a clear error, got {type(e).__name__}: {e}")
+        with Env(nowhere, no_binary=True):
+            ds, w = opened(one)
+        check(is_damaged_error(ds, good, "gdsweep maps"), f"{kind} store, no binary: a clear error, got {ds!r:.300}")
+        with Env(BIN):
+            ds, w = opened(one)
+        check(not isinstance(ds, Exception) and ds.attrs["runs_done"] == 2 and len(w) == 1 and "rebuilt" in w[0],
+              f"{kind} store: rebuilt from the run files, with a warning saying so ({ds!r:.200}, {w})")
+
+    # (5) a truncated run file: the error names it
+    run = os.path.join(one, "runs", files[0])
+    os.truncate(run, os.path.getsize(run) // 2)
+    for what, call in (("open_run", lambda: gdsweep.open_run(run)),
+                       ("open_run through the store", lambda: gdsweep.open_run(good, "/runs/" + files[0][:-3]))):
+        try:
+            call()
+            check(False, f"truncated run file, {what}: no error")
+        except Exception as e:  # noqa: BLE001
+            check(is_damaged_error(e, run, "gdsweep sweep"), f"truncated run file, {what}: a clear error, got {type(e).__name__}: {e}")
 
 
 with tempfile.TemporaryDirectory() as work:
@@ -120,6 +307,8 @@ with tempfile.TemporaryDirectory() as work:
         r = subprocess.run([sys.executable, "-c", m.group(1)], cwd=work, env=env, capture_output=True, text=True)
         check(r.returncode == 0, f"README example: exit {r.returncode}\n{r.stderr}")
         print("README example printed:\n" + r.stdout)
+
+    stale_and_damaged(work)
 
 print(f"{'FAILED' if failures else 'ok'}: {len(failures)} failure(s)")
 sys.exit(1 if failures else 0)

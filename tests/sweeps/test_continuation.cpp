@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <map>
 #include <numbers>
+#include <sstream>
+#include <string>
 
 #include "analysis/hysteresis.hpp"
 #include "engine/input_error.hpp"
@@ -435,10 +437,50 @@ TEST(ContinuationDem, UpDownPathIsDeterministicAndResumesMidPath) {
   EXPECT_EQ(m->continuation_axis, "U_r");
   const auto rows = load_rows(Paths{ref}, *m);
   for (const auto& [id, row] : rows) EXPECT_FALSE(row.failed()) << id << " " << row.status << " " << row.reason;
-  const auto pairs = hysteresis_report(*m, rows, 3.0);
+  const auto pairs = hysteresis_report(Paths{ref}, *m, rows, 3.0);
   ASSERT_EQ(pairs.size(), 1u);
   EXPECT_EQ(pairs[0].result.x.size(), 3u);
   EXPECT_EQ(pairs[0].result.min_replicates, 1u);
+  EXPECT_EQ(pairs[0].min_seeds, 1u);
+  std::ostringstream os;
+  print_hysteresis(os, *m, pairs, 3.0);
+  EXPECT_NE(os.str().find("flat,f=15 (3 points, at least 1 seed(s) per point and branch):"), std::string::npos) << os.str();
+  EXPECT_NE(os.str().find("fewer than 2 seeds"), std::string::npos) << os.str();
+  EXPECT_EQ(os.str().find("none is compared"), std::string::npos) << os.str();
+}
+
+// The report's words are true where nothing can be compared (issue 31): a path of one point is
+// only its start (the down path of one value is the up path, merged), so it has 1 seed per
+// seed replicate, not "at least 0", and no point compared; a folder without continuation paths is
+// named by its path, not by its plan's name. From the plan alone: no run is needed for either.
+TEST(ContinuationReport, OnePointPathsAndFoldersWithoutPathsAreWordedTruly) {
+  for (const int seeds : {1, 2}) {
+    const Plan plan = parse_plan(path_plan("U_r = [0.5]\nf = [15.0]\nseed = { replicates = " + std::to_string(seeds) + " }",
+                                           "axis = \"U_r\"\ndirection = \"both\""));
+    const Manifest m = make_manifest(plan);
+    const auto pairs = hysteresis_report(Paths{"unused"}, m, {}, 3.0);
+    ASSERT_EQ(pairs.size(), 1u);
+    EXPECT_EQ(pairs[0].min_seeds, static_cast<std::size_t>(seeds));
+    EXPECT_EQ(pairs[0].result.min_replicates, 0u);  // nothing compared
+    std::ostringstream os;
+    print_hysteresis(os, m, pairs, 3.0);
+    const std::string t = os.str();
+    EXPECT_NE(t.find("flat,f=15 (1 point, at least " + std::to_string(seeds) + " seed(s) per point and branch):"), std::string::npos) << t;
+    EXPECT_EQ(t.find("at least 0"), std::string::npos) << t;
+    EXPECT_NE(t.find("none is compared"), std::string::npos) << t;
+    EXPECT_NE(t.find("bistable interval: none (no point compared)"), std::string::npos) << t;
+    EXPECT_EQ(t.find("largest difference"), std::string::npos) << t;
+    EXPECT_NE(t.find("not compared (a path's independent start): U_r = 0.5 (up)\n"), std::string::npos) << t;
+  }
+  const Manifest plain = make_manifest(parse_plan("name = \"plain\"\nbase = \"flat\"\n[axes]\nU_r = [0.5, 1.0]\n"));
+  try {
+    hysteresis_report(Paths{"/some/where/my folder"}, plain, {}, 3.0);
+    ADD_FAILURE() << "a sweep without continuation paths was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), "DIR");
+    EXPECT_EQ(e.value(), "\"/some/where/my folder\"") << e.what();
+    EXPECT_EQ(std::string(e.what()).find("plain"), std::string::npos) << e.what();
+  }
 }
 
 // A point that cannot run (here a sample rate above 1/dt: an invalid scene) ends its path: every

@@ -12,9 +12,14 @@ and description as attributes, as the store records them: sweeps/run_columns.hpp
 run file of each cell, and NaN / empty where a cell has no run. `open_run` gives a run file's
 scene, results, signals, stroboscopic samples, twin runs and analysis as arrays.
 
+open_sweep refreshes a store that is behind its folder's run files (a sweep killed before it
+stored them) with `gdsweep maps DIR --no-plot`, and warns (StaleStoreWarning) when it cannot; a
+damaged store or run file raises DamagedFileError (an OSError) saying how to repair it.
+
 Needs numpy, h5py and xarray (Debian: python3-numpy python3-h5py python3-xarray).
 """
-from ._sweep import open_sweep, axes_of
+from ._files import DamagedFileError
+from ._sweep import open_sweep, axes_of, StaleStoreWarning
 from ._run import open_run, RunFile
 
-__all__ = ["open_sweep", "open_run", "RunFile", "axes_of"]
+__all__ = ["open_sweep", "open_run", "RunFile", "axes_of", "DamagedFileError", "StaleStoreWarning"]

@@ -1,9 +1,12 @@
 """One run file (engine/run_output.cpp layout, README "The run file") as arrays."""
 import os
+import shlex
 
 import h5py
 import numpy as np
 import xarray as xr
+
+from ._files import DamagedFileError, open_h5
 
 
 def _text(v):
@@ -41,6 +44,39 @@ def _series(group, dim, index):
     return xr.Dataset(data, coords={dim: (dim, idx, a)}, attrs=_attrs(group))
 
 
+def _repair_advice(path):
+    """What repairs a damaged run file: a sweep folder's runs/<id>.h5 is run again by the sweep."""
+    folder = os.path.dirname(os.path.dirname(os.path.abspath(path)))
+    if os.path.basename(os.path.dirname(os.path.abspath(path))) == "runs" and os.path.exists(os.path.join(folder, "sweep.toml")):
+        return f"rerun the sweep (`gdsweep sweep PLAN.toml -o {shlex.quote(folder)}`) to run it again"
+    return "write it again (`gdsweep run SCENE -o FILE`)"
+
+
+def _open(path):
+    if os.path.basename(path) == "store.h5":  # open_run("DIR/store.h5", "/runs/<id>")
+        folder = shlex.quote(os.path.dirname(path) or ".")
+        return open_h5(path, "the sweep store", f"run `gdsweep maps {folder}` to rebuild it from the run files")
+    return open_h5(path, "the run file", _repair_advice(path))
+
+
+def _root(f, path, group):
+    """f[group]; through the store's external link /runs/<id>, a missing or damaged run file is named."""
+    if group in ("/", ""):
+        return f["/"]
+    link = f.get(group, getlink=True)
+    if link is None:
+        raise KeyError(f"{path}: no group {group}")
+    if isinstance(link, h5py.ExternalLink):
+        target = os.path.join(os.path.dirname(os.path.abspath(path)), link.filename)
+        if not os.path.exists(target):
+            raise FileNotFoundError(f"{path}: {group} links to {target}, which does not exist")
+        _open(target).close()  # a damaged run file raises DamagedFileError naming it
+    try:
+        return f[group]
+    except (OSError, KeyError) as e:
+        raise DamagedFileError(path, f"{path}: {group} cannot be opened ({e})") from e
+
+
 class RunFile:
     """A run file, read whole on opening (run files are small).
 
@@ -56,36 +92,43 @@ class RunFile:
 
     def __init__(self, path, group="/"):
         self.path = os.fspath(path)
-        with h5py.File(self.path, "r") as f:
-            root = f[group]
-            if _text(root.attrs.get("format", b"")) != "gdsweep-run":
-                raise ValueError(f"{self.path}: not a gdsweep run file (format attribute)")
-            self.status = _text(root.attrs["status"])
-            sc = root["scene"]
-            self.scene_toml = _text(sc.attrs["toml"])
-            self.scene, self.scene_units = {}, {}
-            if "parameters" in sc:
-                for k, d in sc["parameters"].items():
-                    self.scene[k] = _text(d[()])
-                    if "unit" in d.attrs:
-                        self.scene_units[k] = _text(d.attrs["unit"])
-            self.results = _scalars(root["results"]) if "results" in root else {}
-            self.energy = _scalars(root["energy"]) if "energy" in root else {}
-            self.provenance = _attrs(root["provenance"]) if "provenance" in root else {}
-            self.sweep = _attrs(root["sweep"]) if "sweep" in root else {}
-            self.signals = _series(root["signals"], "t", "t") if "signals" in root and "t" in root["signals"] else None
-            self.strobe = _series(root["strobe"], "period", "period") if "strobe" in root and "period" in root["strobe"] else None
-            self.twins = self._twins(root["twins"]) if "twins" in root else None
-            self.analysis, self.analysis_arrays = {}, {}
-            if "analysis" in root:
-                self.analysis = _scalars(root["analysis"])
+        with _open(self.path) as f:
+            root = _root(f, self.path, group)
+            try:
+                self._read(root)
+            except (OSError, KeyError) as e:  # the file opens, but its objects do not read back
+                where = self.path if group in ("/", "") else f"{self.path} (group {group})"
+                raise DamagedFileError(self.path, f"{where}: the run file is damaged ({e}); {_repair_advice(self.path)}") from e
 
-                def visit(name, obj):
-                    if isinstance(obj, h5py.Dataset) and obj.shape != ():
-                        self.analysis_arrays[name] = obj[()]
-                    elif isinstance(obj, h5py.Dataset) and "/" in name:
-                        self.analysis[name] = _text(obj[()])
-                root["analysis"].visititems(visit)
+    def _read(self, root):
+        if _text(root.attrs.get("format", b"")) != "gdsweep-run":
+            raise ValueError(f"{self.path}: not a gdsweep run file (format attribute)")
+        self.status = _text(root.attrs["status"])
+        sc = root["scene"]
+        self.scene_toml = _text(sc.attrs["toml"])
+        self.scene, self.scene_units = {}, {}
+        if "parameters" in sc:
+            for k, d in sc["parameters"].items():
+                self.scene[k] = _text(d[()])
+                if "unit" in d.attrs:
+                    self.scene_units[k] = _text(d.attrs["unit"])
+        self.results = _scalars(root["results"]) if "results" in root else {}
+        self.energy = _scalars(root["energy"]) if "energy" in root else {}
+        self.provenance = _attrs(root["provenance"]) if "provenance" in root else {}
+        self.sweep = _attrs(root["sweep"]) if "sweep" in root else {}
+        self.signals = _series(root["signals"], "t", "t") if "signals" in root and "t" in root["signals"] else None
+        self.strobe = _series(root["strobe"], "period", "period") if "strobe" in root and "period" in root["strobe"] else None
+        self.twins = self._twins(root["twins"]) if "twins" in root else None
+        self.analysis, self.analysis_arrays = {}, {}
+        if "analysis" in root:
+            self.analysis = _scalars(root["analysis"])
+
+            def visit(name, obj):
+                if isinstance(obj, h5py.Dataset) and obj.shape != ():
+                    self.analysis_arrays[name] = obj[()]
+                elif isinstance(obj, h5py.Dataset) and "/" in name:
+                    self.analysis[name] = _text(obj[()])
+            root["analysis"].visititems(visit)
 
     @staticmethod
     def _twins(g):
