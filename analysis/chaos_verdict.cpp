@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <optional>
 #include <vector>
 
 #include "engine/number_text.hpp"
@@ -99,6 +100,89 @@ void information_indicators(const Section& s, const VerdictOptions& opt, ChaosVe
   }
 }
 
+bool grows(TwinBehaviour b) {
+  return b == TwinBehaviour::exponential_growth || b == TwinBehaviour::diffusive_growth || b == TwinBehaviour::fast_growth;
+}
+
+struct RungChoice {
+  std::size_t rung = 0;
+  std::string note;            // how the rungs were weighed (empty: one rung, nothing to weigh)
+  std::string cluster_spread;  // non-empty: rule S holds for the deciding rung (the reason's start)
+};
+
+// Which rung of a ladder of kicks decides, after Cencini et al. (PRE 62, 427): macroscopic chaos
+// is growth at scales above the microscopic floor, so
+//   - the floor F is the lowest flat decay plateau / 2 of any rung (a kick above the floor that
+//     dies out onto it);
+//   - a rung that grows to the section's spread is chaos only if its plateau lies beyond the
+//     floor's own plateau (> floor_factor x 2F): a kick below the floor carried up to it is the
+//     many-body jitter, not an instability of the damper's motion;
+//   - rule S (clustered sections, k >= 2): a flat plateau at about the spread of the k clusters
+//     (0.5..max_saturation x 2 D_k) that stays far below the band (< min_saturation x 2 D_1), so the
+//     twins keep to their cluster, is a stable k-cycle with jitter, its floor D_k - unless the
+//     growth to it is a resolved exponential (banded chaos);
+//   - else the decaying rung with the largest kick (a stable cycle), else rule S, else the largest
+//     usable kick.
+// Slipped rungs (saturation > max_saturation: another phase or attractor) are not used.
+RungChoice weigh_rungs(const VerdictEvidence& e, const VerdictOptions& opt) {
+  RungChoice c;
+  const auto& R = e.rungs;
+  auto usable = [&](const TwinResult& r) {
+    return r.behaviour != TwinBehaviour::none && !(std::isfinite(r.saturation) && r.saturation > opt.max_saturation);
+  };
+  double F = NAN;
+  for (const auto& r : R)
+    if (usable(r) && r.behaviour == TwinBehaviour::decay && std::isfinite(r.floor) && !r.floor_upper_bound)
+      F = std::isfinite(F) ? std::min(F, r.floor) : r.floor;
+  const std::size_t k = e.cluster_k;
+  auto cluster_shape = [&](const TwinResult& r) {
+    if (k < 2 || !r.plateau_flat || !(e.Dk.value > 0) || !(e.D1.value > 0)) return false;
+    const double s_k = r.plateau / (2.0 * e.Dk.value), s_1 = r.plateau / (2.0 * e.D1.value);
+    return s_k >= opt.min_saturation && s_k <= opt.max_saturation && s_1 < opt.min_saturation && r.behaviour != TwinBehaviour::exponential_growth;
+  };
+  auto eps = [&](std::size_t i) { return printf_text("%.3g", i < e.rung_epsilon.size() ? e.rung_epsilon[i] : NAN); };
+  std::string below_floor;  // rungs whose growth only reached the floor
+  std::optional<std::size_t> chaos, decay, cluster, first;
+  for (std::size_t i = 0; i < R.size(); ++i) {
+    const TwinResult& r = R[i];
+    if (!usable(r)) continue;
+    if (!first) first = i;
+    if (grows(r.behaviour) && std::isfinite(r.saturation) && r.saturation >= opt.min_saturation && !cluster_shape(r)) {
+      if (std::isfinite(F) && !(r.plateau > opt.floor_factor * 2.0 * F)) {
+        below_floor += (below_floor.empty() ? "" : ", ") + eps(i);
+      } else if (!chaos) {
+        chaos = i;
+      }
+    }
+    if (r.behaviour == TwinBehaviour::decay && !decay) decay = i;
+    if (cluster_shape(r) && !cluster) cluster = i;
+  }
+  if (chaos) c.rung = *chaos;
+  else if (decay) c.rung = *decay;  // (a decay onto the cluster spread says the same, with its multiplier)
+  else if (cluster) c.rung = *cluster;
+  else if (first) c.rung = *first;
+  if (!chaos && !decay && cluster) {
+    const TwinResult& r = R[*cluster];
+    c.cluster_spread = "twins settle at the spread of the " + std::to_string(k) + " clusters (plateau " + printf_text("%.3g", r.plateau) + " = " +
+                       printf_text("%.2f", r.plateau / (2.0 * e.Dk.value)) + " x 2 D" + std::to_string(k) + ", " +
+                       printf_text("%.2f", r.plateau / (2.0 * e.D1.value)) +
+                       " x the band 2 D1) and keep to their cluster: a stable " + std::to_string(k) + "-cycle with many-body jitter, its floor D" +
+                       std::to_string(k) + " (twins " + to_string(r.behaviour) + ")";
+  }
+  if (R.size() > 1) {
+    c.note = "ladder of " + std::to_string(R.size()) + " kicks (epsilon";
+    for (std::size_t i = 0; i < R.size(); ++i)
+      c.note += std::string(i ? ", " : " ") + eps(i) + ": " + to_string(R[i].behaviour) + " d0 " + printf_text("%.3g", R[i].d0) + " -> " +
+                printf_text("%.3g", R[i].plateau);
+    c.note += "), epsilon " + eps(c.rung) + " decides";
+    if (std::isfinite(F)) c.note += ", floor " + printf_text("%.3g", F) + " from the decay";
+  }
+  if (!below_floor.empty())
+    c.note += std::string(c.note.empty() ? "" : "; ") + "epsilon " + below_floor + " grew only to the floor's plateau " +
+              printf_text("%.3g", 2.0 * F) + " (a kick below the many-body floor carried up to it, not chaos)";
+  return c;
+}
+
 ChaosVerdict classify(const Section& s, const TwinData* twin_data, const VerdictOptions& opt) {
   ChaosVerdict v;
   auto& e = v.evidence;
@@ -139,10 +223,20 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
   }
 
   // 3. the jitter floor: measured by the twins (decay plateau), else given by the caller
+  std::string cluster_note;  // a plateau at the spread of the k clusters decided (rule S below)
   if (twin_data && !twin_data->empty()) {
-    e.twins = analyse_twins(*twin_data, s.scale_x, s.scale_v, e.D1.value, opt.twins);
-    // the saturation of a banded / clustered section is measured against its own cluster spread
-    if (e.cluster_k > 1 && e.twins->plateau > 0) e.twins->saturation = e.twins->plateau / (2.0 * e.Dk.value);
+    for (const TwinData& rung : twin_rungs(*twin_data)) {
+      TwinResult r = analyse_twins(rung, s.scale_x, s.scale_v, e.D1.value, opt.twins);
+      // the saturation of a banded / clustered section is measured against its own cluster spread
+      if (e.cluster_k > 1 && r.plateau > 0) r.saturation = r.plateau / (2.0 * e.Dk.value);
+      e.rungs.push_back(std::move(r));
+      e.rung_epsilon.push_back(rung.epsilon);
+    }
+    const RungChoice c = weigh_rungs(e, opt);
+    e.deciding_rung = c.rung;
+    e.rung_note = c.note;
+    e.twins = e.rungs[c.rung];
+    cluster_note = c.cluster_spread;
   }
   const TwinResult* tw = e.twins && e.twins->behaviour != TwinBehaviour::none ? &*e.twins : nullptr;
   // Twins that end further apart than two independent points of the section at their phase
@@ -166,6 +260,17 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
   if (std::isfinite(e.floor)) e.scatter_above_floor = e.Dk.lo > opt.floor_factor * e.floor;
   const std::string dk = ci(e.Dk);
 
+  if (tw && !cluster_note.empty()) {
+    // 4a. rule S: the twins settle at the spread of the k clusters and keep to their cluster
+    v.regime = Regime::periodic;
+    v.period = e.cluster_k;
+    e.floor = tw->plateau / 2.0;
+    e.floor_source = "twins_cluster_spread";
+    e.scatter_above_floor = e.Dk.lo > opt.floor_factor * e.floor;
+    v.reason_text = cluster_note + "; " + dk + (e.rung_note.empty() ? "" : "; " + e.rung_note);
+    summarise(v);
+    return v;
+  }
   if (tw) {
     // 4. twins decide
     const std::size_t k = e.cluster_k;
@@ -268,6 +373,7 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
         break;
       case TwinBehaviour::none: break;
     }
+    if (!e.rung_note.empty()) v.reason_text += "; " + e.rung_note;
     summarise(v);
     return v;
   }

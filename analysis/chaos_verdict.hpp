@@ -76,7 +76,13 @@ struct VerdictEvidence {
   std::string floor_source = "none";  ///< twins, twins_upper_bound, caller, assumed_noisy_tol, none
   bool scatter_above_floor = false;   ///< Dk.lo > floor_factor x floor
   std::size_t bands = 0;       ///< chaotic verdict: k of a banded attractor (D_k < D_1 / 2), else 0/1
-  std::optional<TwinResult> twins;    ///< absent: no twin data given
+  std::optional<TwinResult> twins;    ///< the deciding rung's twins; absent: no twin data given
+  /// Every rung of a ladder of kicks (twin_rungs: largest epsilon first; one rung without a
+  /// ladder), its epsilon, which one decided, and how they were weighed (chaos_verdict.cpp).
+  std::vector<TwinResult> rungs;
+  std::vector<double> rung_epsilon;
+  std::size_t deciding_rung = 0;
+  std::string rung_note;
 };
 
 struct ChaosVerdict {

@@ -57,6 +57,10 @@ TwinData read_twins(const h5::Group& g) {
   t.start_period = g.read_ints("start_period");
   t.delta_zdot = g.read_doubles("delta_zdot");
   t.status = g.read_strings("status");
+  if (g.exists("epsilon_pair")) {  // a ladder of kicks (engine twins.ladder)
+    t.epsilon_pair = g.read_doubles("epsilon_pair");
+    if (t.epsilon_pair.size() != t.pairs) throw h5::Error("/twins: epsilon_pair must have `pairs` entries");
+  }
   std::size_t rz = 0, cz = 0, rv = 0, cv = 0;
   const auto dz = g.read_matrix("dz", rz, cz), dv = g.read_matrix("dzdot", rv, cv);
   if (rz != t.pairs || rv != t.pairs || cz != t.periods + 1 || cv != t.periods + 1)

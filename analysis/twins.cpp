@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 
 namespace gds::analysis {
@@ -69,6 +70,33 @@ std::pair<double, double> line_fit(const std::vector<double>& x, const std::vect
 }
 
 }  // namespace
+
+std::vector<TwinData> twin_rungs(const TwinData& t) {
+  if (t.epsilon_pair.size() != t.pairs) return {t};
+  std::vector<double> eps(t.epsilon_pair);
+  std::sort(eps.begin(), eps.end(), std::greater<>());
+  eps.erase(std::unique(eps.begin(), eps.end()), eps.end());
+  if (eps.size() <= 1) return {t};
+  std::vector<TwinData> out;
+  for (const double e : eps) {
+    TwinData r;
+    r.periods = t.periods;
+    r.epsilon = e;
+    r.perturbation = t.perturbation;
+    for (std::size_t p = 0; p < t.pairs; ++p) {
+      if (t.epsilon_pair[p] != e) continue;
+      ++r.pairs;
+      if (p < t.start_period.size()) r.start_period.push_back(t.start_period[p]);
+      if (p < t.delta_zdot.size()) r.delta_zdot.push_back(t.delta_zdot[p]);
+      if (p < t.dz.size()) r.dz.push_back(t.dz[p]);
+      if (p < t.dzdot.size()) r.dzdot.push_back(t.dzdot[p]);
+      if (p < t.status.size()) r.status.push_back(t.status[p]);
+      r.epsilon_pair.push_back(e);
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
 
 TwinResult analyse_twins(const TwinData& t, double sz, double szd, double D1, const TwinOptions& opt) {
   TwinResult r;

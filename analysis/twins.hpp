@@ -34,8 +34,15 @@ struct TwinData {
   std::vector<std::vector<double>> dz;       ///< [P][L+1], m
   std::vector<std::vector<double>> dzdot;    ///< [P][L+1], m/s
   std::vector<std::string> status;
+  /// [P] each pair's epsilon when the twins form a ladder of kicks (engine twins.ladder; run file
+  /// /twins/epsilon_pair); empty: every pair was kicked with `epsilon`.
+  std::vector<double> epsilon_pair;
   bool empty() const { return pairs == 0; }
 };
+
+/// The ladder's rungs: the pairs grouped by their epsilon, largest kick first (one rung when
+/// epsilon_pair is empty or uniform). Each rung is a TwinData of its own pairs.
+std::vector<TwinData> twin_rungs(const TwinData& t);
 
 enum class TwinBehaviour {
   none,                ///< no usable twins (absent, failed, or too short)

@@ -91,6 +91,11 @@ void write_run(const RunResult& run, const h5::Group& root) {
     tg.attr("periods", static_cast<std::int64_t>(tw.periods));
     tg.attr("epsilon", tw.epsilon);
     tg.attr("perturbation", tw.perturbation);
+    if (tw.ladder > 1) {  // (a one-rung file keeps the layout it had before the ladder)
+      tg.attr("ladder", static_cast<std::int64_t>(tw.ladder));
+      tg.attr("ladder_ratio", tw.ladder_ratio);
+      tg.write("epsilon_pair", tw.pair_epsilon, "1");
+    }
     const auto P = static_cast<std::size_t>(tw.pairs), cols = static_cast<std::size_t>(tw.periods) + 1;
     std::vector<double> dz, dzdot;
     for (std::size_t k = 0; k < P; ++k) {

@@ -186,7 +186,15 @@ struct ChecksConfig {
 struct TwinsConfig {
   int pairs = 0;
   int periods = 16;  // twins of a growing separation saturate within ~6-10 periods (issue 12 runs)
-  double epsilon = 0.05;  // relative perturbation
+  double epsilon = 0.05;  // relative perturbation (of the ladder's first rung)
+  // A ladder of kicks (issue 32): `ladder` rungs of `pairs` twins each, rung j kicked by
+  // epsilon / ladder_ratio^j, so that one verdict sees kicks above the grain-scale floor decay
+  // (or grow) and kicks below it; 1: one epsilon for every twin.
+  int ladder = 1;
+  double ladder_ratio = 4.0;
+  int total_pairs() const { return pairs * ladder; }
+  // Pair i's rung is i % ladder (rungs interleaved, each spread over the measurement window).
+  double pair_epsilon(int i) const { return epsilon / std::pow(ladder_ratio, i % ladder); }
 };
 
 struct Scene {

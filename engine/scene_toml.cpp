@@ -68,8 +68,12 @@ Key followed_by(Key k, std::function<std::string(const Scene&)> lines) {
 // [twins] as a whole: written when any of its keys differs from its default (off).
 bool twins_set(const Scene& s) {
   const TwinsConfig off;
-  return !(s.twins.pairs == off.pairs && s.twins.periods == off.periods && s.twins.epsilon == off.epsilon);
+  return !(s.twins.pairs == off.pairs && s.twins.periods == off.periods && s.twins.epsilon == off.epsilon && s.twins.ladder == off.ladder &&
+           s.twins.ladder_ratio == off.ladder_ratio);
 }
+// The ladder's keys only when it has more than one rung: a one-rung scene keeps the resolved text,
+// and so the run ids, it had before the ladder existed.
+bool twin_ladder_set(const Scene& s) { return twins_set(s) && s.twins.ladder != TwinsConfig{}.ladder; }
 
 Key num(const char* sec, const char* name, const char* unit, Rule rule, std::function<double&(Scene&)> f, bool length = false) {
   Key k{sec, name, length ? Kind::length : Kind::number, unit, rule, std::move(f), {}, {}, {}, {}, {}};
@@ -220,6 +224,11 @@ const std::vector<Key>& schema() {
                                      [](Scene& s, long long v) { s.twins.periods = static_cast<int>(v); }),
                              twins_set));
     k.push_back(written_when(num("twins", "epsilon", "1", Rule::positive, [](Scene& s) -> double& { return s.twins.epsilon; }), twins_set));
+    k.push_back(written_when(integer("twins", "ladder", Rule::at_least_one, [](const Scene& s) { return s.twins.ladder; },
+                                     [](Scene& s, long long v) { s.twins.ladder = static_cast<int>(v); }),
+                             twin_ladder_set));
+    k.push_back(written_when(num("twins", "ladder_ratio", "1", Rule::positive, [](Scene& s) -> double& { return s.twins.ladder_ratio; }),
+                             twin_ladder_set));
     return k;
   }();
   return keys;

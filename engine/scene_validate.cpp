@@ -118,11 +118,16 @@ void validate_twins(const Scene& s) {
   if (s.twins.pairs <= 0) return;
   const std::string pairs = std::to_string(s.twins.pairs);
   constexpr int kMaxTwinPairs = 1000;
-  if (s.twins.pairs > kMaxTwinPairs)
-    throw InputError("twins.pairs", pairs, "at most " + std::to_string(kMaxTwinPairs) + " twin pairs (each costs as much per step as the main run)");
+  if (s.twins.ladder > kMaxTwinPairs)
+    throw InputError("twins.ladder", std::to_string(s.twins.ladder), "at most " + std::to_string(kMaxTwinPairs) + " rungs");
+  if (static_cast<long long>(s.twins.pairs) * s.twins.ladder > kMaxTwinPairs)
+    throw InputError("twins.pairs", pairs, "twins.pairs x twins.ladder = " + std::to_string(static_cast<long long>(s.twins.pairs) * s.twins.ladder) +
+                                               ": at most " + std::to_string(kMaxTwinPairs) + " twin pairs (each costs as much per step as the main run)");
+  if (s.twins.ladder > 1 && !(s.twins.ladder_ratio > 1.0))
+    throw InputError("twins.ladder_ratio", fmt(s.twins.ladder_ratio), "must be > 1 (rung j is kicked by epsilon / ladder_ratio^j)");
   constexpr long long kMaxTwinRows = 10000000;  // pairs x (periods + 1) values of dz and of dz', held in memory
-  if (static_cast<long long>(s.twins.pairs) * (static_cast<long long>(s.twins.periods) + 1) > kMaxTwinRows)
-    throw InputError("twins.periods", std::to_string(s.twins.periods), "twins.pairs x (twins.periods + 1) must not exceed " + std::to_string(kMaxTwinRows) + " recorded separations");
+  if (static_cast<long long>(s.twins.total_pairs()) * (static_cast<long long>(s.twins.periods) + 1) > kMaxTwinRows)
+    throw InputError("twins.periods", std::to_string(s.twins.periods), "twins.pairs x twins.ladder x (twins.periods + 1) must not exceed " + std::to_string(kMaxTwinRows) + " recorded separations");
   if (s.drive.mode != DriveMode::spring_mass)
     throw InputError("twins.pairs", pairs, "twin runs need drive.mode = \"spring_mass\" (the twin's perturbation is a kick of the primary mass's velocity z'); the scene has drive.mode = \"prescribed\"");
   if (!s.time.align_dt_to_period)

@@ -17,7 +17,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::vector<long long> twin_start_periods(const Scene& s) {
   std::vector<long long> out;
-  const long long P = s.twins.pairs, L = s.twins.periods;
+  const long long P = s.twins.total_pairs(), L = s.twins.periods;
   if (P <= 0) return out;
   const long long p0 = first_measured_period(s), p1 = last_measured_period(s);
   const long long span = p1 - L - p0, den = std::max(P - 1, 1LL);
@@ -37,10 +37,13 @@ TwinRuns::TwinRuns(const Scene& scene) : scene_(scene) {
   if (scene.twins.pairs <= 0) throw InputError("twins.pairs", std::to_string(scene.twins.pairs), "twin runs need twins.pairs >= 1");
   spp_ = steps_per_period(scene);
   check_every_ = std::max(1, scene.checks.check_interval_steps);
-  const int P = scene.twins.pairs, L = scene.twins.periods;
+  const int P = scene.twins.total_pairs(), L = scene.twins.periods;
   res_.pairs = P;
   res_.periods = L;
   res_.epsilon = scene.twins.epsilon;
+  res_.ladder = scene.twins.ladder;
+  res_.ladder_ratio = scene.twins.ladder_ratio;
+  for (int i = 0; i < P; ++i) res_.pair_epsilon.push_back(scene.twins.pair_epsilon(i));
   res_.perturbation = kTwinPerturbation;
   res_.start_period = twin_start_periods(scene);
   res_.delta_zdot.assign(P, kNaN);
@@ -64,7 +67,7 @@ void TwinRuns::start_twin(int k, const System& main) {
   t->sys = std::make_unique<System>(main);  // the whole state, neighbour lists and last forces included
   // rms(z' - mean z') over the period that just ended (Welford: no cancellation)
   const double rms = zdot_n_ > 0 ? std::sqrt(zdot_m2_ / static_cast<double>(zdot_n_)) : 0.0;
-  const double applied = t->sys->kick_primary_velocity(scene_.twins.epsilon * rms);
+  const double applied = t->sys->kick_primary_velocity(scene_.twins.pair_epsilon(k) * rms);
   t->watch = std::make_unique<StabilityWatch>(t->sys->scene(), *t->sys);
   res_.delta_zdot[k] = applied;
   res_.dz[k][0] = t->sys->cavity().z - main.cavity().z;

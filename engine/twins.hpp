@@ -45,9 +45,12 @@ inline constexpr const char* kTwinPerturbation = "primary-mass velocity z' += ep
 
 // What the twin runs measured (RunResult::twins; the run file's /twins group has the same content).
 struct TwinResults {
-  int pairs = 0;    // P (0: twins off, the rest empty)
+  int pairs = 0;    // P = twins.pairs x twins.ladder (0: twins off, the rest empty)
   int periods = 0;  // L, periods each twin is followed
   double epsilon = 0;
+  int ladder = 1;            // rungs (scene twins.ladder); pair i is on rung i % ladder
+  double ladder_ratio = 4;
+  std::vector<double> pair_epsilon;  // [P] each pair's epsilon (epsilon / ladder_ratio^rung)
   std::string perturbation;
   std::vector<long long> start_period;         // [P] drive period index of each start
   std::vector<double> delta_zdot;              // [P] the kick applied, m/s (NaN: never started)

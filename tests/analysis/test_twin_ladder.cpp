@@ -1,0 +1,217 @@
+// The chaos verdict with a ladder of kicks (issue 32; analysis/chaos_verdict.cpp weigh_rungs) on
+// systems whose truth is known, each checked across the ladder's scales (every kick halved and
+// doubled) and the twin lengths 32 and 64, so that the verdict is seen not to flip with its own
+// knobs:
+//   (a) a stable 6-cycle with independent jitter inside each cluster: periodic 6, its floor D6;
+//   (b) twins that decay for a few periods and diverge after 3-11 more (onset drawn per pair):
+//       chaotic, found without being told when;
+//   (c) a thin orbit (a linear oscillator) driven weakly by a chaotic 40-site bath: a kick below
+//       the many-body floor is carried up to the floor, which alone looks like chaos; with a kick
+//       above the floor in the ladder the verdict is periodic 1.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <vector>
+
+#include "analysis/chaos_verdict.hpp"
+#include "analysis/twins.hpp"
+#include "engine/rng.hpp"
+#include "twin_systems.hpp"
+
+namespace ga = gds::analysis;
+namespace gt = gds::analysis::testing;
+using ga::Regime;
+
+namespace {
+
+void report(const char* name, const ga::ChaosVerdict& v) {
+  std::printf("[%s] %s\n    reason: %s\n", name, v.summary.c_str(), v.reason_text.c_str());
+  for (std::size_t i = 0; i < v.evidence.rungs.size(); ++i) {
+    const auto& r = v.evidence.rungs[i];
+    std::printf("    rung %zu: %s d0 %.3g dip %.3g plateau %.3g (flat %d) sat %.2f mu %.3g\n", i, ga::to_string(r.behaviour), r.d0, r.dip,
+                r.plateau, r.plateau_flat ? 1 : 0, r.saturation, r.multiplier);
+  }
+}
+
+// Appends the pairs of `rung` (kicked by `eps`) to `t`, recording each pair's epsilon as the run
+// file's /twins/epsilon_pair does.
+void add_rung(ga::TwinData& t, const ga::TwinData& rung, double eps) {
+  t.periods = rung.periods;
+  for (std::size_t p = 0; p < rung.pairs; ++p) {
+    t.start_period.push_back(rung.start_period[p]);
+    t.delta_zdot.push_back(rung.delta_zdot[p]);
+    t.dz.push_back(rung.dz[p]);
+    t.dzdot.push_back(rung.dzdot[p]);
+    t.status.push_back(rung.status[p]);
+    t.epsilon_pair.push_back(eps);
+    ++t.pairs;
+  }
+  t.epsilon = std::max(t.epsilon, eps);
+}
+
+constexpr double kJitter = 0.03;  // per coordinate, in the section's normalised units
+constexpr std::size_t kPoints = 200;
+
+// (a) Six clusters on a circle of radius 1 in the normalised plane (D1 ~ 0.7), Gaussian jitter
+// kJitter per coordinate inside each. A twin kicked by d0 at period start keeps its cluster: its
+// offset decays with multiplier 0.6 and its own jitter is drawn independently of the main run's,
+// so the separation settles at the clusters' spread, about 2 D6, far below the band 2 D1.
+ga::Section six_cycle(gds::Rng& rng) {
+  ga::Section s;
+  for (std::size_t n = 0; n < kPoints; ++n) {
+    const double a = 2.0 * std::numbers::pi * static_cast<double>(n % 6) / 6.0;
+    s.x.push_back(std::cos(a) + kJitter * rng.normal());
+    s.v.push_back(std::sin(a) + kJitter * rng.normal());
+  }
+  s.scale_x = s.scale_v = 1.0;
+  return s;
+}
+
+ga::TwinData six_cycle_twins(gds::Rng& rng, std::size_t pairs, std::size_t L, double d0) {
+  ga::TwinData t;
+  t.pairs = pairs;
+  t.periods = L;
+  t.epsilon = d0;
+  for (std::size_t p = 0; p < pairs; ++p) {
+    std::vector<double> a(L + 1), b(L + 1);
+    for (std::size_t n = 0; n <= L; ++n) {
+      const double kick = d0 * std::pow(0.6, static_cast<double>(n));
+      const double th = 0.7 * static_cast<double>(n) + static_cast<double>(p);
+      a[n] = kick * std::sin(th) + (n ? kJitter * (rng.normal() - rng.normal()) : 0.0);
+      b[n] = kick * std::cos(th) + (n ? kJitter * (rng.normal() - rng.normal()) : 0.0);
+    }
+    a[0] = 0.0, b[0] = d0;  // row 0 is the kick as applied: (0, delta)
+    t.dz.push_back(a);
+    t.dzdot.push_back(b);
+    t.start_period.push_back(static_cast<std::int64_t>(10 + 20 * p));
+    t.delta_zdot.push_back(d0);
+    t.status.push_back("ok");
+  }
+  return t;
+}
+
+TEST(TwinLadder, JitteredSixCycleIsPeriodSixAtEveryScaleAndLength) {
+  for (const std::size_t L : {32u, 64u})
+    for (const double scale : {0.5, 1.0, 2.0}) {
+      gds::Rng rng = gds::Rng::from_seed(7);
+      const ga::Section s = six_cycle(rng);
+      ga::TwinData ladder;  // a kick above the floor (2 D6 ~ 0.06) and one below it
+      add_rung(ladder, six_cycle_twins(rng, 3, L, 0.4 * scale), 0.4 * scale);
+      add_rung(ladder, six_cycle_twins(rng, 3, L, 0.025 * scale), 0.025 * scale);
+      const auto v = ga::classify_section(s, ladder);
+      report(("six-cycle ladder L " + std::to_string(L) + " scale " + std::to_string(scale)).c_str(), v);
+      EXPECT_EQ(v.regime, Regime::periodic) << v.summary;
+      EXPECT_EQ(v.period, 6u);
+      EXPECT_EQ(v.evidence.rungs.size(), 2u);
+      EXPECT_FALSE(v.evidence.scatter_above_floor) << "the floor is the clusters' own jitter";
+      // one rung alone, below the floor: the plateau at the clusters' spread decides (rule S)
+      const auto below = ga::classify_section(s, six_cycle_twins(rng, 3, L, 0.02 * scale));
+      report("six-cycle, one kick below the floor", below);
+      EXPECT_EQ(below.regime, Regime::periodic) << below.summary;
+      EXPECT_EQ(below.period, 6u);
+      EXPECT_EQ(below.evidence.floor_source, "twins_cluster_spread");
+      EXPECT_NEAR(below.evidence.floor / below.evidence.Dk.value, 1.0, 0.35);
+    }
+}
+
+// (b) A chaotic section (a Gaussian cloud of SD 0.5: no clusters, band 2 D1 ~ 1.4). Each twin's
+// kick first decays (multiplier 0.5 per period for 3 periods), then grows exponentially from the
+// 4th period after an onset drawn per pair (0-8 periods), until the twin is an independent point
+// of the cloud; from then on its separation is the difference of two independent draws.
+ga::TwinData late_divergence(gds::Rng& rng, std::size_t pairs, std::size_t L, double d0) {
+  ga::TwinData t;
+  t.pairs = pairs;
+  t.periods = L;
+  t.epsilon = d0;
+  for (std::size_t p = 0; p < pairs; ++p) {
+    const double onset = 3.0 + std::floor(9.0 * rng.uniform());
+    std::vector<double> a(L + 1), b(L + 1);
+    bool independent = false;
+    for (std::size_t n = 0; n <= L; ++n) {
+      const double x = static_cast<double>(n);
+      const double g = x <= 3.0 ? d0 * std::pow(0.5, x) : d0 * 0.125 * std::exp(0.6 * std::max(0.0, x - onset));
+      independent = independent || g > 0.5;
+      const double th = 0.9 * x + static_cast<double>(p);
+      a[n] = independent ? 0.5 * (rng.normal() - rng.normal()) : g * std::sin(th);
+      b[n] = independent ? 0.5 * (rng.normal() - rng.normal()) : g * std::cos(th);
+    }
+    a[0] = 0.0, b[0] = d0;
+    t.dz.push_back(a);
+    t.dzdot.push_back(b);
+    t.start_period.push_back(static_cast<std::int64_t>(10 + 15 * p));
+    t.delta_zdot.push_back(d0);
+    t.status.push_back("ok");
+  }
+  return t;
+}
+
+TEST(TwinLadder, LateDivergenceIsChaoticAtEveryScaleAndLength) {
+  for (const std::size_t L : {32u, 64u})
+    for (const double scale : {0.5, 1.0, 2.0}) {
+      gds::Rng rng = gds::Rng::from_seed(11);
+      ga::Section s;
+      for (std::size_t n = 0; n < kPoints; ++n) s.x.push_back(0.5 * rng.normal()), s.v.push_back(0.5 * rng.normal());
+      s.scale_x = s.scale_v = 1.0;
+      ga::TwinData ladder;
+      add_rung(ladder, late_divergence(rng, 3, L, 0.2 * scale), 0.2 * scale);
+      add_rung(ladder, late_divergence(rng, 3, L, 0.05 * scale), 0.05 * scale);
+      const auto v = ga::classify_section(s, ladder);
+      report(("late divergence L " + std::to_string(L) + " scale " + std::to_string(scale)).c_str(), v);
+      EXPECT_EQ(v.regime, Regime::chaotic) << v.summary;
+      ASSERT_TRUE(v.evidence.twins);
+      EXPECT_GE(v.evidence.twins->saturation, 0.5);
+    }
+}
+
+// (c) The thin real orbits' stand-in (tests/analysis/test_twins.cpp "JitteredCycleIsPeriodOne":
+// D1 ~ 0.016): a kick of epsilon 0.002 lies below the floor and the bath carries it up to the
+// floor's plateau, which is also the section's spread; a kick of 0.05 x scale decays onto that
+// same plateau. The ladder's verdict is periodic 1 with the floor measured, and says why the
+// small kick's growth is not chaos.
+TEST(TwinLadder, KickBelowTheFloorIsNotChaos) {
+  gt::DamperModel m;
+  m.kf = 0.01;
+  m.kb = 1.0;
+  for (const double scale : {0.5, 1.0, 2.0})
+    for (const std::size_t L : {32u, 64u}) {
+      const double big = 0.1 * scale, small = 0.004 * scale;
+      const auto hi = gt::twin_experiment(m, 300, 120, 6, L, big);
+      const auto lo = gt::twin_experiment(m, 300, 120, 6, L, small);
+      ga::TwinData ladder;
+      add_rung(ladder, hi.twins, big);
+      add_rung(ladder, lo.twins, small);
+      const auto v = ga::classify_section(hi.section, ladder);
+      report(("bath kf 0.01 ladder scale " + std::to_string(scale) + " L " + std::to_string(L)).c_str(), v);
+      EXPECT_EQ(v.regime, Regime::periodic) << v.summary;
+      EXPECT_EQ(v.period, 1u);
+      EXPECT_EQ(v.evidence.floor_source, "twins");
+      ASSERT_EQ(v.evidence.rungs.size(), 2u);
+      EXPECT_EQ(v.evidence.rungs[0].behaviour, ga::TwinBehaviour::decay);
+      const auto& low = v.evidence.rungs[1];
+      const bool grew = low.behaviour == ga::TwinBehaviour::exponential_growth || low.behaviour == ga::TwinBehaviour::diffusive_growth ||
+                        low.behaviour == ga::TwinBehaviour::fast_growth;
+      if (grew && low.saturation >= 0.5)  // it reached the section's spread: the verdict says why that is not chaos
+        EXPECT_NE(v.evidence.rung_note.find("below the many-body floor"), std::string::npos) << v.evidence.rung_note;
+      // (the small kick alone, as one fixed epsilon: the verdict the ladder corrects, printed)
+      report("  the small kick alone", ga::classify_section(lo.section, lo.twins));
+    }
+}
+
+// One rung is the verdict as before the ladder: the same twins given with and without a uniform
+// epsilon_pair decide alike (a run file without /twins/epsilon_pair is one rung).
+TEST(TwinLadder, OneRungIsTheVerdictWithoutALadder) {
+  gds::Rng rng = gds::Rng::from_seed(3);
+  const ga::Section s = six_cycle(rng);
+  ga::TwinData one = six_cycle_twins(rng, 3, 32, 0.4);
+  const auto plain = ga::classify_section(s, one);
+  one.epsilon_pair.assign(one.pairs, 0.4);
+  const auto tagged = ga::classify_section(s, one);
+  EXPECT_EQ(plain.summary, tagged.summary);
+  EXPECT_EQ(plain.reason_text, tagged.reason_text);
+  EXPECT_EQ(tagged.evidence.rungs.size(), 1u);
+  EXPECT_TRUE(tagged.evidence.rung_note.empty());
+}
+
+}  // namespace
