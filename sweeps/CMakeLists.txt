@@ -37,5 +37,7 @@ endif()
 target_compile_definitions(gdsweep PRIVATE GDSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(gdsweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS gdsweep RUNTIME DESTINATION bin)
-install(DIRECTORY examples/ DESTINATION share/gdsweep/examples PATTERN results EXCLUDE)
+install(DIRECTORY examples/ DESTINATION share/gdsweep/examples PATTERN results EXCLUDE
+        PATTERN "*.sh" PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+                                   WORLD_READ WORLD_EXECUTE)  # run_example.sh: a command
 add_dependencies(gdsweep gdsweep_version)  # includes the provenance header

@@ -13,11 +13,28 @@ import math
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-# the gdsweep Python package: beside this folder in the source tree (analysis/python), else installed
-_PKG = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "python")
-if os.path.isdir(os.path.join(_PKG, "gdsweep")):
-    sys.path.insert(0, os.path.abspath(_PKG))
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, _HERE)
+
+
+def _package_dir():
+    """The folder holding the gdsweep package that belongs with this script: analysis/python in the
+    source tree; installed by `cmake --install`, the folder that python_path beside this script
+    names relative to it (PREFIX/share/gdsweep/plots -> PREFIX/lib/python3.X/dist-packages,
+    analysis/CMakeLists.txt), for any prefix; None: import it from wherever this python3 finds it
+    (a venv or environment it was pip-installed into)."""
+    candidates = [os.path.join(_HERE, os.pardir, "python")]
+    try:
+        with open(os.path.join(_HERE, "python_path"), encoding="utf-8") as fh:
+            candidates += [os.path.join(_HERE, line.strip()) for line in fh if line.strip()]
+    except OSError:
+        pass
+    return next((os.path.abspath(c) for c in candidates if os.path.isdir(os.path.join(c, "gdsweep"))), None)
+
+
+_PKG = _package_dir()
+if _PKG:
+    sys.path.insert(0, _PKG)
 
 import matplotlib  # noqa: E402
 

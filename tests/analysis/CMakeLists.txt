@@ -25,3 +25,12 @@ set_tests_properties(analysis_plots PROPERTIES TIMEOUT 180)
 # damaged: refreshed with `gdsweep maps`, else a warning or a clear error (needs python3-xarray).
 add_test(NAME analysis_python_access COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_python_access.py $<TARGET_FILE:gdsweep> ${PROJECT_SOURCE_DIR})
 set_tests_properties(analysis_python_access PROPERTIES TIMEOUT 180)
+
+# The package installed as a researcher installs it: pyproject.toml into a fresh venv with pip,
+# offline (--system-site-packages, --no-build-isolation: Debian's numpy, h5py, xarray, setuptools),
+# and the README's Python example in it; `cmake --install` of this build to a temporary prefix,
+# whose `gdsweep plot twins` (from another folder) and run_example.sh work; open_sweep of a
+# continuation sweep over the plan's axes and branch (needs python3-venv, python3-wheel).
+add_test(NAME analysis_python_install
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_python_install.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND})
+set_tests_properties(analysis_python_install PROPERTIES TIMEOUT 180)

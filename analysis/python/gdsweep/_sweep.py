@@ -16,6 +16,12 @@ from ._files import DamagedFileError, open_h5
 
 # Columns of /summary that identify a run rather than measure it.
 _META = ("id", "status", "reason")
+# A continuation sweep's bookkeeping (sweeps/README.md: continuation paths): the path a run is
+# on, its predecessor's run id and its place on the path. Variables over the axes, not dimensions:
+# they follow from the cell (geometry, branch, the other axes), and as dimensions they would make a
+# grid of empty cells. Its `branch` (up, down) is a dimension: it tells apart two runs of a point.
+_BOOKKEEPING = ("path", "predecessor", "path_order")
+_BRANCH_ORDER = ("up", "down")  # the order a continuation runs them
 # Axis spellings of a plan and the summary column each one fills.
 _AXIS_ALIASES = {"drive.amplitude": "U", "drive.amplitude_r": "U_r", "drive.frequency": "f"}
 # Result columns of stores written before the columns carried a description.
@@ -254,11 +260,14 @@ def _load(store, folder, refresh):
 def open_sweep(path, *, dims=None, refresh=True):
     """Open a sweep folder (or its store.h5) as an xarray.Dataset.
 
-    Dimensions: geometry, then any text axis, U_r (or U when the plan sweeps U in metres), f, any
-    other numeric axis, and seed; each holds the distinct values of the plan's runs (explicit
-    [[points]] included, so a cell without a run is NaN). `dims` overrides the choice. Variables:
-    every result column of the summary (attributes `units` and `description`), `status`, `reason`,
-    `run_id`, `run_path` (the run file, "" where none), and U or U_r, whichever is not a dimension.
+    Dimensions: geometry, then any text axis (for a continuation sweep its `branch`, up and
+    down), U_r (or U when the plan sweeps U in metres), f, any other numeric axis, and seed; each
+    holds the distinct values of the plan's runs (explicit [[points]] included, so a cell without a
+    run is NaN). `dims` overrides the choice. Variables: every result column of the summary
+    (attributes `units` and `description`), `status`, `reason`, `run_id`, `run_path` (the run file,
+    "" where none), U or U_r, whichever is not a dimension, and for a continuation sweep its
+    bookkeeping: `path` (the path's label), `predecessor` (the run id a point was continued from,
+    "" at a path's start) and `path_order` (0 at the start).
     Dataset attributes: the sweep's name, its plan text, runs_total / runs_done / runs_failed.
 
     The store is checked against the folder: if it calls a run pending or interrupted whose run
@@ -279,15 +288,19 @@ def open_sweep(path, *, dims=None, refresh=True):
     if dims is None:
         axes = _axes_of_plan(_text(attrs.get("plan", "")))
         amplitude = "U" if "U" in axes else "U_r"
-        text = [k for k in coords if cols[k].dtype == object and k != "geometry"]
-        numeric = [k for k in coords if cols[k].dtype != object and k not in ("U", "U_r", "f", "seed")]
+        text = [k for k in coords if cols[k].dtype == object and k not in ("geometry",) + _BOOKKEEPING]
+        numeric = [k for k in coords if cols[k].dtype != object and k not in ("U", "U_r", "f", "seed") + _BOOKKEEPING]
         dims = ["geometry"] + text + [amplitude, "f"] + numeric + ["seed"]
     dims = [d for d in dims if d in cols]
     n = len(cols["id"])
     index_values = {}
     for d in dims:
         v = cols[d]
-        uniq = sorted(set(v.tolist()), key=lambda x: (isinstance(x, float) and math.isnan(x), x))
+        if d == "branch":  # up before down, then any other (the "" of explicit points off the paths)
+            order = lambda x: (_BRANCH_ORDER.index(x) if x in _BRANCH_ORDER else len(_BRANCH_ORDER), x)  # noqa: E731
+        else:
+            order = lambda x: (isinstance(x, float) and math.isnan(x), x)  # noqa: E731
+        uniq = sorted(set(v.tolist()), key=order)
         index_values[d] = np.array(uniq, dtype=object if v.dtype == object else float)
         if d == "seed" and np.all(np.isfinite(index_values[d])) and np.all(index_values[d] == np.round(index_values[d])):
             index_values[d] = index_values[d].astype(np.int64)  # seeds are integers
@@ -311,6 +324,11 @@ def open_sweep(path, *, dims=None, refresh=True):
         if k in desc:
             a["description"] = desc[k]
         data[k] = (dims, v, a)
+    for k, what in (("path", "the continuation path the run is on; '' off the paths"),
+                    ("predecessor", "run id of the point it was continued from; '' at a path's start"),
+                    ("path_order", "place on its path, 0 at the start")):
+        if k in data:
+            data[k][2].setdefault("description", what)
     data["status"] = (dims, grid(cols["status"], "no run"), {"description": "run status; 'no run' where the plan has no run in the cell"})
     data["reason"] = (dims, grid(cols["reason"], ""), {"description": "why a run failed"})
     data["run_id"] = (dims, grid(cols["id"], ""), {"description": "run id (sweeps/README.md: run identity)"})
