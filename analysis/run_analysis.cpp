@@ -389,6 +389,23 @@ void write_analysis(const h5::Group& root, const RunAnalysis& a) {
     put("fsle_slope", t.fsle_slope, "1");
     put("fsle_scales", static_cast<double>(t.fsle.size()), "1");
     if (!t.curve.empty()) g.write("twin_curve", t.curve, "1");
+    if (e.deciding_rung < e.rung_epsilon.size()) put("twin_epsilon", e.rung_epsilon[e.deciding_rung], "1");
+    if (e.rungs.size() > 1) {  // a ladder of kicks: every rung, largest kick first (chaos_verdict.cpp weigh_rungs)
+      std::vector<double> d0, dip, plateau, sat;
+      std::vector<std::string> behaviour;
+      for (const auto& r : e.rungs) {
+        d0.push_back(r.d0), dip.push_back(r.dip), plateau.push_back(r.plateau), sat.push_back(r.saturation);
+        behaviour.emplace_back(to_string(r.behaviour));
+      }
+      g.write("twin_rung_epsilon", e.rung_epsilon, "1");
+      g.write("twin_rung_d0", d0, "1");
+      g.write("twin_rung_dip", dip, "1");
+      g.write("twin_rung_plateau", plateau, "1");
+      g.write("twin_rung_saturation", sat, "1");
+      g.write_strings("twin_rung_behaviour", behaviour);
+      put("twin_deciding_rung", static_cast<double>(e.deciding_rung), "1");
+      write_text(g, "twin_rung_note", e.rung_note);
+    }
     if (!t.fsle.empty()) {
       std::vector<double> dl, lm, tm;
       for (const auto& sc : t.fsle) dl.push_back(sc.delta), lm.push_back(sc.lambda), tm.push_back(sc.mean_time);

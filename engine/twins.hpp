@@ -9,8 +9,9 @@
 //   twin k = 0..P-1 starts at start_k = p0 + round(k (p1 - L - p0) / max(P - 1, 1)) (round half
 //   up), so that start_k + L <= p1. Twins may overlap in time.
 // - Perturbation, at t = start_k T (drive phase 0, a step boundary since dt is aligned): the twin
-//   is a whole copy of the main System with z' += delta, delta = epsilon * rms(z' - mean z') of
+//   is a whole copy of the main System with z' += delta, delta = epsilon_k * rms(z' - mean z') of
 //   the main run over the one whole period before (its z' after each of the period's steps);
+//   epsilon_k = epsilon / ladder_ratio^(k mod ladder) (TwinsConfig::pair_epsilon; P = pairs x ladder);
 //   System::kick_primary_velocity says how the last force evaluation follows the kick.
 // - Each twin takes the main run's steps in lockstep (same dt, the same code) for L periods; at each
 //   period boundary (start_k + n) T, n = 0..L, dz = z_twin - z_main and dzdot = z'_twin - z'_main
@@ -25,7 +26,8 @@
 //
 // Run file (engine/run_output.cpp), group /twins, only when twins.pairs > 0:
 //   attributes  pairs (int64 P), periods (int64 L), epsilon (double), perturbation (string,
-//               kTwinPerturbation)
+//               kTwinPerturbation); with a ladder also ladder (int64), ladder_ratio (double) and
+//               the dataset epsilon_pair [P] double
 //   datasets    start_period [P] int64, delta_zdot [P] double (m s-1), dz [P][L+1] double (m),
 //               dzdot [P][L+1] double (m s-1), status [P] fixed-length strings ("ok" or the reason)
 // A twin's status is "ok" when it was followed for all L periods; otherwise "unstable at step N

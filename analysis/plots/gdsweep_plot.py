@@ -264,9 +264,21 @@ def plot_twins(a):
                 raise DataError(f"{p}: no attractor scale (run `gdsweep analyse` on it, or store the z and zdot signals)")
         d = np.sqrt((tw.dz.values / sz) ** 2 + (tw.dzdot.values / szd) ** 2)
         n = tw.n.values
+        eps = tw.epsilon_pair.values if "epsilon_pair" in tw else None  # a ladder of kicks: one colour per rung
+        rungs = sorted(set(eps.tolist()), reverse=True) if eps is not None else []
+        labelled = set()
         for k in range(d.shape[0]):
             start = int(tw.start_period.values[k]) if "start_period" in tw else k
-            ax.semilogy(n, np.where(d[k] > 0, d[k], np.nan), lw=0.9, marker=".", ms=3, label=f"from period {start}")
+            if rungs:
+                j = rungs.index(float(eps[k]))
+                label = None if j in labelled else f"kick $\\epsilon$ = {rungs[j]:.3g}"
+                labelled.add(j)
+                ax.semilogy(n, np.where(d[k] > 0, d[k], np.nan), lw=0.9, marker=".", ms=3, color=f"C{j}", label=label)
+            else:
+                ax.semilogy(n, np.where(d[k] > 0, d[k], np.nan), lw=0.9, marker=".", ms=3, label=f"from period {start}")
+        k_cl, Dk = r.analysis.get("chaos_k"), r.analysis.get("chaos_Dk")
+        if isinstance(k_cl, float) and k_cl > 1 and isinstance(Dk, float) and Dk > 0:
+            ax.axhline(2 * Dk, color="0.45", lw=0.7, ls="-.", label=f"2 $D_{{{k_cl:.0f}}}$ (within a cluster)")
         # references: two independent points of the section are 2 D1 apart (saturated twins); the floor
         D1 = r.analysis.get("chaos_D1")
         if isinstance(D1, float) and D1 > 0:
@@ -280,7 +292,11 @@ def plot_twins(a):
         U_r = r.sweep.get("U_r")
         if not isinstance(U_r, float):
             U_r = r.scene.get("drive.amplitude", math.nan) / r.scene.get("particles.radius", math.nan)
-        panel_title(ax, f"{r.sweep.get('geometry', r.scene_toml and os.path.basename(p).removesuffix('.h5'))}, U/r = {U_r:.3g}", str(verdict))
+        f_Hz = r.sweep.get("f")
+        if not isinstance(f_Hz, float):
+            f_Hz = r.scene.get("drive.frequency", math.nan)
+        panel_title(ax, f"{r.sweep.get('geometry', r.scene_toml and os.path.basename(p).removesuffix('.h5'))}, U/r = {U_r:.3g}, f = {f_Hz:.3g} Hz",
+                    str(verdict))
         ax.set_xlabel("periods after the perturbation")
         ax.set_ylabel("separation / attractor size")
         ax.legend(fontsize=5.5, loc="best", framealpha=0.85)

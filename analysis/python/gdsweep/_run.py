@@ -138,7 +138,7 @@ class RunFile:
                 a = {"units": _text(g[k].attrs["unit"])} if "unit" in g[k].attrs else {}
                 data[k] = (("pair", "n"), g[k][()], a)
         per_pair = {}
-        for k in ("start_period", "delta_zdot", "status"):
+        for k in ("start_period", "delta_zdot", "status", "epsilon_pair"):  # (epsilon_pair: a ladder of kicks)
             if k in g:
                 v = g[k][()]
                 if v.dtype.kind in "SO":
