@@ -108,6 +108,7 @@ struct RungChoice {
   std::size_t rung = 0;
   std::string note;            // how the rungs were weighed (empty: one rung, nothing to weigh)
   std::string cluster_spread;  // non-empty: rule S holds for the deciding rung (the reason's start)
+  std::size_t clusters = 0;    // rule S: the k of the clusters
 };
 
 // Which rung of a ladder of kicks decides, after Cencini et al. (PRE 62, 427): macroscopic chaos
@@ -134,9 +135,12 @@ RungChoice weigh_rungs(const VerdictEvidence& e, const VerdictOptions& opt) {
   for (const auto& r : R)
     if (usable(r) && r.behaviour == TwinBehaviour::decay && std::isfinite(r.floor) && !r.floor_upper_bound)
       F = std::isfinite(F) ? std::min(F, r.floor) : r.floor;
-  const std::size_t k = e.cluster_k;
+  // the clusters' k: the clustered k, else the section's own period (a k-cycle whose D_k is not
+  // tighter than at every divisor still has k clusters)
+  const std::size_t k = e.cluster_k ? e.cluster_k : e.Dk.k;
   auto cluster_shape = [&](const TwinResult& r) {
     if (k < 2 || !r.plateau_flat || !(e.Dk.value > 0) || !(e.D1.value > 0)) return false;
+    if (e.Dk.k != k) return false;  // (D_k is the dispersion at the clusters' k)
     const double s_k = r.plateau / (2.0 * e.Dk.value), s_1 = r.plateau / (2.0 * e.D1.value);
     return s_k >= opt.min_saturation && s_k <= opt.max_saturation && s_1 < opt.min_saturation && r.behaviour != TwinBehaviour::exponential_growth;
   };
@@ -163,6 +167,7 @@ RungChoice weigh_rungs(const VerdictEvidence& e, const VerdictOptions& opt) {
   else if (first) c.rung = *first;
   if (!chaos && !decay && cluster) {
     const TwinResult& r = R[*cluster];
+    c.clusters = k;
     c.cluster_spread = "twins settle at the spread of the " + std::to_string(k) + " clusters (plateau " + printf_text("%.3g", r.plateau) + " = " +
                        printf_text("%.2f", r.plateau / (2.0 * e.Dk.value)) + " x 2 D" + std::to_string(k) + ", " +
                        printf_text("%.2f", r.plateau / (2.0 * e.D1.value)) +
@@ -224,6 +229,7 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
 
   // 3. the jitter floor: measured by the twins (decay plateau), else given by the caller
   std::string cluster_note;  // a plateau at the spread of the k clusters decided (rule S below)
+  std::size_t cluster_period = 0;
   if (twin_data && !twin_data->empty()) {
     for (const TwinData& rung : twin_rungs(*twin_data)) {
       TwinResult r = analyse_twins(rung, s.scale_x, s.scale_v, e.D1.value, opt.twins);
@@ -237,6 +243,7 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
     e.rung_note = c.note;
     e.twins = e.rungs[c.rung];
     cluster_note = c.cluster_spread;
+    cluster_period = c.clusters;
   }
   const TwinResult* tw = e.twins && e.twins->behaviour != TwinBehaviour::none ? &*e.twins : nullptr;
   // Twins that end further apart than two independent points of the section at their phase
@@ -263,7 +270,7 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
   if (tw && !cluster_note.empty()) {
     // 4a. rule S: the twins settle at the spread of the k clusters and keep to their cluster
     v.regime = Regime::periodic;
-    v.period = e.cluster_k;
+    v.period = cluster_period;
     e.floor = tw->plateau / 2.0;
     e.floor_source = "twins_cluster_spread";
     e.scatter_above_floor = e.Dk.lo > opt.floor_factor * e.floor;
