@@ -3,6 +3,7 @@
 #include <hdf5_hl.h>
 
 #include <algorithm>
+#include <cstdio>
 
 #include "engine/atomic_file.hpp"
 
@@ -37,9 +38,8 @@ Handle creation_props(hid_t cls, const Options& opt) {
   return p;
 }
 
-void write_attr(hid_t loc, const std::string& name, hid_t type, const void* value) {
+void write_attr(hid_t loc, const std::string& name, hid_t type, const void* value, const Handle& sp = scalar_space()) {
   if (H5Aexists(loc, name.c_str()) > 0) H5Adelete(loc, name.c_str());
-  Handle sp = scalar_space();
   Handle at(check(H5Acreate2(loc, name.c_str(), type, sp.id(), H5P_DEFAULT, H5P_DEFAULT), "attribute " + name), H5Aclose);
   check_status(H5Awrite(at.id(), type, value), "write attribute " + name);
 }
@@ -59,8 +59,27 @@ Dataset write_dataset(hid_t loc, const std::string& name, hid_t type, const void
   Dataset ds(Handle(check(H5Dcreate2(loc, name.c_str(), type, space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT), "create dataset " + name), H5Dclose),
              opt);
   if (data) check_status(H5Dwrite(ds.id(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + name);
-  if (!unit.empty()) ds.attr("unit", unit);  // H5MD style: every quantity carries its SI unit
+  if (!unit.empty()) {
+    ds.attr("unit", unit);  // H5MD style: every quantity carries its SI unit
+    ds.attr("units", cf_units(unit));  // and CF's spelling of it
+  }
   return ds;
+}
+
+// A link to an object of this file (not an external link into another one).
+bool hard_link(hid_t loc, const std::string& name) {
+  H5L_info_t info;
+  return H5Lget_info(loc, name.c_str(), &info, H5P_DEFAULT) >= 0 && info.type == H5L_TYPE_HARD;
+}
+
+// The last part of an object's path.
+std::string own_name(hid_t obj) {
+  const ssize_t n = H5Iget_name(obj, nullptr, 0);
+  if (n <= 0) throw Error("HDF5: object without a name");
+  std::string path(static_cast<std::size_t>(n) + 1, '\0');
+  H5Iget_name(obj, path.data(), path.size());
+  path.resize(static_cast<std::size_t>(n));
+  return path.substr(path.rfind('/') + 1);
 }
 
 Handle open_dataset(hid_t loc, const std::string& name) {
@@ -141,6 +160,17 @@ void save_image(hid_t file, const std::string& path) {
 
 void quiet_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 
+std::string cf_units(const std::string& unit) {
+  if (unit == "period" || unit == "period-1" || unit == "bool") return "1";
+  // a square: "(N)2" -> "N2"; "(m s-1)2" stays as it is (UDUNITS reads it)
+  if (unit.size() > 3 && unit.front() == '(' && unit.compare(unit.size() - 2, 2, ")2") == 0) {
+    const std::string base = unit.substr(1, unit.size() - 3);
+    if (base == "1") return "1";
+    if (base.find(' ') == std::string::npos) return base + "2";
+  }
+  return unit;
+}
+
 // ---- File -----------------------------------------------------------------------------------
 
 File::File(const std::string& path, Mode mode, Options opt) : path_(path), opt_(opt) {
@@ -171,8 +201,22 @@ Group File::root() const {
 
 void File::flush() const { check_status(H5Fflush(h_.id(), H5F_SCOPE_GLOBAL), "flush"); }
 
-void File::save() const { save_image(h_.id(), path_); }
-void File::save_as(const std::string& path) const { save_image(h_.id(), path); }
+namespace {
+// A file whose root declares its conventions (a run file, the store) is read as netCDF-4: every
+// axis needs a dimension. Checkpoints and settled packings are ours alone and stay as they are.
+void complete_if_netcdf(const Group& root) {
+  if (root.has_attr("Conventions")) root.complete_dimensions();
+}
+}  // namespace
+
+void File::save() const {
+  complete_if_netcdf(root());
+  save_image(h_.id(), path_);
+}
+void File::save_as(const std::string& path) const {
+  complete_if_netcdf(root());
+  save_image(h_.id(), path);
+}
 
 // ---- Object: attributes ---------------------------------------------------------------------
 
@@ -187,6 +231,9 @@ Kind Object::kind() const {
 void Object::attr(const std::string& name, const std::string& value) const { write_string_attr(id(), name, value, opt_); }
 void Object::attr(const std::string& name, double value) const { write_attr(id(), name, H5T_NATIVE_DOUBLE, &value); }
 void Object::attr(const std::string& name, std::int64_t value) const { write_attr(id(), name, H5T_NATIVE_INT64, &value); }
+void Object::attr(const std::string& name, const std::vector<double>& values) const {
+  write_attr(id(), name, H5T_NATIVE_DOUBLE, values.data(), dataspace({values.size()}));
+}
 bool Object::has_attr(const std::string& name) const { return H5Aexists(id(), name.c_str()) > 0; }
 
 std::string Object::attr_string(const std::string& name) const { return read_text(open_attr(id(), name).id(), true, "attribute " + name); }
@@ -229,6 +276,18 @@ void Dataset::label_dim(unsigned dim, const std::string& label) const {
 }
 bool Dataset::is_scale() const { return H5DSis_scale(id()) > 0; }
 bool Dataset::has_scale(const Dataset& scale, unsigned dim) const { return H5DSis_attached(id(), scale.id(), dim) > 0; }
+bool Dataset::has_any_scale(unsigned dim) const { return H5DSget_num_scales(id(), dim) > 0; }
+bool Dataset::is_bare_dimension() const {
+  return is_scale() && has_attr("NAME") && attr_string("NAME").rfind(kBareDimensionName, 0) == 0;
+}
+
+std::vector<hsize_t> Dataset::shape() const {
+  Handle sp(H5Dget_space(id()), H5Sclose);
+  const int nd = H5Sget_simple_extent_ndims(sp.id());
+  std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(nd, 0)));
+  if (nd > 0) H5Sget_simple_extent_dims(sp.id(), dims.data(), nullptr);
+  return dims;
+}
 
 // ---- Group: links -------------------------------------------------------------------------
 
@@ -302,6 +361,55 @@ Dataset Group::write_strings(const std::string& name, const std::vector<std::str
   H5Tset_strpad(t.id(), H5T_STR_NULLPAD);
   return write_dataset(id(), name, t.id(), v.empty() ? nullptr : buf.data(), dataspace({v.size()}), "", opt_);
 }
+
+// ---- Group: netCDF-4 dimensions --------------------------------------------------------------
+
+void Group::dimension(const Dataset& scale, unsigned axis) const {
+  if (!scale.is_scale()) scale.make_scale(own_name(scale.id()));
+  const auto n = scale.shape();
+  if (n.size() != 1) throw Error("HDF5: a dimension must be 1-D");
+  for (const auto& name : link_names()) {
+    if (!hard_link(id(), name)) continue;
+    Object o = open(name);
+    if (o.kind() != Kind::dataset) continue;
+    const Dataset d(std::move(o));
+    const auto s = d.shape();
+    if (s.size() <= axis || s[axis] != n[0] || d.is_scale() || d.has_any_scale(axis)) continue;
+    d.attach_scale(scale, axis);
+  }
+}
+
+Dataset Group::bare_dimension(const std::string& name, std::size_t length) const {
+  // no data written: no storage, a reader sees the fill value
+  Dataset d = write_dataset(id(), name, H5T_NATIVE_INT, nullptr, dataspace({length}), "", opt_);
+  char len[32];
+  std::snprintf(len, sizeof len, "%10zu", length);  // netCDF-C's "%s%10d"
+  d.make_scale(kBareDimensionName + std::string(len));
+  return d;
+}
+
+void Group::complete_dimensions() const {
+  for (const auto& name : link_names()) {
+    if (!hard_link(id(), name)) continue;  // an external link is another file's
+    Object o = open(name);
+    if (o.kind() == Kind::group) {
+      Group(std::move(o)).complete_dimensions();
+      continue;
+    }
+    if (o.kind() != Kind::dataset) continue;
+    const Dataset d(std::move(o));
+    if (d.is_scale()) continue;  // its own dimension
+    const auto s = d.shape();
+    for (unsigned axis = 0; axis < s.size(); ++axis) {
+      if (d.has_any_scale(axis)) continue;
+      std::string dim = name + "_dim" + std::to_string(axis);
+      while (exists(dim)) dim += "_";
+      d.attach_scale(bare_dimension(dim, s[axis]), axis);
+    }
+  }
+}
+
+// ---- Group: reads ---------------------------------------------------------------------------
 
 std::vector<double> Group::read_doubles(const std::string& name) const {
   Handle ds = open_dataset(id(), name);

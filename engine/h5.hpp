@@ -4,6 +4,15 @@
 // attributes on groups and datasets, external links, dimension scales, and the type-blind reads
 // the sweep store's digest walks the file with. Raw H5* calls belong here only.
 // Not thread-safe (neither is the library): one thread writes.
+//
+// netCDF-4 / CF: what this layer writes is also a netCDF-4 file that xarray (h5netcdf), ncdump
+// and other CF readers open without our code. The dataset writers add the CF `units` (cf_units)
+// beside `unit`; netCDF-4 needs a dimension (an HDF5 dimension scale) on every axis of every
+// dataset: the writers name the ones that mean something (Group::dimension, a coordinate such as
+// t, or Group::bare_dimension, a dimension without values such as a run index), and saving a file
+// whose root says `Conventions` (kConventions: the run files and the store; not the checkpoints)
+// gives each axis still without one a dimension of its own (Group::complete_dimensions).
+// The sweep store's digest leaves all of this out (sweeps/store.cpp): it is not results.
 #include <hdf5.h>
 
 #include <cstdint>
@@ -50,6 +59,14 @@ struct Options {
 
 enum class Kind { group, dataset, other };
 
+inline constexpr const char* kConventions = "CF-1.10";  // the root attribute `Conventions`
+// The NAME attribute of a netCDF-4 dimension that holds no values (netCDF-C's own marker; the
+// dimension's length follows it).
+inline constexpr const char* kBareDimensionName = "This is a netCDF dimension but not a netCDF variable.";
+// The CF (UDUNITS) spelling of one of our units: the same text where it is one already ("m s-1",
+// "N", "1"); "1" for counts of drive periods ("period", "period-1") and for "bool"; "(N)2" -> "N2".
+std::string cf_units(const std::string& unit);
+
 // A stored value read without knowing its type beforehand (the store's digest hashes them all).
 struct Value {
   int type_class = H5T_NO_CLASS;     // H5T_class_t
@@ -71,6 +88,7 @@ class Object {
   void attr(const std::string& name, const std::string& value) const;
   void attr(const std::string& name, double value) const;
   void attr(const std::string& name, std::int64_t value) const;
+  void attr(const std::string& name, const std::vector<double>& values) const;  // a 1-D attribute
   std::string attr_string(const std::string& name) const;
   double attr_double(const std::string& name) const;
   std::int64_t attr_int(const std::string& name) const;
@@ -88,6 +106,7 @@ class Dataset : public Object {
   using Object::Object;
   explicit Dataset(Object o);  // throws unless o is a dataset
   Value value() const;
+  std::vector<hsize_t> shape() const;  // empty: a scalar
 
   // Dimension scales (HDF5's high-level library).
   void make_scale(const std::string& name) const;
@@ -95,6 +114,9 @@ class Dataset : public Object {
   void label_dim(unsigned dim, const std::string& label) const;
   bool is_scale() const;
   bool has_scale(const Dataset& scale, unsigned dim) const;
+  bool has_any_scale(unsigned dim) const;
+  // A netCDF dimension that holds no values (Group::bare_dimension).
+  bool is_bare_dimension() const;
 };
 
 // 1-D string arrays: fixed (null-padded, as wide as the longest) or variable-length (h5py's default for str).
@@ -133,6 +155,18 @@ class Group : public Object {
   std::string read_string(const std::string& name) const;
   // 1-D array of strings, fixed-length (null-padded or -terminated) or variable-length.
   std::vector<std::string> read_strings(const std::string& name) const;
+
+  // netCDF-4 dimensions (see the top of this file).
+  // `scale`, a 1-D dataset of this group or of a group above it, becomes a dimension of its own
+  // name (if it is not one yet) and is attached to axis `axis` of every dataset of this group
+  // that has the scale's length there and no dimension on that axis yet (a scale itself excepted).
+  void dimension(const Dataset& scale, unsigned axis = 0) const;
+  // A dimension without values (netCDF-C's own kind: a dataset named `name` whose NAME says it is
+  // no variable, no data stored), for an axis that is an index only (run, pair, grain).
+  Dataset bare_dimension(const std::string& name, std::size_t length) const;
+  // Every axis of every dataset below this group (hard links only) that has no dimension yet gets
+  // a bare one of its own, `<dataset>_dim<axis>` beside it (File::save and save_as).
+  void complete_dimensions() const;
 };
 
 class File {
@@ -149,6 +183,8 @@ class File {
   hid_t id() const { return h_.id(); }
   void flush() const;
   // in_memory: writes the file to its path and fsyncs it; throws IoError (engine/atomic_file.hpp).
+  // Both first give every axis without a dimension one (Group::complete_dimensions) if the root
+  // has a `Conventions` attribute.
   void save() const;
   void save_as(const std::string& path) const;
 

@@ -25,6 +25,7 @@ void write_run(const RunResult& run, const h5::Group& root) {
   root.attr("format", std::string("gdsweep-run"));
   root.attr("format_version", static_cast<std::int64_t>(kRunFormatVersion));
   root.attr("status", std::string(status_name(run.status)));
+  root.attr("Conventions", std::string(h5::kConventions));  // netCDF-4/CF readers (engine/h5.hpp)
 
   // The resolved scene: TOML text, and every scalar as a dataset with its SI unit.
   const auto scene = root.create_group("scene");
@@ -66,8 +67,9 @@ void write_run(const RunResult& run, const h5::Group& root) {
 
   if (!run.recorded.empty()) {
     const auto sig = root.create_group("signals");
-    sig.write("t", run.t, "s");
+    const h5::Dataset t = sig.write("t", run.t, "s");
     for (Signal s : run.recorded) sig.write(signal_name(s), run.signals[static_cast<int>(s)], signal_unit(s));
+    sig.dimension(t);  // every signal over t
   }
   if (!run.strobe.empty() || run.scene.record.strobe) {
     const auto st = root.create_group("strobe");
@@ -77,11 +79,12 @@ void write_run(const RunResult& run, const h5::Group& root) {
       t.push_back(s.t); z.push_back(s.z); zd.push_back(s.zdot);
       k.push_back(s.period); measured.push_back(s.measured ? 1 : 0);
     }
-    st.write("period", k, "1");
+    const h5::Dataset period = st.write("period", k, "1");
     st.write("t", t, "s");
     st.write("z", z, "m");
     st.write("zdot", zd, "m s-1");
     st.write("measured", measured, "1");
+    st.dimension(period);  // every sample over its drive period
   }
 
   if (run.twins.pairs > 0) {  // twin runs (engine/twins.hpp), only when asked for
@@ -107,6 +110,8 @@ void write_run(const RunResult& run, const h5::Group& root) {
     tg.write_matrix("dz", dz.data(), P, cols, "m");
     tg.write_matrix("dzdot", dzdot.data(), P, cols, "m s-1");
     tg.write_strings("status", tw.status);
+    tg.dimension(tg.bare_dimension("pair", P));          // the [P] arrays and the rows of dz, dzdot
+    tg.dimension(tg.bare_dimension("period", cols), 1);  // their columns: periods since the start, 0..L
   }
 
   const auto prov = root.create_group("provenance");
@@ -140,6 +145,8 @@ void write_run(const RunResult& run, const h5::Group& root) {
   settled.write_matrix("x_rel", soa_to_rows(run.settled.x_rel).data(), rows, 3, "m");
   settled.write_matrix("v", soa_to_rows(run.settled.v).data(), rows, 3, "m s-1");
   settled.write_matrix("w", soa_to_rows(run.settled.w).data(), rows, 3, "rad s-1");
+  settled.dimension(settled.bare_dimension("grain", rows));  // [grain][xyz]
+  settled.dimension(settled.bare_dimension("xyz", 3), 1);
 }
 
 void write_run_file(const RunResult& run, const std::string& path) {

@@ -41,6 +41,15 @@ double verdict_code(const std::string& v, double period) {
   return 4;
 }
 
+std::string verdict_legend() {
+  std::string s;
+  for (const auto& v : kVerdictCodes) {
+    if (!s.empty()) s += ", ";
+    s += table_text(v.code) + " " + v.legend;
+  }
+  return s;
+}
+
 const std::vector<double>& Map::mean(std::string_view column) const {
   for (const auto& q : quantities)
     if (column == kRunColumns[q.column].name) return q.mean;
@@ -179,6 +188,7 @@ void write_maps(const h5::Group& parent, const std::vector<Map>& maps) {
       d.label_dim(0, "U");
       d.label_dim(1, "f");
       d.attr("long_name", long_name);
+      d.attr("coordinates", std::string("U_r"));  // CF: U_r along U beside the map
     };
     auto real = [&](const std::string& name, const std::vector<double>& v, const std::string& long_name, const char* unit) {
       attach(mg.write_matrix(name, v.data(), nU, nF, unit), long_name);
@@ -200,7 +210,18 @@ void write_maps(const h5::Group& parent, const std::vector<Map>& maps) {
         {"below_validated_runs", mp.below_validated, "runs of the cell shorter or coarser than the run-time/error study validated"},
     };
     for (const auto& q : counts) attach(mg.write_matrix(q.name, q.v.data(), nU, nF, "1"), q.long_name);
-    mg.dataset("chaos_verdict").attr("legend", std::string(kVerdictLegend));
+    mg.dimension(U);  // U_r, a coordinate along U
+    const h5::Dataset verdict = mg.dataset("chaos_verdict");
+    verdict.attr("legend", verdict_legend());
+    std::vector<double> codes;  // CF flags: the codes in the data's type, one word each
+    std::string words;
+    for (const auto& v : kVerdictCodes) {
+      codes.push_back(v.code);
+      if (!words.empty()) words += ' ';
+      words += v.flag;
+    }
+    verdict.attr("flag_values", codes);
+    verdict.attr("flag_meanings", words);
   }
 }
 

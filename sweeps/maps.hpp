@@ -14,13 +14,23 @@
 
 namespace gds::sweep {
 
-// Codes of the verdict map.
+// Codes of the verdict map: the code, its CF flag meaning (one word) and its words in the map's
+// `legend` attribute ("0 periodic (period 1), 1 periodic (period k > 1), ...").
 // A cell whose replicate seeds reach different verdicts (a multistable damper, or one on the edge
 // of chaos) is "mixed"; chaotic_runs / analysed_runs say how many of its seeds were chaotic.
-inline constexpr const char* kVerdictLegend =
-    "0 periodic (period 1), 1 periodic (period k > 1), 2 quasi_periodic, 3 chaotic, 4 undetermined, 5 mixed (the seeds disagree)";
+struct VerdictCode {
+  double code;
+  const char* flag;
+  const char* legend;
+};
+inline constexpr VerdictCode kVerdictCodes[] = {
+    {0, "periodic_1", "periodic (period 1)"}, {1, "periodic_k", "periodic (period k > 1)"},
+    {2, "quasi_periodic", "quasi_periodic"},  {3, "chaotic", "chaotic"},
+    {4, "undetermined", "undetermined"},      {5, "mixed", "mixed (the seeds disagree)"},
+};
 inline constexpr double kVerdictMixed = 5;
 double verdict_code(const std::string& verdict, double period);
+std::string verdict_legend();  // the `legend` attribute
 
 struct Map {
   std::string name;      // geometry, then ",key=value" for every other axis held fixed
@@ -36,7 +46,7 @@ struct Map {
   };
   std::vector<Quantity> quantities;
   std::vector<std::int64_t> runs, failed;       // runs in the cell, of which failed
-  // chaos verdict code (kVerdictLegend): the replicates' common verdict, or mixed; NaN: not analysed
+  // chaos verdict code (kVerdictCodes): the replicates' common verdict, or mixed; NaN: not analysed
   std::vector<double> verdict;
   std::vector<std::int64_t> analysed, chaotic;  // replicates with a verdict, of which chaotic
   std::vector<std::int64_t> below_validated;    // runs shorter or coarser than the study validated
@@ -49,7 +59,8 @@ struct Map {
 std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRow>& rows);
 
 // Writes /maps/<name>/{U, U_r, f, the mapped columns (eta, eta_std, ...), runs, ...} into `parent` (a group of
-// the store being built). U and f are dimension scales attached to every 2-D map.
+// the store being built). U and f are dimension scales attached to every 2-D map (U also to U_r,
+// the maps' auxiliary coordinate: their CF `coordinates`); chaos_verdict has CF flags beside its legend.
 void write_maps(const h5::Group& parent, const std::vector<Map>& maps);
 
 // DIR/maps/<name>.csv, one line per (U, f) cell. Returns the files written.

@@ -225,6 +225,16 @@ std::optional<Manifest> read_manifest(const Paths& p) {
 
 namespace {
 
+// The long names of a run file's result items (CF `long_name`): their descriptions in the column
+// table (sweeps/run_columns.hpp).
+void name_results(const h5::Group& root) {
+  for (const RunColumn& col : kRunColumns) {
+    if (col.item[0] == '@' || !root.exists(col.group)) continue;
+    const auto g = root.open_group(col.group);
+    if (g.exists(col.item)) g.dataset(col.item).attr("long_name", std::string(col.description));
+  }
+}
+
 void write_sweep_attrs(const h5::Group& root, const PlannedRun& run) {
   root.attr("run_id", run.id);
   const auto sw = root.create_group("sweep");
@@ -261,6 +271,7 @@ void write_run_record(const Paths& p, const PlannedRun& run, const RunResult& re
         f.root().open_group("sweep").attr("analysis_skipped", std::string(e.what()));
       }
     }
+    name_results(f.root());
     f.save();
   });
 }
@@ -272,6 +283,7 @@ void write_failed_record(const Paths& p, const PlannedRun& run, const std::strin
     root.attr("format", std::string("gdsweep-run"));
     root.attr("format_version", static_cast<std::int64_t>(kRunFormatVersion));
     root.attr("status", status);
+    root.attr("Conventions", std::string(h5::kConventions));
     const auto scene = root.create_group("scene");
     scene.attr("toml", scene_to_toml(run.scene));
     scene.attr("name", run.scene.name);
@@ -423,6 +435,7 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
     root.attr("runs_failed", static_cast<std::int64_t>(failed));
     root.attr("complete", static_cast<std::int64_t>(done == n ? 1 : 0));
     root.attr("plan", plan_text);
+    root.attr("Conventions", std::string(h5::kConventions));  // netCDF-4/CF readers (engine/h5.hpp)
 
     const h5::Group sum = root.create_group("summary");
     sum.attr("rows", static_cast<std::int64_t>(n));
@@ -430,13 +443,22 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
     sum.write_strings("id", ids);
     for (std::size_t c = 0; c < texts.size(); ++c) sum.write_strings(m.text_columns[c], texts[c]);
     for (std::size_t c = 0; c < nums.size(); ++c) sum.write(m.numeric_columns[c], nums[c], m.numeric_units[c]);
-    sum.write_strings("status", status);
-    sum.write_strings("reason", reason);
+    // CF: the id and the plan's columns identify a row (auxiliary coordinates of the rest)
+    std::string coordinates = "id";
+    for (const auto& c : m.text_columns) coordinates += " " + c;
+    for (const auto& c : m.numeric_columns) coordinates += " " + c;
+    const auto row_of = [&](const h5::Dataset& d) { d.attr("coordinates", coordinates); };
+    row_of(sum.write_strings("status", status));
+    row_of(sum.write_strings("reason", reason));
     for (std::size_t c = 0; c < kRunColumnCount; ++c) {
       const RunColumn& col = kRunColumns[c];
       const h5::Dataset d = col.kind == ColumnKind::text ? sum.write_strings(col.name, col_text[c]) : sum.write(col.name, col_num[c], col.unit);
       d.attr("description", std::string(col.description));
+      d.attr("long_name", std::string(col.description));
+      row_of(d);
     }
+    // the rows' dimension: `run` on the root, a dimension without values (the runs' index)
+    sum.dimension(root.bare_dimension("run", n));
 
     const h5::Group runs = root.create_group("runs");
     for (const auto& run : m.runs)
@@ -493,6 +515,31 @@ bool excluded(const std::string& name) {
   return ex.count(name) > 0;
 }
 
+// What the files carry for netCDF-4/CF readers (engine/h5.hpp): CF units, long names, coordinates,
+// flags and conventions, and the dimension scales' bookkeeping. Metadata, not results: left out,
+// as are the dimensions without values (h5::Dataset::is_bare_dimension), so that the digest of a
+// store is the same with them as without.
+bool reader_metadata(const std::string& attr) {
+  static const std::set<std::string> m = {"units", "long_name", "coordinates", "flag_values", "flag_meanings", "Conventions",
+                                          "CLASS", "NAME", "DIMENSION_LIST", "REFERENCE_LIST", "DIMENSION_LABELS",
+                                          "_Netcdf4Dimid", "_Netcdf4Coordinates"};
+  return m.count(attr) > 0;
+}
+
+// Store format 1 gave its maps dimension scales and long names before the rest of that metadata
+// came, and the digest has always hashed them: in a map they still count as format 1 wrote them,
+// so that digests compare with those of earlier commits. On a 2-D map its scales, labels and long
+// name; on the scales U and f their class and name, and their back-references by number: one per
+// 2-D map (not the one from U_r, which came with netCDF).
+struct Format1Map {
+  bool map2d = false, scale = false;
+  std::size_t maps2d = 0;  // 2-D maps in the object's map
+  bool hashes(const std::string& attr) const {
+    if (map2d) return attr == "DIMENSION_LIST" || attr == "DIMENSION_LABELS" || attr == "long_name";
+    return scale && (attr == "CLASS" || attr == "NAME" || attr == "REFERENCE_LIST");
+  }
+};
+
 // Hashes the type class, the shape and the values (vlen strings by their text).
 void hash_value(Hasher& h, const h5::Value& v) {
   h.bytes(&v.type_class, sizeof v.type_class);
@@ -501,37 +548,71 @@ void hash_value(Hasher& h, const h5::Value& v) {
   h.bytes(v.bytes.data(), v.bytes.size());
 }
 
-void hash_object(Hasher& h, h5::Object obj, const std::string& path) {
-  h.text(path);
+void hash_attrs(Hasher& h, const h5::Object& obj, const Format1Map* map) {
   std::vector<std::string> attrs = obj.attr_names();
   std::sort(attrs.begin(), attrs.end());
   for (const auto& a : attrs) {
-    if (excluded(a)) continue;
+    if (excluded(a) || (reader_metadata(a) && !(map && map->hashes(a)))) continue;
     h.text("@" + a);
+    if (map && map->scale && a == "REFERENCE_LIST") {  // by number (references are compared by shape)
+      h5::Value refs;
+      refs.type_class = H5T_COMPOUND;
+      refs.dims = {map->maps2d};
+      hash_value(h, refs);
+      continue;
+    }
     try {
       hash_value(h, obj.attr_value(a));
     } catch (const h5::Error&) {
       // listed but cannot be opened: its name alone counts
     }
   }
+}
+
+// `maps2d`: the number of 2-D maps when `obj` is in a map (/maps/<name>), else nullptr.
+void hash_object(Hasher& h, h5::Object obj, const std::string& path, const std::size_t* maps2d = nullptr) {
+  h.text(path);
   if (obj.kind() == h5::Kind::dataset) {
-    hash_value(h, h5::Dataset(std::move(obj)).value());
+    const h5::Dataset d(std::move(obj));
+    Format1Map map;
+    if (maps2d) map = {.map2d = d.shape().size() == 2, .scale = d.is_scale(), .maps2d = *maps2d};
+    hash_attrs(h, d, maps2d ? &map : nullptr);
+    hash_value(h, d.value());
     return;
   }
+  hash_attrs(h, obj, nullptr);
   if (obj.kind() != h5::Kind::group) return;
   const h5::Group g(std::move(obj));
   std::vector<std::string> names = g.link_names();
   std::sort(names.begin(), names.end());
+  const auto open = [&](const std::string& n) -> std::optional<h5::Object> {
+    try {
+      h5::Object child = g.open(n);  // follows external links
+      if (child.kind() == h5::Kind::dataset) {
+        h5::Dataset d(std::move(child));
+        if (d.is_bare_dimension()) return std::nullopt;  // reader metadata: no object of the digest
+        return h5::Object(std::move(d));
+      }
+      return child;
+    } catch (const h5::Error&) {
+      return h5::Object();  // unresolved
+    }
+  };
+  std::optional<std::size_t> maps2d_here;  // a map: count its 2-D maps first
+  if (path.rfind("/maps/", 0) == 0 && path.find('/', 6) == std::string::npos) {
+    maps2d_here = 0;
+    for (const auto& n : names)
+      if (auto c = open(n); c && c->kind() == h5::Kind::dataset && h5::Dataset(std::move(*c)).shape().size() == 2) ++*maps2d_here;
+  }
   for (const auto& n : names) {
     if (excluded(n)) continue;
-    h5::Object child;
-    try {
-      child = g.open(n);  // follows external links
-    } catch (const h5::Error&) {
+    auto child = open(n);
+    if (!child) continue;
+    if (child->id() < 0) {
       h.text(path + "/" + n + " (unresolved)");
       continue;
     }
-    hash_object(h, std::move(child), path + "/" + n);
+    hash_object(h, std::move(*child), path + "/" + n, maps2d_here ? &*maps2d_here : nullptr);
   }
 }
 

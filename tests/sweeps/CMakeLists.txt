@@ -35,6 +35,11 @@ set_tests_properties(sweep_reliability PROPERTIES TIMEOUT 300)
 # resume once there is space. By hand: bash tests/sweeps/test_disk_full.sh build/gdsweep --mechanism all
 add_test(NAME sweep_disk_full COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_disk_full.sh $<TARGET_FILE:gdsweep>)
 set_tests_properties(sweep_disk_full PROPERTIES TIMEOUT 300)
+# netCDF-4/CF (issue 36): every group of a tiny sweep's store and of one of its run files opens with
+# xarray's h5netcdf engine (dimensions, coordinates, units, flags, Conventions), and `ncdump -h`
+# reads both (needs Debian's /usr/bin/python3 with python3-xarray and python3-h5netcdf, and netcdf-bin).
+add_test(NAME sweep_netcdf_access COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_netcdf_access.py $<TARGET_FILE:gdsweep>)
+set_tests_properties(sweep_netcdf_access PROPERTIES TIMEOUT 120)
 # Provenance: the binary's commit is the source tree's present one (rewritten at every build).
 add_test(NAME provenance_commit COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_provenance_commit.sh $<TARGET_FILE:gdsweep> ${PROJECT_SOURCE_DIR})
 set_tests_properties(provenance_commit PROPERTIES TIMEOUT 30)

@@ -17,6 +17,15 @@ def _text(v):
     return v.item() if hasattr(v, "item") and getattr(v, "shape", None) == () else v
 
 
+_BARE_DIMENSION = "This is a netCDF dimension but not a netCDF variable"
+
+
+def _bare_dimension(ds):
+    """A dataset that only names an axis (netCDF-4's marker in its NAME attribute)."""
+    name = ds.attrs.get("NAME")
+    return name is not None and str(_text(name)).startswith(_BARE_DIMENSION)
+
+
 def _attrs(obj):
     return {k: _text(v) for k, v in obj.attrs.items()}
 
@@ -124,6 +133,8 @@ class RunFile:
             self.analysis = _scalars(root["analysis"])
 
             def visit(name, obj):
+                if isinstance(obj, h5py.Dataset) and _bare_dimension(obj):
+                    return  # a netCDF dimension without values (an axis of the arrays), not data
                 if isinstance(obj, h5py.Dataset) and obj.shape != ():
                     self.analysis_arrays[name] = obj[()]
                 elif isinstance(obj, h5py.Dataset) and "/" in name:
