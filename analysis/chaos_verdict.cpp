@@ -113,8 +113,8 @@ struct RungChoice {
 
 // Which rung of a ladder of kicks decides, after Cencini et al. (PRE 62, 427): macroscopic chaos
 // is growth at scales above the microscopic floor, so
-//   - the floor F is the lowest flat decay plateau / 2 of any rung (a kick above the floor that
-//     dies out onto it);
+//   - the floor F is the lowest decay plateau / 2 of any rung (a kick above the floor that dies
+//     out onto it);
 //   - a rung that grows to the section's spread is chaos only if its plateau lies beyond the
 //     floor's own plateau (> floor_factor x 2F): a kick below the floor carried up to it is the
 //     many-body jitter, not an instability of the damper's motion;
@@ -131,10 +131,12 @@ RungChoice weigh_rungs(const VerdictEvidence& e, const VerdictOptions& opt) {
   auto usable = [&](const TwinResult& r) {
     return r.behaviour != TwinBehaviour::none && !(std::isfinite(r.saturation) && r.saturation > opt.max_saturation);
   };
+  // F: half the plateau a decaying rung came down to, flat or still decaying (a smaller kick that
+  // grows no higher than where a larger one decays to has not left the floor's scale either; the
+  // plateau, an RMS over the last third, rather than the noisy last point of a decay still going on)
   double F = NAN;
   for (const auto& r : R)
-    if (usable(r) && r.behaviour == TwinBehaviour::decay && std::isfinite(r.floor) && !r.floor_upper_bound)
-      F = std::isfinite(F) ? std::min(F, r.floor) : r.floor;
+    if (usable(r) && r.behaviour == TwinBehaviour::decay && r.plateau > 0) F = std::isfinite(F) ? std::min(F, r.plateau / 2.0) : r.plateau / 2.0;
   // the clusters' k: the clustered k, else the section's own period (a k-cycle whose D_k is not
   // tighter than at every divisor still has k clusters)
   const std::size_t k = e.cluster_k ? e.cluster_k : e.Dk.k;
@@ -279,8 +281,9 @@ ChaosVerdict classify(const Section& s, const TwinData* twin_data, const Verdict
     return v;
   }
   if (tw) {
-    // 4. twins decide
-    const std::size_t k = e.cluster_k;
+    // 4. twins decide; the cycle's k: the section's period when it has one (a 6-cycle with D1 below
+    // cluster_tol clusters at k = 1 too, but it is a 6-cycle), else the clustered k
+    const std::size_t k = v.poincare.kind == SectionKind::periodic ? v.poincare.period : e.cluster_k;
     switch (tw->behaviour) {
       case TwinBehaviour::decay:
         if (k) {
