@@ -51,6 +51,28 @@ void add_rung(ga::TwinData& t, const ga::TwinData& rung, double eps) {
   t.epsilon = std::max(t.epsilon, eps);
 }
 
+// `pairs` synthetic twins of L periods kicked by d0, started 10 + gap p periods in, the rows
+// n >= 1 from row(p, n, dz, dzdot) (normalised units: the sections' scales are 1); row 0 is the
+// kick as applied, (0, d0).
+template <class Row>
+ga::TwinData synthetic_twins(std::size_t pairs, std::size_t L, double d0, std::int64_t gap, Row row) {
+  ga::TwinData t;
+  t.pairs = pairs;
+  t.periods = L;
+  t.epsilon = d0;
+  for (std::size_t p = 0; p < pairs; ++p) {
+    std::vector<double> a(L + 1), b(L + 1);
+    for (std::size_t n = 1; n <= L; ++n) row(p, n, a[n], b[n]);
+    a[0] = 0.0, b[0] = d0;
+    t.dz.push_back(a);
+    t.dzdot.push_back(b);
+    t.start_period.push_back(10 + gap * static_cast<std::int64_t>(p));
+    t.delta_zdot.push_back(d0);
+    t.status.push_back("ok");
+  }
+  return t;
+}
+
 constexpr double kJitter = 0.03;  // per coordinate, in the section's normalised units
 constexpr std::size_t kPoints = 200;
 
@@ -70,26 +92,12 @@ ga::Section six_cycle(gds::Rng& rng) {
 }
 
 ga::TwinData six_cycle_twins(gds::Rng& rng, std::size_t pairs, std::size_t L, double d0) {
-  ga::TwinData t;
-  t.pairs = pairs;
-  t.periods = L;
-  t.epsilon = d0;
-  for (std::size_t p = 0; p < pairs; ++p) {
-    std::vector<double> a(L + 1), b(L + 1);
-    for (std::size_t n = 0; n <= L; ++n) {
-      const double kick = d0 * std::pow(0.6, static_cast<double>(n));
-      const double th = 0.7 * static_cast<double>(n) + static_cast<double>(p);
-      a[n] = kick * std::sin(th) + (n ? kJitter * (rng.normal() - rng.normal()) : 0.0);
-      b[n] = kick * std::cos(th) + (n ? kJitter * (rng.normal() - rng.normal()) : 0.0);
-    }
-    a[0] = 0.0, b[0] = d0;  // row 0 is the kick as applied: (0, delta)
-    t.dz.push_back(a);
-    t.dzdot.push_back(b);
-    t.start_period.push_back(static_cast<std::int64_t>(10 + 20 * p));
-    t.delta_zdot.push_back(d0);
-    t.status.push_back("ok");
-  }
-  return t;
+  return synthetic_twins(pairs, L, d0, 20, [&](std::size_t p, std::size_t n, double& dz, double& dzdot) {
+    const double kick = d0 * std::pow(0.6, static_cast<double>(n));
+    const double th = 0.7 * static_cast<double>(n) + static_cast<double>(p);
+    dz = kick * std::sin(th) + kJitter * (rng.normal() - rng.normal());
+    dzdot = kick * std::cos(th) + kJitter * (rng.normal() - rng.normal());
+  });
 }
 
 TEST(TwinLadder, JitteredSixCycleIsPeriodSixAtEveryScaleAndLength) {
@@ -121,30 +129,17 @@ TEST(TwinLadder, JitteredSixCycleIsPeriodSixAtEveryScaleAndLength) {
 // 4th period after an onset drawn per pair (0-8 periods), until the twin is an independent point
 // of the cloud; from then on its separation is the difference of two independent draws.
 ga::TwinData late_divergence(gds::Rng& rng, std::size_t pairs, std::size_t L, double d0) {
-  ga::TwinData t;
-  t.pairs = pairs;
-  t.periods = L;
-  t.epsilon = d0;
-  for (std::size_t p = 0; p < pairs; ++p) {
-    const double onset = 3.0 + std::floor(9.0 * rng.uniform());
-    std::vector<double> a(L + 1), b(L + 1);
-    bool independent = false;
-    for (std::size_t n = 0; n <= L; ++n) {
-      const double x = static_cast<double>(n);
-      const double g = x <= 3.0 ? d0 * std::pow(0.5, x) : d0 * 0.125 * std::exp(0.6 * std::max(0.0, x - onset));
-      independent = independent || g > 0.5;
-      const double th = 0.9 * x + static_cast<double>(p);
-      a[n] = independent ? 0.5 * (rng.normal() - rng.normal()) : g * std::sin(th);
-      b[n] = independent ? 0.5 * (rng.normal() - rng.normal()) : g * std::cos(th);
-    }
-    a[0] = 0.0, b[0] = d0;
-    t.dz.push_back(a);
-    t.dzdot.push_back(b);
-    t.start_period.push_back(static_cast<std::int64_t>(10 + 15 * p));
-    t.delta_zdot.push_back(d0);
-    t.status.push_back("ok");
-  }
-  return t;
+  std::vector<double> onset;  // per pair: 3 + 0..8 periods
+  for (std::size_t p = 0; p < pairs; ++p) onset.push_back(3.0 + std::floor(9.0 * rng.uniform()));
+  std::vector<bool> independent(pairs, false);
+  return synthetic_twins(pairs, L, d0, 15, [&](std::size_t p, std::size_t n, double& dz, double& dzdot) {
+    const double x = static_cast<double>(n);
+    const double g = x <= 3.0 ? d0 * std::pow(0.5, x) : d0 * 0.125 * std::exp(0.6 * std::max(0.0, x - onset[p]));
+    independent[p] = independent[p] || g > 0.5;
+    const double th = 0.9 * x + static_cast<double>(p);
+    dz = independent[p] ? 0.5 * (rng.normal() - rng.normal()) : g * std::sin(th);
+    dzdot = independent[p] ? 0.5 * (rng.normal() - rng.normal()) : g * std::cos(th);
+  });
 }
 
 TEST(TwinLadder, LateDivergenceIsChaoticAtEveryScaleAndLength) {
