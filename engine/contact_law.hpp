@@ -1,7 +1,8 @@
 #pragma once
 // MODEL.md §3, the one contact law of every pair (grain-grain, grain-wall, grain-cone,
 // grain-obstacle): Hertz-Kuwabara-Kono normal force and regularised Coulomb friction without
-// tangential spring or history. One small evaluator (HOOMD style); the loops in forces.cpp
+// tangential spring or history. One small evaluator (HOOMD style); the loops in system.cpp
+// (System::evaluate_pair_forces, evaluate_boundary_forces)
 // compute the geometry (overlap, normal, relative velocity) and call it.
 #include <Eigen/Core>
 #include <Eigen/Geometry>  // cross products
