@@ -187,8 +187,9 @@ TEST(TwinLadder, KickBelowTheFloorIsNotChaos) {
       const auto& low = v.evidence.rungs[1];
       const bool grew = low.behaviour == ga::TwinBehaviour::exponential_growth || low.behaviour == ga::TwinBehaviour::diffusive_growth ||
                         low.behaviour == ga::TwinBehaviour::fast_growth;
-      if (grew && low.saturation >= 0.5)  // it reached the section's spread: the verdict says why that is not chaos
+      if (grew && low.saturation >= 0.5) {  // it reached the section's spread: the verdict says why that is not chaos
         EXPECT_NE(v.evidence.rung_note.find("below the many-body floor"), std::string::npos) << v.evidence.rung_note;
+      }
       // (the small kick alone, as one fixed epsilon: the verdict the ladder corrects, printed)
       report("  the small kick alone", ga::classify_section(lo.section, lo.twins));
     }
