@@ -1,9 +1,13 @@
 // gdsweep: granular-damper DEM runs and design-space sweeps.
 #include <CLI/CLI.hpp>
 #include <csignal>
+#include <algorithm>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "engine/input_error.hpp"
+#include "engine/scene_io.hpp"
 #include "gdsweep/version.hpp"
 #include "sweeps/cli/commands.hpp"
 
@@ -41,6 +45,20 @@ int main(int argc, char** argv) {
   actions.push_back(gds::cli::add_hysteresis_command(app));
   actions.push_back(gds::cli::add_analyse_command(app));
   actions.push_back(gds::cli::add_plot_command(app));
+  // A first word that is no subcommand (`gdsweep swep`): say so, with the nearest one, rather than
+  // CLI11's "arguments were not expected".
+  if (argc > 1 && argv[1][0] != '-') {
+    std::vector<std::string> names;
+    for (const auto* sub : app.get_subcommands({})) names.push_back(sub->get_name());
+    if (std::find(names.begin(), names.end(), argv[1]) == names.end()) {
+      const std::string near = gds::nearest_name(argv[1], names, 3);
+      std::string all;
+      for (const auto& n : names) all += (all.empty() ? "" : ", ") + n;
+      std::cerr << "gdsweep: error: command = \"" << argv[1] << "\": is not a gdsweep command"
+                << (near.empty() ? "" : "; did you mean `gdsweep " + near + "`?") << " (commands: " << all << "; gdsweep --help)\n";
+      return gds::kExitBadInput;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -16,7 +17,7 @@ namespace fs = std::filesystem;
 
 // Runs `program` with the words of `args` as its argument vector (no shell: a path with a quote
 // or a space in it stays one argument), output discarded; its exit code, or -1.
-int spawn(const std::string& program, const std::string& args) {
+int spawn(const std::string& program, const std::string& args, const std::string& err_file = "/dev/null") {
   std::vector<std::string> words{program};
   std::istringstream in(args);
   for (std::string w; in >> w;) words.push_back(w);
@@ -26,8 +27,9 @@ int spawn(const std::string& program, const std::string& args) {
   const pid_t pid = ::fork();
   if (pid == 0) {
     const int null = ::open("/dev/null", O_WRONLY);
+    const int err = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(null, 1);
-    ::dup2(null, 2);
+    ::dup2(err >= 0 ? err : null, 2);
     ::execvp(program.c_str(), argv.data());
     ::_exit(127);
   }
@@ -63,6 +65,18 @@ TEST(Cli, BadInputExitsTwoAndWritesNothing) {
   EXPECT_EQ(run("frobnicate"), 2);
   EXPECT_FALSE(fs::exists(out));
   for (const auto& e : fs::directory_iterator(d.p)) EXPECT_EQ(e.path().filename(), "bad.toml") << "left behind: " << e.path();
+}
+
+// A mistyped command is named with the nearest one (issue 36): exit 2, "did you mean".
+TEST(Cli, AMistypedCommandIsNamedWithTheNearestOne) {
+  TmpDir d;
+  const fs::path err = d.p / "err.txt";
+  EXPECT_EQ(spawn(GDSWEEP_BINARY, "swep plan.toml -o x", err.string()), 2);
+  std::ifstream in(err);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"swep\": is not a gdsweep command"), std::string::npos) << text;
+  EXPECT_NE(text.find("did you mean `gdsweep sweep`"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(d.p / "x"));
 }
 
 TEST(Cli, ExistingOutputIsNotOverwrittenWithoutForce) {
