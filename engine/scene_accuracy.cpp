@@ -30,8 +30,11 @@ std::string outside_validated_protocol(const Scene& s) {
     why << sep << "a " << transient_time_s(s) << " s transient (validated: >= " << ValidatedProtocol::min_transient_s << " s)";
     sep = ", ";
   }
-  if (dt > dt_max * (1 + 1e-9)) why << sep << "dt " << dt << " s with " << (predicted ? "predicted" : "half_step")
-                                    << " velocities (validated: <= " << dt_max << " s)";
+  // time.align_dt_to_period moves dt by at most half a step per period (up or down): the study's
+  // dt so snapped is still the study's dt (at 13 Hz, 1e-6 s becomes 1.0000013e-6 s)
+  const double snap = s.time.align_dt_to_period ? 0.5 * s.drive.frequency_Hz * dt : 0.0;
+  if (dt > dt_max * (1 + snap + 1e-9)) why << sep << "dt " << dt << " s with " << (predicted ? "predicted" : "half_step")
+                                           << " velocities (validated: <= " << dt_max << " s)";
   const std::string w = why.str();
   if (w.empty()) return {};
   return "below the validated run length or step: " + w +

@@ -205,6 +205,21 @@ TEST(StepRule, TheStretchedFastStepIsWithinTheValidatedProtocol) {
   EXPECT_NE(outside_validated_protocol(coarse).find("dt 2e-06 s"), std::string::npos) << outside_validated_protocol(coarse);
 }
 
+// time.align_dt_to_period snaps the fast step by at most half a step per period: at 13 Hz the
+// study's 1e-6 s becomes 1.0000013e-6 s, which is still the validated step (the note said "dt
+// 1e-06 s (validated: <= 1e-06 s)"); a step 1 % coarser is not.
+TEST(StepRule, TheSnappedFastStepIsTheValidatedStep) {
+  Scene s = preset_scene("flat");
+  s.drive.frequency_Hz = 13.0;
+  s.time.periods = 40;
+  s.time.transient_periods = 5;
+  ASSERT_GT(effective_dt(s), s.time.dt_s) << "13 Hz must snap the step up for this test";
+  EXPECT_EQ(outside_validated_protocol(s), "");
+  Scene coarse = s;
+  coarse.time.dt_s = 1.01e-6;
+  EXPECT_NE(outside_validated_protocol(coarse).find("dt 1.01e-06 s"), std::string::npos) << outside_validated_protocol(coarse);
+}
+
 // A run takes the rule's step (aligned to the period): provenance and step count say so. The
 // empty cavity keeps it cheap (the rule then sees M alone); its identity F = M z'' (MODEL.md §6)
 // gives m = 0 at any step.
