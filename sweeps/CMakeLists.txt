@@ -41,3 +41,4 @@ install(DIRECTORY examples/ DESTINATION share/gdsweep/examples PATTERN results E
         PATTERN "*.sh" PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
                                    WORLD_READ WORLD_EXECUTE)  # run_example.sh: a command
 add_dependencies(gdsweep gdsweep_version)  # includes the provenance header
+add_dependencies(gdsweep_sweeps gdsweep_version)  # sweep.cpp too (the build a stored run was made by)

@@ -11,10 +11,12 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <set>
 #include <sstream>
 
 #include "engine/atomic_file.hpp"
+#include "gdsweep/version.hpp"
 #include "engine/h5.hpp"
 #include "engine/input_error.hpp"
 #include "engine/progress.hpp"
@@ -265,6 +267,38 @@ void set_aside_foreign_run_files(const Plan& plan, const Paths& paths) {
   }
 }
 
+// Stored runs made by another build are reused (a result is a result of the build that made it;
+// `gdsweep status --digest` compares results across builds): said once, with the builds, so that
+// a resume after an update of the code does not mix builds without a word.
+void note_runs_of_other_builds(const Plan& plan, const Paths& paths) {
+  std::map<std::string, std::size_t> other;
+  for (const auto& r : plan.runs) {
+    std::error_code ec;
+    if (!fs::exists(paths.run_file(r.id), ec)) continue;
+    try {
+      const h5::File f(paths.run_file(r.id), h5::File::Mode::read);
+      if (!f.root().exists("provenance")) continue;
+      const auto prov = f.root().open_group("provenance");
+      if (!prov.has_attr("git_commit")) continue;
+      const std::string commit = prov.attr_string("git_commit");
+      if (commit != build::kGitCommit) ++other[commit];
+    } catch (const h5::Error&) {
+      // unreadable here (or not a string this layer reads): no note for it
+    }
+  }
+  if (other.empty()) return;
+  std::size_t n = 0;
+  std::string builds;
+  for (const auto& [commit, count] : other) {
+    n += count;
+    if (other.size() <= 4) builds += (builds.empty() ? "" : ", ") + commit + " (" + std::to_string(count) + ")";
+  }
+  std::fprintf(stderr,
+               "gdsweep: note: %zu stored run(s) were made by another build (%s; this is %s): they are reused as they are; "
+               "a new folder runs every point with this build\n",
+               n, other.size() <= 4 ? builds.c_str() : (std::to_string(other.size()) + " builds").c_str(), build::kGitCommit);
+}
+
 // The folder, locked and prepared by rank 0: nothing in it is read or written without the lock,
 // so a second sweep cannot delete this one's temporaries or interleave store updates.
 std::unique_ptr<FolderLock> lock_and_prepare(const Plan& plan, const Paths& paths, const SweepOptions& opt) {
@@ -283,6 +317,7 @@ std::unique_ptr<FolderLock> lock_and_prepare(const Plan& plan, const Paths& path
   lock->keep_record();  // (a refused start above puts the previous holder's record back)
   remove_stale_temporaries(paths);
   set_aside_foreign_run_files(plan, paths);
+  note_runs_of_other_builds(plan, paths);
   return lock;
 }
 

@@ -556,6 +556,25 @@ def case_stale_tmp(c):
     c.check(not os.path.exists(stale), f"{os.path.basename(stale)} still there after maps")
 
 
+def case_other_build(c):
+    """Issue 36, smaller points (stored runs of another build reused without a word): a resume
+    whose stored runs carry another build's /provenance@git_commit says so, naming the build and
+    the count, and reuses them (exit 0, "2 reused")."""
+    import numpy as np
+    plan = tiny_plan(c.path("plan.toml"), "builds", "U_r = [0.5, 1.0]")
+    d = c.path("D")
+    sweep_ok(plan, d, "--threads", "2")
+    for rid in run_files(d):
+        with h5py.File(os.path.join(d, "runs", rid + ".h5"), "r+") as h:
+            del h["provenance"].attrs["git_commit"]
+            h["provenance"].attrs["git_commit"] = np.bytes_("0123456789ab")  # fixed-length, as gdsweep writes it
+    r = gd("sweep", plan, "-o", d, "--progress", "none")
+    c.check(r.code == 0 and "2 reused" in r.out, f"resume: {r.show()}")
+    c.check("made by another build (0123456789a" in r.err and "(2)" in r.err, f"no word of the other build: {r.show()}")
+    r = gd("sweep", plan, "-o", d, "--progress", "none")  # (its own runs: no note)
+    c.check("another build" in r.err, "the note is gone though the runs still are another build's")
+
+
 def case_smaller(c):
     """Issue 31 item 9 (smaller): (a) `status` during a live sweep says "running" and counts no run
     "interrupted"; (b) an error (another base) leaves .gdsweep.lock byte for byte; (c) -o through a
@@ -617,6 +636,7 @@ CASES = [
     ("threads", case_threads),
     ("stale_tmp", case_stale_tmp),
     ("smaller", case_smaller),
+    ("other_build", case_other_build),
 ]
 
 
