@@ -219,6 +219,7 @@ DriveEnd drive(const Scene& scene, const RunOptions& opt, RunParts& parts, Check
     if (ckpt.enabled() && ckpt_steps > 0 && n % ckpt_steps == 0 && n < total) save();
     if (n % kStopPollSteps == 0) {  // the slower checks
       show_progress(false);
+      if (opt.on_progress) opt.on_progress(static_cast<double>(n) / static_cast<double>(std::max(total, 1LL)));
       if (opt.stop_requested && opt.stop_requested()) {
         end.interrupted = true;
         if (ckpt.enabled()) save();

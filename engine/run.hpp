@@ -90,6 +90,9 @@ struct RunOptions {
   // true the run writes a checkpoint and returns with status `interrupted` (SIGINT/SIGTERM,
   // --max-walltime).
   std::function<bool()> stop_requested;
+  // Called at the same polls with the fraction of the driven steps done (a resumed run counts its
+  // earlier sessions' steps): a sweep's ETA counts the runs under way (sweeps/progress.hpp).
+  std::function<void(double)> on_progress;
 
   // Continuation (sweeps/README.md "Continuation paths"): start from the final state of another
   // run (its scene may differ in the swept parameter) instead of a settled packing; `settled` is

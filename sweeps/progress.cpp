@@ -9,8 +9,11 @@
 namespace gds::sweep {
 
 std::string sweep_progress_text(const ProgressCounts& c, const ProgressTotals& t, double elapsed_s, bool bar) {
+  // the rate from the work done in this session: finished runs and the done part of the running
+  // ones (a first run of a long sweep would otherwise give no ETA until it ends)
   double eta = NAN;
-  if (c.cost_done > 0) eta = elapsed_s * std::max(0.0, t.cost_todo - c.cost_done) / c.cost_done;
+  const double done = c.cost_done + c.cost_running;
+  if (done > 0) eta = elapsed_s * std::max(0.0, t.cost_todo - done) / done;
   if (c.done >= t.total) eta = 0;
   char buf[256];
   std::snprintf(buf, sizeof buf, "%zu/%zu runs done (%zu reused), %zu running, %zu failed, elapsed %s, ETA %s", c.done, t.total, t.done_at_start,

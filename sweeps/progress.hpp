@@ -1,7 +1,8 @@
 #pragma once
 // What the sweep's progress line says (drawn by gds::Progress, engine/progress.hpp): runs done /
 // total, running, failed, elapsed and ETA (from the expected costs of what is left and the rate
-// measured in this session), after a bar when the line is redrawn in place.
+// measured in this session, the finished runs and the done part of the running ones), after a bar
+// when the line is redrawn in place.
 #include <cstddef>
 #include <string>
 
@@ -12,6 +13,7 @@ struct ProgressCounts {
   std::size_t running = 0;
   std::size_t failed = 0;
   double cost_done = 0;     // expected cost of the runs finished in this session
+  double cost_running = 0;  // the part of the running runs' expected cost already done
 };
 
 struct ProgressTotals {

@@ -490,6 +490,8 @@ class SweepSession {
     ro.checkpoint_every_periods = plan_.checkpoint.every_periods;
     ro.checkpoint_every_wall_s = plan_.checkpoint.every_wall_s;
     ro.stop_requested = [this] { return stop_now(); };
+    const std::size_t i = static_cast<std::size_t>(&r - plan_.runs.data());  // (r is plan_.runs[i]: run_one)
+    ro.on_progress = [this, i](double f) { done_fraction_[i].store(f, std::memory_order_relaxed); };
     ro.start = start;
     ro.keep_final_state = r.path >= 0;
     return ro;
@@ -537,6 +539,8 @@ class SweepSession {
     }
     if (opt_.stop_after >= 0 && static_cast<long long>(rep_.ran) >= opt_.stop_after) stop_ = true;
     counts_.running = running_.load();
+    done_fraction_[o.index].store(0.0, std::memory_order_relaxed);  // (now in cost_done)
+    counts_.cost_running = cost_running();
     progress_.update([this] { return progress_text(); });
     refresh_store();
   }
@@ -545,6 +549,7 @@ class SweepSession {
     stop_now();
     count_all_ranks();
     counts_.running = running_.load();
+    counts_.cost_running = cost_running();
     progress_.update([this] { return progress_text(); });
     try {
       refresh_store();
@@ -582,6 +587,13 @@ class SweepSession {
     counts_.cost_done = std::max(counts_.cost_done, cost_done);
   }
   std::string progress_text() const { return sweep_progress_text(counts_, totals_, progress_.elapsed_s(), progress_.in_place()); }
+  // The done part of the running runs' expected cost (their on_progress fractions; a stored run's
+  // is reset, being counted in cost_done).
+  double cost_running() const {
+    double c = 0;
+    for (const std::size_t i : pending_.todo) c += done_fraction_[i].load(std::memory_order_relaxed) * plan_.runs[i].cost;
+    return c;
+  }
 
   const Plan& plan_;
   const SweepOptions& opt_;
@@ -599,6 +611,7 @@ class SweepSession {
   Progress progress_;
   const ProgressTotals totals_;
   ProgressCounts counts_;
+  std::unique_ptr<std::atomic<double>[]> done_fraction_{new std::atomic<double>[plan_.runs.size()]()};  // per run, by its worker
   std::size_t built_done_ = 0;  // runs done when store.h5 was last rebuilt
   Clock::time_point last_rebuild_ = Clock::now(), last_scan_ = Clock::now();
 };

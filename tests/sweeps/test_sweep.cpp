@@ -10,6 +10,7 @@
 #include "engine/h5.hpp"
 #include "engine/input_error.hpp"
 #include "sweeps/maps.hpp"
+#include "sweeps/progress.hpp"
 #include "sweeps/scheduler.hpp"
 #include "sweeps/store.hpp"
 #include "sweeps/sweep.hpp"
@@ -329,4 +330,24 @@ TEST(SweepCheckpoint, RunsInterruptedMidwayResumeFromCheckpointsToTheSameStore) 
   EXPECT_TRUE(second.complete);
   EXPECT_EQ(store_digest(Paths{dir}.store()), store_digest(Paths{ref}.store()));
   EXPECT_TRUE(fs::is_empty(Paths{dir}.checkpoints_dir()));  // removed once the runs are stored
+}
+
+// The sweep's ETA counts the done part of the running runs (issue 36, smaller points): before any
+// run is stored it was "?" however long the runs had been going. A quarter of the work done in
+// 10 s leaves 30 s; with nothing done at all the ETA is unknown.
+TEST(SweepProgress, EtaCountsTheRunsUnderWay) {
+  gds::sweep::ProgressTotals t;
+  t.total = 4;
+  t.cost_todo = 400.0;
+  gds::sweep::ProgressCounts c;
+  c.running = 2;
+  EXPECT_NE(gds::sweep::sweep_progress_text(c, t, 10.0, false).find("ETA ?"), std::string::npos);
+  c.cost_running = 100.0;  // the two running runs are a quarter of the way
+  const std::string line = gds::sweep::sweep_progress_text(c, t, 10.0, false);
+  EXPECT_NE(line.find("0/4 runs done"), std::string::npos) << line;
+  EXPECT_NE(line.find("ETA 30s"), std::string::npos) << line;
+  c.done = 1;
+  c.cost_done = 100.0;  // one stored, the others a quarter each: half done in 10 s
+  c.cost_running = 100.0;
+  EXPECT_NE(gds::sweep::sweep_progress_text(c, t, 10.0, false).find("ETA 10s"), std::string::npos);
 }
