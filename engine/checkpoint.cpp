@@ -276,4 +276,9 @@ void Checkpointer::remove() const {
   for (int k = 0; k < 2; ++k) std::remove(path(k).c_str());
 }
 
+bool Checkpointer::any_exists() const {
+  std::error_code ec;
+  return enabled() && (std::filesystem::exists(path(0), ec) || std::filesystem::exists(path(1), ec));
+}
+
 }  // namespace gds

@@ -55,6 +55,8 @@ class Checkpointer {
   std::optional<CheckpointData> restore(System& sys, Recorder& rec, SettledState& settled, RunLoopState& loop, TwinRuns* twins = nullptr);
   // Deletes both files (after the result is stored).
   void remove() const;
+  // Whether either file exists (a checkpoint to resume from, or to keep after an error).
+  bool any_exists() const;
 
   std::string path(int k) const { return base_ + (k == 0 ? ".a" : ".b"); }
 

@@ -67,7 +67,7 @@ void TwinRuns::start_twin(int k, const System& main) {
   t->sys = std::make_unique<System>(main);  // the whole state, neighbour lists and last forces included
   // rms(z' - mean z') over the period that just ended (Welford: no cancellation)
   const double rms = zdot_n_ > 0 ? std::sqrt(zdot_m2_ / static_cast<double>(zdot_n_)) : 0.0;
-  const double applied = t->sys->kick_primary_velocity(scene_.twins.pair_epsilon(k) * rms);
+  const double applied = t->sys->kick_primary_velocity(res_.pair_epsilon[static_cast<std::size_t>(k)] * rms);
   t->watch = std::make_unique<StabilityWatch>(t->sys->scene(), *t->sys);
   res_.delta_zdot[k] = applied;
   res_.dz[k][0] = t->sys->cavity().z - main.cavity().z;

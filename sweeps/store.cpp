@@ -369,6 +369,14 @@ RunFile read_run_file(const std::string& path, const std::string& id) {
     h5::File f(path, h5::File::Mode::read);
     out.row = read_row_of(f.root());
     if (out.row) out.foreign = identity_mismatch(f.root(), id);
+    if (out.row && f.root().exists("provenance")) {
+      const auto prov = f.root().open_group("provenance");
+      try {
+        if (prov.has_attr("git_commit")) out.made_by = prov.attr_string("git_commit");
+      } catch (const h5::Error&) {
+        // not a string this layer reads (written by another tool): no build to name
+      }
+    }
   } catch (const h5::Error&) {
     out.row.reset();
   }
@@ -376,12 +384,16 @@ RunFile read_run_file(const std::string& path, const std::string& id) {
   return out;
 }
 
-std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m, std::vector<ForeignRunFile>* foreign) {
+std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m, RunFileScan* scan) {
   std::map<std::string, RunRow> rows;
   for (const auto& r : m.runs) {
     RunFile rf = read_run_file(p.run_file(r.id), r.id);
-    if (rf.row) rows[r.id] = std::move(*rf.row);
-    else if (!rf.foreign.empty() && foreign) foreign->push_back({r.id, std::move(rf.foreign)});
+    if (rf.row) {
+      rows[r.id] = std::move(*rf.row);
+      if (scan && !rf.made_by.empty()) ++scan->made_by[rf.made_by];
+    } else if (!rf.foreign.empty() && scan) {
+      scan->foreign.push_back({r.id, std::move(rf.foreign)});
+    }
   }
   return rows;
 }

@@ -83,15 +83,22 @@ std::optional<RunRow> read_run_row(const std::string& path);
 struct RunFile {
   std::optional<RunRow> row;
   std::string foreign;
+  std::string made_by;  // the build that wrote it (/provenance@git_commit; "" if none)
 };
 RunFile read_run_file(const std::string& path, const std::string& id);
 
 struct ForeignRunFile {
   std::string id, why;
 };
+// What load_rows saw besides the rows: files under an id that is not theirs, and how many of the
+// runs it loaded each build made.
+struct RunFileScan {
+  std::vector<ForeignRunFile> foreign;
+  std::map<std::string, std::size_t> made_by;
+};
 // Loads the rows of every run of the manifest that has a run file of its own; files under an id
-// that is not theirs are left out (and listed in `foreign` when given).
-std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m, std::vector<ForeignRunFile>* foreign = nullptr);
+// that is not theirs are left out (and listed in `scan` when given).
+std::map<std::string, RunRow> load_rows(const Paths& p, const Manifest& m, RunFileScan* scan = nullptr);
 // Moves runs/<id>.h5 to set_aside/<id>.h5 (or <id>.2.h5, ...); returns the new path.
 std::string set_aside_run_file(const Paths& p, const std::string& id);
 

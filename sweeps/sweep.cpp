@@ -255,48 +255,32 @@ class DemPath : public PathPoints {
   std::string load_error_;
 };
 
-// A file in runs/ under an id that is not its own (copied or restored by hand, another plan's) is
-// moved to set_aside/ and the run is done again: it must never pass for that run's result.
-void set_aside_foreign_run_files(const Plan& plan, const Paths& paths) {
-  std::vector<ForeignRunFile> foreign;
-  load_rows(paths, make_manifest(plan), &foreign);
-  for (const auto& f : foreign) {
+// The stored run files, read once at the start:
+// - a file under an id that is not its own (copied or restored by hand, another plan's) is moved
+//   to set_aside/ and the run is done again: it must never pass for that run's result;
+// - runs made by another build are reused (a result is a result of the build that made it;
+//   `gdsweep status --digest` compares results across builds), said once with the builds, so
+//   that a resume after an update of the code does not mix builds without a word.
+void check_stored_run_files(const Plan& plan, const Paths& paths) {
+  RunFileScan scan;
+  load_rows(paths, make_manifest(plan), &scan);
+  for (const auto& f : scan.foreign) {
     const std::string to = set_aside_run_file(paths, f.id);
     std::fprintf(stderr, "gdsweep: note: %s is not the run it is filed as: %s; set aside as %s, and the run is done again\n",
                  paths.run_file(f.id).c_str(), f.why.c_str(), to.c_str());
   }
-}
-
-// Stored runs made by another build are reused (a result is a result of the build that made it;
-// `gdsweep status --digest` compares results across builds): said once, with the builds, so that
-// a resume after an update of the code does not mix builds without a word.
-void note_runs_of_other_builds(const Plan& plan, const Paths& paths) {
-  std::map<std::string, std::size_t> other;
-  for (const auto& r : plan.runs) {
-    std::error_code ec;
-    if (!fs::exists(paths.run_file(r.id), ec)) continue;
-    try {
-      const h5::File f(paths.run_file(r.id), h5::File::Mode::read);
-      if (!f.root().exists("provenance")) continue;
-      const auto prov = f.root().open_group("provenance");
-      if (!prov.has_attr("git_commit")) continue;
-      const std::string commit = prov.attr_string("git_commit");
-      if (commit != build::kGitCommit) ++other[commit];
-    } catch (const h5::Error&) {
-      // unreadable here (or not a string this layer reads): no note for it
-    }
-  }
-  if (other.empty()) return;
+  scan.made_by.erase(build::kGitCommit);
+  if (scan.made_by.empty()) return;
   std::size_t n = 0;
   std::string builds;
-  for (const auto& [commit, count] : other) {
+  for (const auto& [commit, count] : scan.made_by) {
     n += count;
-    if (other.size() <= 4) builds += (builds.empty() ? "" : ", ") + commit + " (" + std::to_string(count) + ")";
+    if (scan.made_by.size() <= 4) builds += (builds.empty() ? "" : ", ") + commit + " (" + std::to_string(count) + ")";
   }
   std::fprintf(stderr,
                "gdsweep: note: %zu stored run(s) were made by another build (%s; this is %s): they are reused as they are; "
                "a new folder runs every point with this build\n",
-               n, other.size() <= 4 ? builds.c_str() : (std::to_string(other.size()) + " builds").c_str(), build::kGitCommit);
+               n, scan.made_by.size() <= 4 ? builds.c_str() : (std::to_string(scan.made_by.size()) + " builds").c_str(), build::kGitCommit);
 }
 
 // The folder, locked and prepared by rank 0: nothing in it is read or written without the lock,
@@ -316,8 +300,7 @@ std::unique_ptr<FolderLock> lock_and_prepare(const Plan& plan, const Paths& path
   }
   lock->keep_record();  // (a refused start above puts the previous holder's record back)
   remove_stale_temporaries(paths);
-  set_aside_foreign_run_files(plan, paths);
-  note_runs_of_other_builds(plan, paths);
+  check_stored_run_files(plan, paths);
   return lock;
 }
 
@@ -731,8 +714,8 @@ std::size_t rebuild_store_if_behind(const Paths& p, const Manifest& m, const std
 int print_status(const Paths& p, bool digest, std::ostream& out) {
   const auto m = read_manifest(p);
   if (!m) throw InputError("DIR", "\"" + p.dir + "\"", "is not a gdsweep sweep folder (no sweep.toml)");
-  std::vector<ForeignRunFile> foreign;
-  const auto rows = load_rows(p, *m, &foreign);
+  RunFileScan scan;
+  const auto rows = load_rows(p, *m, &scan);
   const bool live = FolderLock::held_by_another(p.dir);  // a sweep is running in the folder
   std::size_t ok = 0, failed = 0, ck = 0, pending = 0;
   for (const auto& r : m->runs) {
@@ -753,7 +736,7 @@ int print_status(const Paths& p, bool digest, std::ostream& out) {
                 << FolderLock::describe_holder(p.dir) << ")\n";
   else out << ck << " interrupted (checkpointed), " << pending << " pending\n";
   if (orphans) out << orphans << " stored run(s) not in the current plan (kept in runs/, not in the summary)\n";
-  for (const auto& f : foreign)
+  for (const auto& f : scan.foreign)
     out << "  not counted: " << p.run_file(f.id) << " is not the run it is filed as (" << f.why << "); the next sweep sets it aside and does the run again\n";
   for (const auto& r : m->runs)
     if (auto it = rows.find(r.id); it != rows.end() && it->second.failed())

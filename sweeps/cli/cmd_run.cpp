@@ -69,48 +69,43 @@ Scene resolve(const std::string& scene_arg, const Overrides& o) {
   return s;
 }
 
-// Refuse bad output paths before any work is done: a long run must not end on an output it
-// cannot write.
-void check_output(const std::string& option, const std::string& out, bool force) {
+// The folder of `path` exists, is a folder and takes a new file (access(2) says yes to root
+// everywhere, even on /proc: a probe file is created and removed instead). `path` itself is
+// then free to be written as path.tmp.<pid>.
+void check_folder_of(const std::string& option, const std::string& path) {
   namespace fs = std::filesystem;
-  const fs::path p(out);
+  const fs::path p(path);
   const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
-  const std::string shown = "\"" + out + "\"";
+  const std::string shown = "\"" + path + "\"";
   std::error_code ec;  // (the throwing overloads fail on, e.g., a folder we may not search)
   if (!fs::exists(dir, ec)) throw InputError(option, shown, "the folder " + dir.string() + " does not exist");
   if (!fs::is_directory(dir, ec)) throw InputError(option, shown, dir.string() + " is not a folder");
-  if (fs::is_directory(p, ec)) throw InputError(option, shown, "is a folder");
-  if (fs::exists(p, ec) && !force) throw InputError(option, shown, "exists; pass --force to overwrite it");
-  // access(2) says yes to root everywhere, even on /proc: create (and remove) a file there instead
-  const std::string probe = out + ".tmp." + std::to_string(::getpid());
+  const std::string probe = path + ".tmp." + std::to_string(::getpid());
   const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
   if (fd < 0) throw InputError(option, shown, "the folder " + dir.string() + " is not writable (" + std::strerror(errno) + ")");
   ::close(fd);
   ::unlink(probe.c_str());
 }
 
+// Refuse bad output paths before any work is done: a long run must not end on an output it
+// cannot write.
+void check_output(const std::string& option, const std::string& out, bool force) {
+  namespace fs = std::filesystem;
+  const std::string shown = "\"" + out + "\"";
+  std::error_code ec;
+  if (fs::is_directory(out, ec)) throw InputError(option, shown, "is a folder");
+  if (fs::exists(out, ec) && !force) throw InputError(option, shown, "exists; pass --force to overwrite it");
+  check_folder_of(option, out);
+}
+
 // Refuse a checkpoint path whose folder is missing or not writable before the run starts, not at
 // its first checkpoint, 30 s of work later.
 void check_checkpoint_path(const std::string& base) {
-  namespace fs = std::filesystem;
-  const fs::path p(base);
-  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
-  const std::string shown = "\"" + base + "\"";
   std::error_code ec;
-  if (!fs::exists(dir, ec)) throw InputError("--checkpoint", shown, "the folder " + dir.string() + " does not exist");
-  if (!fs::is_directory(dir, ec)) throw InputError("--checkpoint", shown, dir.string() + " is not a folder");
-  for (const char* ext : {".a", ".b"})
-    if (fs::is_directory(base + ext, ec)) throw InputError("--checkpoint", shown, base + ext + " is a folder");
-  const std::string probe = base + ".tmp." + std::to_string(::getpid());
-  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
-  if (fd < 0) throw InputError("--checkpoint", shown, "the folder " + dir.string() + " is not writable (" + std::strerror(errno) + ")");
-  ::close(fd);
-  ::unlink(probe.c_str());
-}
-
-bool checkpoint_exists(const std::string& base) {
-  std::error_code ec;
-  return !base.empty() && (std::filesystem::exists(base + ".a", ec) || std::filesystem::exists(base + ".b", ec));
+  const Checkpointer ck(base);
+  for (const int k : {0, 1})
+    if (std::filesystem::is_directory(ck.path(k), ec)) throw InputError("--checkpoint", "\"" + base + "\"", ck.path(k) + " is a folder");
+  check_folder_of("--checkpoint", base);
 }
 
 struct RunArgs {
@@ -152,7 +147,7 @@ int run_command(const RunArgs& a) {
     opt.stop_requested = [] { return sweep::stop_signalled(); };
   }
   const auto resume = [&a] {
-    return checkpoint_exists(a.checkpoint) ? std::string("\n  (the last good checkpoint is kept: rerun the same command to resume from it)")
+    return Checkpointer(a.checkpoint).any_exists() ? std::string("\n  (the last good checkpoint is kept: rerun the same command to resume from it)")
                                            : std::string();
   };
   RunResult run;
@@ -170,7 +165,7 @@ int run_command(const RunArgs& a) {
   if (run.status == RunStatus::interrupted) {
     const int sig = sweep::stop_signal_number();
     std::cerr << "gdsweep: run interrupted" << (sig ? std::string(" by ") + ::strsignal(sig) : std::string()) << " at t = " << run.provenance.steps * run.provenance.dt_s
-              << " s of driving; " << (checkpoint_exists(a.checkpoint) ? "its checkpoint " + a.checkpoint + ".a/.b is kept" : std::string("no checkpoint was written"))
+              << " s of driving; " << (Checkpointer(a.checkpoint).any_exists() ? "its checkpoint " + a.checkpoint + ".a/.b is kept" : std::string("no checkpoint was written"))
               << ". Resume with the same command.\n";
     return kExitInterrupted;
   }

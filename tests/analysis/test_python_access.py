@@ -122,6 +122,16 @@ def is_damaged_error(e, path, advice):
             and advice in text and not text.startswith("Unable to open file"))
 
 
+def expect_damaged(label, path, hint, calls):
+    """Each (what, call) raises the clear error for the damaged file `path`, naming `hint`."""
+    for what, call in calls:
+        try:
+            call()
+            check(False, f"{label}, {what}: no error")
+        except Exception as e:  # noqa: BLE001
+            check(is_damaged_error(e, path, hint), f"{label}, {what}: a clear error, got {type(e).__name__}: {e}")
+
+
 def stale_and_damaged(work):
     nowhere = os.path.join(work, "no-such-dir", "gdsweep")
 
@@ -207,14 +217,10 @@ def stale_and_damaged(work):
         else:
             with open(good, "w") as fh:
                 fh.write("runs_done = 2\n")
-        for what, call in (("open_sweep(refresh=False)", lambda: gdsweep.open_sweep(one, refresh=False)),
-                           ("axes_of", lambda: gdsweep.axes_of(one)),
-                           ("open_run through the store", lambda: gdsweep.open_run(good, "/runs/" + files[0][:-3]))):
-            try:
-                call()
-                check(False, f"{kind} store, {what}: no error")
-            except Exception as e:  # noqa: BLE001
-                check(is_damaged_error(e, good, "gdsweep maps"), f"{kind} store, {what}: a clear error, got {type(e).__name__}: {e}")
+        expect_damaged(f"{kind} store", good, "gdsweep maps",
+                       (("open_sweep(refresh=False)", lambda: gdsweep.open_sweep(one, refresh=False)),
+                        ("axes_of", lambda: gdsweep.axes_of(one)),
+                        ("open_run through the store", lambda: gdsweep.open_run(good, "/runs/" + files[0][:-3]))))
         with Env(nowhere, no_binary=True):
             ds, w = opened(one)
         check(is_damaged_error(ds, good, "gdsweep maps"), f"{kind} store, no binary: a clear error, got {ds!r:.300}")
@@ -226,13 +232,9 @@ def stale_and_damaged(work):
     # (5) a truncated run file: the error names it
     run = os.path.join(one, "runs", files[0])
     os.truncate(run, os.path.getsize(run) // 2)
-    for what, call in (("open_run", lambda: gdsweep.open_run(run)),
-                       ("open_run through the store", lambda: gdsweep.open_run(good, "/runs/" + files[0][:-3]))):
-        try:
-            call()
-            check(False, f"truncated run file, {what}: no error")
-        except Exception as e:  # noqa: BLE001
-            check(is_damaged_error(e, run, "gdsweep sweep"), f"truncated run file, {what}: a clear error, got {type(e).__name__}: {e}")
+    expect_damaged("truncated run file", run, "gdsweep sweep",
+                   (("open_run", lambda: gdsweep.open_run(run)),
+                    ("open_run through the store", lambda: gdsweep.open_run(good, "/runs/" + files[0][:-3]))))
 
 
 with tempfile.TemporaryDirectory() as work:
