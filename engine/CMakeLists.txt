@@ -16,6 +16,7 @@ add_library(gdsweep_engine STATIC
   scene_presets.cpp
   scene_toml.cpp
   scene_validate.cpp
+  surfaces.cpp
   system.cpp
   system_state.cpp
   twins.cpp

@@ -107,36 +107,12 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
     std::sort(out.pair_j.begin() + first[i], out.pair_j.begin() + first[i + 1]);
   }
 
-  // Walls, cone and obstacles: a grain is listed when its centre is within r + skin of them.
-  const double reach = radius_ + skin_;
-  const double* x0 = x.col(0).data();
-  const double* x1 = x.col(1).data();
-  const double* x2 = x.col(2).data();
-  const auto planes = box_planes(geo_);
-  for (int w = 0; w < kWallCount; ++w) {  // ascending grain index, compacted without branches
-    const PlaneSurface& pl = planes[w];
-    std::vector<int>& list = out.wall[w];
-    list.resize(static_cast<std::size_t>(n));
-    std::size_t m = 0;
-    for (int i = 0; i < n; ++i) {
-      list[m] = i;
-      m += pl.overlap(x0[i], x1[i], x2[i] - z_cav, reach) > 0 ? 1 : 0;
-    }
-    list.resize(m);
-  }
-  out.cone.clear();
-  if (geo_.has_cone) {
-    const ConeSurface cone{geo_.cone};
-    Eigen::Vector3d nrm;
-    for (int i = 0; i < n; ++i) {
-      const double zr = x2[i] - z_cav;
-      if (cone.may_reach(zr, reach) && cone.overlap(x0[i], x1[i], zr, reach, nrm) > 0) out.cone.push_back(i);
-    }
-  }
-  out.obstacle.clear();
-  for (int i = 0; i < n; ++i)
-    for (std::size_t k = 0; k < geo_.obstacles.size(); ++k)
-      if (SphereSurface{geo_.obstacles[k]}.overlap(x0[i], x1[i], x2[i] - z_cav, reach) > 0) out.obstacle.emplace_back(i, static_cast<int>(k));
+  // Each surface kind: a grain is listed when its centre is within r + skin of it.
+  const GrainPositions p{x.col(0).data(), x.col(1).data(), x.col(2).data(), n, z_cav};
+  Surfaces::for_each([&](auto kind) {
+    using Kind = decltype(kind);
+    Kind::build(geo_, p, radius_ + skin_, list_of<Kind>(out.surfaces));
+  });
 }
 
 void NeighborBuilder::refine_pairs(const double* position_rows, const NeighborLists& outer, double inner_skin, NeighborLists& near) const {
@@ -154,37 +130,14 @@ void NeighborBuilder::refine_pairs(const double* position_rows, const NeighborLi
 }
 
 void NeighborBuilder::refine_surfaces(const SoA3& x, double z_cav, const NeighborLists& outer, double inner_skin, NeighborLists& near) const {
-  const double reach = radius_ + inner_skin;
   // A grain that touches a surface now was within reach of it at the last build (it has moved less
   // than the outer skin relative to the cavity since), so each near list is refined from the same
   // surface's outer list, in its (ascending) order.
-  const double* x0 = x.col(0).data();
-  const double* x1 = x.col(1).data();
-  const double* x2 = x.col(2).data();
-  const auto planes = box_planes(geo_);
-  for (int w = 0; w < kWallCount; ++w) {
-    const PlaneSurface& pl = planes[w];
-    std::vector<int>& list = near.wall[w];
-    list.resize(outer.wall[w].size());
-    std::size_t m = 0;
-    for (const int i : outer.wall[w]) {
-      list[m] = i;
-      m += pl.overlap(x0[i], x1[i], x2[i] - z_cav, reach) > 0 ? 1 : 0;
-    }
-    list.resize(m);
-  }
-  near.cone.clear();
-  if (geo_.has_cone) {
-    const ConeSurface cone{geo_.cone};
-    Eigen::Vector3d n;
-    for (const int i : outer.cone) {
-      const double zr = x2[i] - z_cav;
-      if (cone.may_reach(zr, reach) && cone.overlap(x0[i], x1[i], zr, reach, n) > 0) near.cone.push_back(i);
-    }
-  }
-  near.obstacle.clear();
-  for (const auto& [i, k] : outer.obstacle)
-    if (SphereSurface{geo_.obstacles[k]}.overlap(x0[i], x1[i], x2[i] - z_cav, reach) > 0) near.obstacle.emplace_back(i, k);
+  const GrainPositions p{x.col(0).data(), x.col(1).data(), x.col(2).data(), static_cast<int>(x.rows()), z_cav};
+  Surfaces::for_each([&](auto kind) {
+    using Kind = decltype(kind);
+    Kind::refine(geo_, p, radius_ + inner_skin, list_of<Kind>(outer.surfaces), list_of<Kind>(near.surfaces));
+  });
 }
 
 }  // namespace gds

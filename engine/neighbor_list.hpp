@@ -1,8 +1,8 @@
 #pragma once
 // Neighbour search in the cavity frame, on two levels. A cell grid bins the grains into outer
-// Verlet lists (contact distance + skin) of grain pairs and of grains near each wall, the cone
-// and each obstacle, rebuilt when a grain may have crossed the skin (MODEL.md eq. 8: a pair's
-// distance changes with its grains' motion relative to each other, a grain's distance to a
+// Verlet lists (contact distance + skin) of grain pairs, and each surface kind (engine/
+// surfaces.hpp) lists the grains near it; all rebuilt when a grain may have crossed the skin
+// (MODEL.md eq. 8: a pair's distance changes with its grains' motion relative to each other, a grain's distance to a
 // surface with its motion relative to the cavity).
 // Near lists (contact distance + a thin inner skin) are refined from the outer ones whenever
 // grains may have moved far enough to reach the inner skin; the System picks that skin from the
@@ -23,9 +23,7 @@ namespace gds {
 struct NeighborLists {
   std::vector<int> pair_i, pair_j;  // candidate grain pairs, i < j, sorted by (i, j)
   std::vector<double> pair_d2;      // near lists only: each pair's |x_i - x_j|^2 at the refine
-  std::array<std::vector<int>, kWallCount> wall;  // grains within reach of each plane wall
-  std::vector<int> cone;                          // grains within reach of the cone surface
-  std::vector<std::pair<int, int>> obstacle;      // (grain, obstacle) within reach
+  SurfaceLists surfaces;            // each surface kind's grains within reach (list_of<Kind>)
 
   std::size_t pair_count() const { return pair_j.size(); }
 };

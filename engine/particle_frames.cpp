@@ -112,69 +112,10 @@ const char* kFooter = "  </PolyData>\n</VTKFile>\n";
 
 // ---- the cavity's surfaces as polygons ----------------------------------------------------------
 
-struct Mesh {
-  std::vector<double> xyz;
-  std::vector<std::int32_t> connectivity, offsets;  // (Int32: half the size of Int64, and far from full)
-  std::vector<std::int32_t> surface;
-  std::int32_t point(double x, double y, double z) {
-    xyz.insert(xyz.end(), {x, y, z});
-    return static_cast<std::int32_t>(xyz.size() / 3 - 1);
-  }
-  void poly(std::initializer_list<std::int32_t> ids, std::int32_t kind) {
-    connectivity.insert(connectivity.end(), ids);
-    offsets.push_back(static_cast<std::int32_t>(connectivity.size()));
-    surface.push_back(kind);
-  }
-};
-
-enum SurfaceKind : std::int32_t { kSurfFloor = 0, kSurfCeiling = 1, kSurfSide = 2, kSurfCone = 3, kSurfObstacle = 4 };
-
-Mesh cavity_mesh(const CavityGeometry& g, double z0) {
-  Mesh m;
-  const double h = g.half_side_m, H = g.ceiling_m;
-  std::int32_t c[8];
-  for (int k = 0; k < 8; ++k) c[k] = m.point((k & 1) ? h : -h, (k & 2) ? h : -h, z0 + ((k & 4) ? H : 0.0));
-  m.poly({c[0], c[2], c[3], c[1]}, kSurfFloor);  // normals into the cavity
-  m.poly({c[4], c[5], c[7], c[6]}, kSurfCeiling);
-  m.poly({c[0], c[1], c[5], c[4]}, kSurfSide);
-  m.poly({c[2], c[6], c[7], c[3]}, kSurfSide);
-  m.poly({c[0], c[4], c[6], c[2]}, kSurfSide);
-  m.poly({c[1], c[3], c[7], c[5]}, kSurfSide);
-  if (g.has_cone) {
-    // each profile segment turned about the axis; the funnel's plateau reaches the corners, its
-    // outer ring is pressed onto the walls (the square it fills)
-    constexpr int kAz = 48;
-    for (const auto& s : g.cone.segments) {
-      std::int32_t a[kAz], b[kAz];
-      for (int i = 0; i < kAz; ++i) {
-        const double th = 2.0 * std::numbers::pi * i / kAz, ct = std::cos(th), st = std::sin(th);
-        auto put = [&](const Eigen::Vector2d& p) {
-          return m.point(std::clamp(p.x() * ct, -h, h), std::clamp(p.x() * st, -h, h), z0 + p.y());
-        };
-        a[i] = put(s.a);
-        b[i] = put(s.b);
-      }
-      for (int i = 0; i < kAz; ++i) m.poly({a[i], a[(i + 1) % kAz], b[(i + 1) % kAz], b[i]}, kSurfCone);
-    }
-  }
-  constexpr int kLat = 6, kLon = 10;  // an obstacle is small (0.25r in the presets): a coarse sphere
-  for (const auto& o : g.obstacles) {
-    const double R = o.radius_m, cx = o.centre_m[0], cy = o.centre_m[1], cz = z0 + o.centre_m[2];
-    const std::int32_t south = m.point(cx, cy, cz - R), first = south + 1;
-    for (int i = 1; i < kLat; ++i) {
-      const double ph = std::numbers::pi * i / kLat;
-      for (int j = 0; j < kLon; ++j) {
-        const double th = 2.0 * std::numbers::pi * j / kLon;
-        m.point(cx + R * std::sin(ph) * std::cos(th), cy + R * std::sin(ph) * std::sin(th), cz - R * std::cos(ph));
-      }
-    }
-    const std::int32_t north = m.point(cx, cy, cz + R);
-    auto ring = [&](int i, int j) { return first + (i - 1) * kLon + (j % kLon); };
-    for (int j = 0; j < kLon; ++j) m.poly({south, ring(1, j + 1), ring(1, j)}, kSurfObstacle);
-    for (int i = 1; i + 1 < kLat; ++i)
-      for (int j = 0; j < kLon; ++j) m.poly({ring(i, j), ring(i, j + 1), ring(i + 1, j + 1), ring(i + 1, j)}, kSurfObstacle);
-    for (int j = 0; j < kLon; ++j) m.poly({ring(kLat - 1, j), ring(kLat - 1, j + 1), north}, kSurfObstacle);
-  }
+// each surface kind's polygons (engine/surfaces.hpp), in the order of Surfaces
+SurfaceMesh cavity_mesh(const CavityGeometry& g, double z0) {
+  SurfaceMesh m;
+  Surfaces::for_each([&](auto kind) { decltype(kind)::polygons(g, z0, m); });
   return m;
 }
 
@@ -221,7 +162,7 @@ std::string grains_vtp(const System& sys) {
 }
 
 std::string walls_vtp(const CavityGeometry& geo, double z, double t) {
-  const Mesh m = cavity_mesh(geo, z);
+  const SurfaceMesh m = cavity_mesh(geo, z);
   std::ostringstream os;
   os << kHeader << "    <FieldData>\n";
   field_value(os, "TimeValue", t);

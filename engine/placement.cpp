@@ -67,11 +67,7 @@ void place_grains(const Scene& s, const CavityGeometry& geo, SoA3& x) {
         const Site p{lo + i * pitch, lo + j * pitch, z};
         // free: a sphere of radius r + gap at the site overlaps no surface (the box walls are
         // kept clear by the lattice's extent)
-        bool free = true;
-        Eigen::Vector3d normal;
-        if (geo.has_cone) free = ConeSurface{geo.cone}.overlap(p.x, p.y, p.z, r + gap, normal) < 0;
-        for (const auto& o : geo.obstacles) free = free && SphereSurface{o}.overlap(p.x, p.y, p.z, r + gap) < 0;
-        if (free) sites.push_back(p);
+        if (placement_free(geo, p.x, p.y, p.z, r + gap)) sites.push_back(p);
       }
   if (static_cast<int>(sites.size()) < n)
     throw InputError("particles.count", std::to_string(n), "only " + std::to_string(sites.size()) + " grains can be placed without overlap in this cavity");

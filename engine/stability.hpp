@@ -46,10 +46,9 @@ class StabilityWatch {
     const auto& c = sys_.cavity();
     if (!std::isfinite(c.z) || !std::isfinite(c.zdot) || !std::isfinite(c.zacc)) return "non-finite primary-mass state";
     if (!g.x.allFinite() || !g.v.allFinite() || !g.w.allFinite()) return "non-finite grain state";
-    const double hs = sys_.geometry().half_side_m, H = sys_.geometry().ceiling_m;
     for (int i = 0; i < g.size(); ++i) {
       const double zr = g.x(i, 2) - c.z;
-      if (std::abs(g.x(i, 0)) > hs || std::abs(g.x(i, 1)) > hs || zr < 0 || zr > H)
+      if (!cavity_contains(sys_.geometry(), g.x(i, 0), g.x(i, 1), zr))
         return "grain " + std::to_string(i) + " left the cavity (centre at x=" + significant_text(g.x(i, 0)) + ", y=" + significant_text(g.x(i, 1)) +
                ", z-z_floor=" + significant_text(zr) + " m)";
     }

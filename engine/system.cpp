@@ -953,105 +953,29 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   acc_overlap_ = amax;
 }
 
-namespace {
-
-// cone_overlaps (engine/surfaces.hpp) for the profiles of one and of two segments (apex up; funnel).
-GDS_SIMD_CLONES
-void cone_overlaps_1(std::size_t n, const ProfileSegment* s, double radius, const double* x, const double* y, const double* z,
-                     const double* rho, double* A, double* Nx, double* Ny, double* Nz) {
-  cone_overlaps<1>(n, s, radius, x, y, z, rho, A, Nx, Ny, Nz);
-}
-GDS_SIMD_CLONES
-void cone_overlaps_2(std::size_t n, const ProfileSegment* s, double radius, const double* x, const double* y, const double* z,
-                     const double* rho, double* A, double* Nx, double* Ny, double* Nz) {
-  cone_overlaps<2>(n, s, radius, x, y, z, rho, A, Nx, Ny, Nz);
-}
-
-}  // namespace
-
-// The contacts of the grains with the cavity's surfaces (walls, cone, obstacles), in three
-// passes like the pairs: collect the touching (grain, surface) contacts with their overlap,
-// normal and stiffness (engine/surfaces.hpp has each surface's formula), evaluate the law on all
-// of them in one loop, add the forces to the grains. A surface moves with the cavity at
-// (0, 0, zdot) and does not rotate; the reaction goes into F_part. Features a scene lacks have
-// empty lists and cost nothing.
+// The contacts of the grains with the cavity's surfaces, in three passes like the pairs: collect
+// the touching (grain, surface) contacts with their overlap, normal and stiffness (each surface
+// kind's collect, engine/surfaces.hpp, in the order of Surfaces), evaluate the law on all of them
+// in one loop, add the forces to the grains. A surface moves with the cavity at (0, 0, zdot) and
+// does not rotate; the reaction goes into F_part. Features a scene lacks have empty lists and
+// cost nothing.
 void System::collect_cavity_contacts() const {
-  const double r = mat_.radius_m, z_cav = cav_.z;
-  std::size_t cap = near_.cone.size() + near_.obstacle.size();
-  for (const auto& l : near_.wall) cap += l.size();
+  std::size_t cap = 0;
+  Surfaces::for_each([&](auto kind) { cap += decltype(kind)::candidates(list_of<decltype(kind)>(near_.surfaces)); });
   CavityContacts& c = cavity_;
   if (c.grain.size() < cap) {
     c.grain.resize(cap);
     for (auto& col : c.col) col.resize(cap);
   }
-  int* __restrict idx = c.grain.data();
-  double* __restrict nx = c.col[CavityContacts::kNx].data();
-  double* __restrict ny = c.col[CavityContacts::kNy].data();
-  double* __restrict nz = c.col[CavityContacts::kNz].data();
-  double* __restrict A = c.col[CavityContacts::kA].data();
-  double* __restrict K = c.col[CavityContacts::kK].data();
-  const double* x0 = g_.x.col(0).data();
-  const double* x1 = g_.x.col(1).data();
-  const double* x2 = g_.x.col(2).data();
-  std::size_t m = 0, seg = 0;
-  // Branch-free compaction: every candidate is written, the count advances when it touches
-  // (!(a <= 0), so that a NaN position reaches the forces and the watchdogs).
-  auto keep = [&](int i, double a, double ux, double uy, double uz, double k) {
-    idx[m] = i; A[m] = a; nx[m] = ux; ny[m] = uy; nz[m] = uz; K[m] = k;
-    m += !(a <= 0) ? 1 : 0;
-  };
-  // A plane wall reads one coordinate and has one normal and stiffness: its candidates write the
-  // grain and the overlap only, and its contacts take the constants afterwards (a third of the
-  // stores; the same overlaps, x - 0.0 being x).
-  const auto planes = box_planes(geo_);
-  for (int wall = 0; wall < kWallCount; ++wall) {
-    const PlaneSurface& pl = planes[wall];
-    const double* __restrict coord = pl.axis == 0 ? x0 : (pl.axis == 1 ? x1 : x2);
-    const double shift = pl.axis == 2 ? z_cav : 0.0;
-    const std::size_t first = m;
-    for (const int i : near_.wall[wall]) {
-      const double a = pl.overlap_at(coord[i] - shift, r);
-      idx[m] = i;
-      A[m] = a;
-      m += !(a <= 0) ? 1 : 0;
-    }
-    double u[3] = {0.0, 0.0, 0.0};
-    u[pl.axis] = pl.sign;
-    std::fill(nx + first, nx + m, u[0]);
-    std::fill(ny + first, ny + m, u[1]);
-    std::fill(nz + first, nz + m, u[2]);
-    std::fill(K + first, K + m, mat_.contact.k_wall);
-    c.segment_end[seg++] = m;
-  }
-  // The cone in three loops: the candidates' coordinates and rho (hypot), the overlaps and normals
-  // of them all (cone_overlaps, vectorised, where one at a time took ~13 % of a cone cell at 10 Hz,
-  // most of it in the branches of the profile search), then the touching ones kept.
-  const std::size_t nc = near_.cone.size();
-  if (nc > 0) {
-    auto& P = cone_points_;  // x, y, z, rho, A, n_x, n_y, n_z
-    if (P[0].size() < nc)
-      for (auto& col : P) col.resize(nc);
-    for (std::size_t q = 0; q < nc; ++q) {
-      const int i = near_.cone[q];
-      P[0][q] = x0[i];
-      P[1][q] = x1[i];
-      P[2][q] = x2[i] - z_cav;
-      P[3][q] = std::hypot(P[0][q], P[1][q]);
-    }
-    // make_cone (engine/geometry.cpp) builds these two profiles only
-    const auto& segs = geo_.cone.segments;
-    if (segs.size() != 1 && segs.size() != 2) throw std::logic_error("cone profile of " + std::to_string(segs.size()) + " segments");
-    (segs.size() == 1 ? cone_overlaps_1 : cone_overlaps_2)(nc, segs.data(), r, P[0].data(), P[1].data(), P[2].data(), P[3].data(),
-                                                           P[4].data(), P[5].data(), P[6].data(), P[7].data());
-    for (std::size_t q = 0; q < nc; ++q) keep(near_.cone[q], P[4][q], P[5][q], P[6][q], P[7][q], mat_.contact.k_wall);
-  }
-  c.segment_end[seg++] = m;
-  for (const auto& [i, o] : near_.obstacle) {
-    Eigen::Vector3d n;
-    const double a = SphereSurface{geo_.obstacles[o]}.overlap(x0[i], x1[i], x2[i] - z_cav, r, n);
-    keep(i, a, n.x(), n.y(), n.z(), mat_.contact.k_obstacle[o]);
-  }
-  c.segment_end[seg++] = m;
+  using C = CavityContacts;
+  ContactSink sink{c.grain.data(), c.col[C::kA].data(), c.col[C::kNx].data(), c.col[C::kNy].data(), c.col[C::kNz].data(), c.col[C::kK].data(), 0};
+  const GrainPositions p{g_.x.col(0).data(), g_.x.col(1).data(), g_.x.col(2).data(), g_.size(), cav_.z};
+  std::size_t* end = c.segment_end.data();
+  Surfaces::for_each([&](auto kind) {
+    using Kind = decltype(kind);
+    Kind::collect(geo_, p, mat_.radius_m, mat_.contact, list_of<Kind>(near_.surfaces), sink, end, surface_scratch_);
+    end += Kind::kSegments;
+  });
 }
 
 namespace {

@@ -12,6 +12,7 @@
 #include "engine/neighbor_list.hpp"
 #include "engine/particles.hpp"
 #include "engine/scene.hpp"
+#include "engine/surfaces.hpp"
 
 namespace gds {
 
@@ -228,16 +229,17 @@ class System {
   std::size_t last_touching_ = 0;       // touching grain pairs of the last evaluation
   PairPass pair_pass_ = PairPass::adaptive;
   GrainSums grain_sums_ = GrainSums::adaptive;
-  // The touching grain-surface contacts of this step, per surface in a fixed order: the six
-  // walls, the cone, the obstacles (segment_end: where each one's contacts end).
+  // The touching grain-surface contacts of this step, per surface kind in the order of Surfaces
+  // (engine/surfaces.hpp); segment_end: where each of the kinds' sums ends (the six walls, the
+  // cone, the obstacles).
   struct CavityContacts {
     enum Col { kNx, kNy, kNz, kA, kK, kVx, kVy, kVz, kWx, kWy, kWz, kFx, kFy, kFz, kTx, kTy, kTz, kP, kCols };
     std::vector<int> grain;
     std::array<std::vector<double>, kCols> col;
-    std::array<std::size_t, kWallCount + 2> segment_end{};
+    std::array<std::size_t, Surfaces::kSegments> segment_end{};
   };
   mutable CavityContacts cavity_;
-  mutable std::array<std::vector<double>, 8> cone_points_;  // the cone's candidates: x, y, z, rho, overlap, normal (3)
+  mutable SurfaceScratch surface_scratch_;  // the kinds' scratch columns while collecting
   // per grain: force (3), torque (3), 2 unused (pass 3); zero between evaluations. Each block on
   // its own 64-byte cache line: a block loaded or stored whole (scatter_rows_avx512) must not
   // straddle two.

@@ -26,27 +26,16 @@ std::vector<int> ints_back(const std::vector<std::int64_t>& v) { return {v.begin
 void write_lists(const h5::Group& l, const NeighborLists& L) {
   l.write("pair_i", ints(L.pair_i));
   l.write("pair_j", ints(L.pair_j));
-  for (int w = 0; w < kWallCount; ++w) l.write("wall" + std::to_string(w), ints(L.wall[w]));
-  l.write("cone", ints(L.cone));
-  std::vector<std::int64_t> ob;
-  for (const auto& [i, o] : L.obstacle) { ob.push_back(i); ob.push_back(o); }
-  l.write("obstacle", ob);
+  Surfaces::for_each([&](auto kind) { decltype(kind)::write(l, list_of<decltype(kind)>(L.surfaces)); });
 }
 
-NeighborLists read_lists(const h5::Group& l, int n, int n_obstacles) {
+NeighborLists read_lists(const h5::Group& l, int n, const CavityGeometry& geo) {
   NeighborLists L;
   L.pair_i = ints_back(l.read_ints("pair_i"));
   L.pair_j = ints_back(l.read_ints("pair_j"));
-  for (int w = 0; w < kWallCount; ++w) L.wall[w] = ints_back(l.read_ints("wall" + std::to_string(w)));
-  L.cone = ints_back(l.read_ints("cone"));
-  const auto ob = l.read_ints("obstacle");
-  for (std::size_t k = 0; k + 1 < ob.size(); k += 2) L.obstacle.emplace_back(static_cast<int>(ob[k]), static_cast<int>(ob[k + 1]));
   auto bad_index = [n](const std::vector<int>& v) { return std::any_of(v.begin(), v.end(), [n](int i) { return i < 0 || i >= n; }); };
-  if (L.pair_i.size() != L.pair_j.size() || bad_index(L.pair_i) || bad_index(L.pair_j) || bad_index(L.cone)) throw h5::Error("corrupt neighbour lists");
-  for (const auto& w : L.wall)
-    if (bad_index(w)) throw h5::Error("corrupt wall lists");
-  for (const auto& [i, o] : L.obstacle)
-    if (i < 0 || i >= n || o < 0 || o >= n_obstacles) throw h5::Error("corrupt obstacle lists");
+  if (L.pair_i.size() != L.pair_j.size() || bad_index(L.pair_i) || bad_index(L.pair_j)) throw h5::Error("corrupt neighbour lists");
+  Surfaces::for_each([&](auto kind) { list_of<decltype(kind)>(L.surfaces) = decltype(kind)::read(l, n, geo); });
   return L;
 }
 
@@ -100,9 +89,8 @@ void read_system_state(const h5::Group& root, System& sys) {
   sys.energy() = {en[0], en[1], en[2], en[3], en[4]};
 
   const int n = gs.size();
-  const int n_obstacles = static_cast<int>(sys.geometry().obstacles.size());
   const auto l = root.open_group("lists");
-  const NeighborLists L = read_lists(l, n, n_obstacles);
+  const NeighborLists L = read_lists(l, n, sys.geometry());
   // A state written before the pair bound was kept has the cavity's alone, which bounds the pairs
   // too (eq. 8 holds for any common motion, the cavity's included).
   const double surface = s.attr_double("displacement_bound");

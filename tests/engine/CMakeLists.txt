@@ -16,6 +16,7 @@ gdsweep_add_test(test_engine
   test_pair_filter.cpp
   test_rng.cpp
   test_particle_frames.cpp
+  test_surfaces.cpp
 )
 target_link_libraries(test_engine PRIVATE gdsweep_engine)
 

@@ -72,12 +72,12 @@ Reference reference_forces(const System& sys) {
     double Fz = 0, D = 0;
     Eigen::Vector3d n = Eigen::Vector3d::Zero();
     n[planes[w].axis] = planes[w].sign;
-    for (const int i : L.wall[w]) surface(i, planes[w].overlap(g.x(i, 0), g.x(i, 1), g.x(i, 2) - zc, r), n, m.contact.k_wall, Fz, D);
+    for (const int i : list_of<BoxWalls>(L.surfaces)[w]) surface(i, planes[w].overlap(g.x(i, 0), g.x(i, 1), g.x(i, 2) - zc, r), n, m.contact.k_wall, Fz, D);
     out.F_part += Fz;
     out.D += D;
   }
   double Fz = 0, D = 0;
-  for (const int i : L.cone) {
+  for (const int i : list_of<ConeWall>(L.surfaces)) {
     Eigen::Vector3d n;
     const double a = ConeSurface{sys.geometry().cone}.overlap(g.x(i, 0), g.x(i, 1), g.x(i, 2) - zc, r, n);
     surface(i, a, n, m.contact.k_wall, Fz, D);
@@ -85,7 +85,7 @@ Reference reference_forces(const System& sys) {
   out.F_part += Fz;
   out.D += D;
   Fz = D = 0;
-  for (const auto& [i, o] : L.obstacle) {
+  for (const auto& [i, o] : list_of<Obstacles>(L.surfaces)) {
     Eigen::Vector3d n;
     const double a = SphereSurface{sys.geometry().obstacles[o]}.overlap(g.x(i, 0), g.x(i, 1), g.x(i, 2) - zc, r, n);
     surface(i, a, n, m.contact.k_obstacle[o], Fz, D);
@@ -144,8 +144,8 @@ TEST(ForcePasses, BothPairPassesEqualThePlainLoopBitForBit) {
     System sys = dense_system(seed);
     const Reference ref = reference_forces(sys);
     ASSERT_GT(ref.touching, 100) << "the packing must be dense for the check to mean anything";
-    ASSERT_FALSE(sys.near_lists().cone.empty());
-    ASSERT_FALSE(sys.near_lists().obstacle.empty());
+    ASSERT_FALSE(list_of<ConeWall>(sys.near_lists().surfaces).empty());
+    ASSERT_FALSE(list_of<Obstacles>(sys.near_lists().surfaces).empty());
     for (const auto pass : {System::PairPass::all_near, System::PairPass::touching_only, System::PairPass::adaptive})
       for (const auto sums : {System::GrainSums::arrays, System::GrainSums::blocks, System::GrainSums::block_rows,
                               System::GrainSums::adaptive}) {

@@ -213,7 +213,7 @@ TEST(Impact, GrainObstacleHertzContact) {
   sys.grains().x.row(0) << 0.0, 0.0, 0.05 + r + R + 1e-8;
   sys.grains().v.row(0) << 0.0, 0.0, -v;
   sys.refresh();
-  ASSERT_EQ(sys.near_lists().obstacle.size(), 1u) << "the grain next to the obstacle is listed";
+  ASSERT_EQ(list_of<Obstacles>(sys.near_lists().surfaces).size(), 1u) << "the grain next to the obstacle is listed";
   double t_in = -1, t_out = -1, amax = 0;
   for (long long k = 0; k < 10000000 && t_out < 0; ++k) {
     sys.step(false);

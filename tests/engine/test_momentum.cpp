@@ -41,7 +41,7 @@ TEST(Momentum, ConservedInGrainGrainContacts) {
   }
   ASSERT_GT(contacts_seen, 1000) << "the cloud must actually collide";
   for (int w = 0; w < kWallCount; ++w)
-    for (int i : sys.lists().wall[w]) ADD_FAILURE() << "grain " << i << " near a wall: the test is not wall-free";
+    for (int i : list_of<BoxWalls>(sys.lists().surfaces)[w]) ADD_FAILURE() << "grain " << i << " near a wall: the test is not wall-free";
   const Eigen::Vector3d P1 = g.v.colwise().sum().matrix().transpose();
   EXPECT_LT((P1 - P0).norm(), 1e-12 * scale);
 }
@@ -168,7 +168,7 @@ TEST(Momentum, AngularMomentumChangesOnlyThroughTheOverlapInTheLeverArm) {
   }
   ASSERT_GT(contact_steps, 10000) << "the cloud must actually collide";
   for (int w = 0; w < kWallCount; ++w)
-    for (int i : sys.lists().wall[w]) ADD_FAILURE() << "grain " << i << " near a wall: the test is not wall-free";
+    for (int i : list_of<BoxWalls>(sys.lists().surfaces)[w]) ADD_FAILURE() << "grain " << i << " near a wall: the test is not wall-free";
   const Eigen::Vector3d dL = L(&S1) - L0;
   const double roundoff = 1e-13 * std::max(S0, S1);
   RecordProperty("dL_over_bound", std::to_string(dL.norm() / B));

@@ -137,7 +137,7 @@ Checked check_near_lists_hold_every_contact(System& sys, int steps, const std::s
       for (int i = 0; i < g.size(); ++i)
         if (planes[w].overlap(g.x(i, 0), g.x(i, 1), g.x(i, 2) - sys.cavity().z, r) > 0) {
           ++out.contacts;
-          if (!std::binary_search(L.wall[w].begin(), L.wall[w].end(), i)) {
+          if (!std::binary_search(list_of<BoxWalls>(L.surfaces)[w].begin(), list_of<BoxWalls>(L.surfaces)[w].end(), i)) {
             ADD_FAILURE() << "grain " << i << " touches wall " << w << " at step " << step << " (" << label << ") but is not in its near list";
             return out;
           }
