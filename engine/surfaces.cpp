@@ -74,12 +74,6 @@ void BoxWalls::refine(const CavityGeometry& geo, const GrainPositions& p, double
   }
 }
 
-std::size_t BoxWalls::candidates(const List& l) {
-  std::size_t n = 0;
-  for (const auto& w : l) n += w.size();
-  return n;
-}
-
 // A plane wall reads one coordinate and has one normal and stiffness: its candidates write the
 // grain and the overlap only, and its contacts take the constants afterwards (a third of the
 // stores; the same overlaps, x - 0.0 being x).
@@ -172,7 +166,9 @@ void ConeWall::collect(const CavityGeometry& geo, const GrainPositions& p, doubl
     if (segs.size() != 1 && segs.size() != 2) throw std::logic_error("cone profile of " + std::to_string(segs.size()) + " segments");
     (segs.size() == 1 ? cone_overlaps_1 : cone_overlaps_2)(nc, segs.data(), r, P[0].data(), P[1].data(), P[2].data(), P[3].data(),
                                                            P[4].data(), P[5].data(), P[6].data(), P[7].data());
-    for (std::size_t q = 0; q < nc; ++q) sink.keep(l[q], P[4][q], P[5][q], P[6][q], P[7][q], c.k_wall);
+    sink.append([&](auto keep) {
+      for (std::size_t q = 0; q < nc; ++q) keep(l[q], P[4][q], P[5][q], P[6][q], P[7][q], c.k_wall);
+    });
   }
   segment_end[0] = sink.m;
 }
@@ -219,11 +215,13 @@ void Obstacles::refine(const CavityGeometry& geo, const GrainPositions& p, doubl
 
 void Obstacles::collect(const CavityGeometry& geo, const GrainPositions& p, double r, const ContactParameters& c, const List& l,
                         ContactSink& sink, std::size_t* segment_end, SurfaceScratch&) {
-  for (const auto& [i, o] : l) {
-    Eigen::Vector3d n;
-    const double a = SphereSurface{geo.obstacles[o]}.overlap(p.x[i], p.y[i], p.z[i] - p.z_cav, r, n);
-    sink.keep(i, a, n.x(), n.y(), n.z(), c.k_obstacle[o]);
-  }
+  sink.append([&](auto keep) {
+    for (const auto& [i, o] : l) {
+      Eigen::Vector3d n;
+      const double a = SphereSurface{geo.obstacles[o]}.overlap(p.x[i], p.y[i], p.z[i] - p.z_cav, r, n);
+      keep(i, a, n.x(), n.y(), n.z(), c.k_obstacle[o]);
+    }
+  });
   segment_end[0] = sink.m;
 }
 

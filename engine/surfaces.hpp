@@ -112,15 +112,26 @@ struct GrainPositions {
 };
 
 // Where a kind's collect() appends its touching contacts: grain, overlap A, normal, stiffness K;
-// m the count so far. Every candidate is written, m advances when it touches (!(a <= 0), so that
-// a NaN position reaches the forces and the watchdogs).
+// m the count so far.
 struct ContactSink {
-  int* __restrict idx;
-  double *__restrict A, *__restrict nx, *__restrict ny, *__restrict nz, *__restrict K;
+  int* idx;
+  double *A, *nx, *ny, *nz, *K;
   std::size_t m;
-  void keep(int i, double a, double ux, double uy, double uz, double k) {
-    idx[m] = i; A[m] = a; nx[m] = ux; ny[m] = uy; nz[m] = uz; K[m] = k;
-    m += !(a <= 0) ? 1 : 0;
+  // each(keep) calls keep(grain, a, n_x, n_y, n_z, k) per candidate. Branch-free compaction: every
+  // candidate is written, m advances when it touches (!(a <= 0), so that a NaN position reaches
+  // the forces and the watchdogs). Through restrict-qualified locals: GCC honours restrict on
+  // parameters and locals, not on members, and without it reloads the geometry after every store
+  // (the obstacles' collect measured 1.2x slower through the members).
+  template <class Each>
+  void append(Each&& each) {
+    int* __restrict I = idx;
+    double *__restrict a_ = A, *__restrict ux_ = nx, *__restrict uy_ = ny, *__restrict uz_ = nz, *__restrict k_ = K;
+    std::size_t q = m;
+    each([&](int i, double a, double ux, double uy, double uz, double k) {
+      I[q] = i; a_[q] = a; ux_[q] = ux; uy_[q] = uy; uz_[q] = uz; k_[q] = k;
+      q += !(a <= 0) ? 1 : 0;
+    });
+    m = q;
   }
 };
 // Columns a kind may use while collecting (the cone's candidates: x, y, z, rho, A, normal (3)).
@@ -165,7 +176,11 @@ struct BoxWalls {
   static constexpr int kSegments = kWallCount;
   static void build(const CavityGeometry& geo, const GrainPositions& p, double reach, List& out);
   static void refine(const CavityGeometry& geo, const GrainPositions& p, double reach, const List& outer, List& near);
-  static std::size_t candidates(const List& l);
+  static std::size_t candidates(const List& l) {
+    std::size_t n = 0;
+    for (const auto& w : l) n += w.size();
+    return n;
+  }
   static void collect(const CavityGeometry& geo, const GrainPositions& p, double r, const ContactParameters& c, const List& l,
                       ContactSink& sink, std::size_t* segment_end, SurfaceScratch& scratch);
   static void write(const h5::Group& g, const List& l);
