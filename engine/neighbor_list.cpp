@@ -27,22 +27,18 @@ NeighborBuilder::NeighborBuilder(const CavityGeometry& geo, double radius, doubl
   cell_start_.resize(static_cast<std::size_t>(nx_) * nx_ * nz_ + 1);
 }
 
-void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
+// Counting sort of the grains into cells (stable: ascending grain index within a cell), and
+// their positions in cell order, so that the distance loops read contiguous memory.
+void NeighborBuilder::sort_into_cells(const SoA3& x, double z_cav) {
   const int n = static_cast<int>(x.rows());
   const double hs = geo_.half_side_m;
   auto clampi = [](int v, int hi) { return std::clamp(v, 0, hi - 1); };
-  auto cell_coords = [&](int i, int& cx, int& cy, int& cz) {
-    cx = clampi(static_cast<int>(std::floor((x(i, 0) + hs) / cell_)), nx_);
-    cy = clampi(static_cast<int>(std::floor((x(i, 1) + hs) / cell_)), nx_);
-    const double zr = x(i, 2) - z_cav - z_lo_;
-    cz = clampi(static_cast<int>(std::floor(zr / cell_z_)), nz_);
-  };
-  // Counting sort of the grains into cells (stable: ascending grain index within a cell).
   cell_of_.resize(n);
   std::fill(cell_start_.begin(), cell_start_.end(), 0);
   for (int i = 0; i < n; ++i) {
-    int cx, cy, cz;
-    cell_coords(i, cx, cy, cz);
+    const int cx = clampi(static_cast<int>(std::floor((x(i, 0) + hs) / cell_)), nx_);
+    const int cy = clampi(static_cast<int>(std::floor((x(i, 1) + hs) / cell_)), nx_);
+    const int cz = clampi(static_cast<int>(std::floor((x(i, 2) - z_cav - z_lo_) / cell_z_)), nz_);
     cell_of_[i] = (cz * nx_ + cy) * nx_ + cx;
     ++cell_start_[cell_of_[i] + 1];
   }
@@ -52,16 +48,17 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
     std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
     for (int i = 0; i < n; ++i) cell_items_[fill[cell_of_[i]]++] = i;
   }
-
-  // Each pair of adjacent cells once (a cell with itself and its 13 forward neighbours), then the
-  // pairs in (i, j) order: the same list the 27-cell search around every grain gives, for half the
-  // cell visits. Adjacency is symmetric, and so is the distance test (x_i - x_j = -(x_j - x_i)).
-  const double cut = 2.0 * radius_ + skin_, cut2 = cut * cut;
-  // the positions in cell order, so that the distance loops read contiguous memory
   for (int c = 0; c < 3; ++c) {
     sorted_[c].resize(n);
     for (int k = 0; k < n; ++k) sorted_[c][k] = x(cell_items_[k], c);
   }
+}
+
+// Each pair of adjacent cells once (a cell with itself and its 13 forward neighbours), into
+// found_: the same pairs the 27-cell search around every grain gives, for half the cell visits.
+// Adjacency is symmetric, and so is the distance test (x_i - x_j = -(x_j - x_i)).
+void NeighborBuilder::scan_adjacent_cells() {
+  const double cut = 2.0 * radius_ + skin_, cut2 = cut * cut;
   const double *px = sorted_[0].data(), *py = sorted_[1].data(), *pz = sorted_[2].data();
   const int* id = cell_items_.data();
   // grains p of one cell against the grains [q0, q1) of an adjacent one (or the rest of its own),
@@ -92,7 +89,10 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
         }
       }
   found_.resize(found);
-  // counting sort by i, then each i's partners ascending
+}
+
+// found_ into the lists' (i, j) order: a counting sort by i, then each i's partners ascending.
+void NeighborBuilder::order_pairs(int n, NeighborLists& out) {
   std::vector<int>& first = scratch_;
   first.assign(static_cast<std::size_t>(n) + 1, 0);
   for (const auto& pr : found_) ++first[pr.first + 1];
@@ -106,7 +106,13 @@ void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
     std::fill(out.pair_i.begin() + first[i], out.pair_i.begin() + first[i + 1], i);
     std::sort(out.pair_j.begin() + first[i], out.pair_j.begin() + first[i + 1]);
   }
+}
 
+void NeighborBuilder::build(const SoA3& x, double z_cav, NeighborLists& out) {
+  const int n = static_cast<int>(x.rows());
+  sort_into_cells(x, z_cav);
+  scan_adjacent_cells();
+  order_pairs(n, out);
   // Each surface kind: a grain is listed when its centre is within r + skin of it.
   const GrainPositions p{x.col(0).data(), x.col(1).data(), x.col(2).data(), n, z_cav};
   Surfaces::for_each([&](auto kind) {

@@ -42,6 +42,9 @@ class NeighborBuilder {
   void refine_surfaces(const SoA3& x, double z_cavity, const NeighborLists& outer, double inner_skin, NeighborLists& near) const;
 
  private:
+  void sort_into_cells(const SoA3& x, double z_cavity);  // cell_start_, cell_items_, sorted_
+  void scan_adjacent_cells();                            // found_: the pairs within reach
+  void order_pairs(int n, NeighborLists& out);           // found_ as out's pair_i, pair_j
   CavityGeometry geo_;  // a copy: the builder must stay valid when its owner moves
   double radius_, skin_, cell_, cell_z_;
   int nx_, nz_;

@@ -856,6 +856,29 @@ void move_grain_blocks(long n, double* __restrict acc, double* __restrict f0, do
 
 }  // namespace
 
+// Pass 1 of grain_pair_forces: the near pairs that touch (engine/pair_filter.hpp), into
+// touch_i_, touch_j_ (pi, pj point there after); returns their count. Since the refine no pair's
+// distance has changed by more than 2 near_moved_.pair (eq. 8): a pair that touches now was closer
+// than 2r + 2 near_moved_.pair at the refine. Those first, from the squares the refine kept
+// (contiguous, no positions read), then the distance test on them alone. (The margin, 1e-6 r,
+// covers the round-off of the squares.)
+std::size_t System::touching_pairs(const int*& pi, const int*& pj) {
+  const double r = mat_.radius_m;
+  const std::size_t np = near_.pair_i.size();
+  std::size_t nc = np;
+  if (near_.pair_d2.size() == np) {
+    const double reach = 2.0 * r + 2.0 * near_moved_.pair + 1e-6 * r;
+    nc = pairs_below(np, pi, pj, near_.pair_d2.data(), reach * reach, maybe_i_.data(), maybe_j_.data());
+    pi = maybe_i_.data();
+    pj = maybe_j_.data();
+  }
+  pack_positions();
+  const std::size_t n = pairs_closer_than(nc, pi, pj, position_rows_.data(), 4.0 * r * r, touch_i_.data(), touch_j_.data());
+  pi = touch_i_.data();
+  pj = touch_j_.data();
+  return n;
+}
+
 // Grain-grain contacts over the near list, in the passes above: find the touching pairs, gather
 // their velocities, evaluate the law, add the forces to the grains. The grains' sums start here,
 // from zero: in f and tau, or in the blocks of pass 3 (sums_in_blocks_), which the cavity's
@@ -877,24 +900,7 @@ void System::grain_pair_forces(const SoA3& v, const SoA3& w) {
   const int* pj = near_.pair_j.data();
   std::size_t n = np;
   const bool compact = pair_pass_ == PairPass::touching_only || (pair_pass_ == PairPass::adaptive && 4 * last_touching_ < 3 * np);
-  if (compact) {
-    // Pass 1: the near pairs that touch (engine/pair_filter.hpp). Since the refine no pair's
-    // distance has changed by more than 2 near_moved_.pair (eq. 8): a pair that touches now was
-    // closer than 2r + 2 near_moved_.pair at the refine.
-    // Those first, from the squares the refine kept (contiguous, no positions read), then the
-    // distance test on them alone. (The margin, 1e-6 r, covers the round-off of the squares.)
-    std::size_t nc = np;
-    if (near_.pair_d2.size() == np) {
-      const double reach = 2.0 * r + 2.0 * near_moved_.pair + 1e-6 * r;
-      nc = pairs_below(np, pi, pj, near_.pair_d2.data(), reach * reach, maybe_i_.data(), maybe_j_.data());
-      pi = maybe_i_.data();
-      pj = maybe_j_.data();
-    }
-    pack_positions();
-    n = pairs_closer_than(nc, pi, pj, position_rows_.data(), 4.0 * r * r, touch_i_.data(), touch_j_.data());
-    pi = touch_i_.data();
-    pj = touch_j_.data();
-  }
+  if (compact) n = touching_pairs(pi, pj);
   auto& C = contact_;  // F (0-2), T (3-5), A (6), P (7)
   const long ng = g_.size();
   const bool in_blocks = grain_sums_ == GrainSums::blocks || grain_sums_ == GrainSums::block_rows ||

@@ -188,6 +188,7 @@ class System {
  private:
   template <bool kEnergy> void compute_forces(const SoA3& v, const SoA3& w, double zdot);
   template <bool kEnergy> void grain_pair_forces(const SoA3& v, const SoA3& w);  // starts the sums
+  std::size_t touching_pairs(const int*& pi, const int*& pj);          // pass 1: the touching near pairs
   template <bool kEnergy> void boundary_forces(const SoA3& v, const SoA3& w, double zdot);
   void finish_grain_sums();  // the sums into f and tau, if they are in pair_acc_
   // Whether block sums are added (and moved) in rows: not when blocks are asked for by name.
