@@ -9,6 +9,7 @@ add_library(gdsweep_sweeps STATIC
   hysteresis.cpp
   plan.cpp
   progress.cpp
+  refine.cpp
   scheduler.cpp
   store.cpp
   sweep.cpp

@@ -22,6 +22,11 @@ struct Manifest {
   std::string base_hash;                     // hex64 of the resolved base scene
   std::vector<std::string> axes;             // plan axis keys, in file order
   std::string continuation_axis;             // [continuation] axis ("": none)
+  // [refine]: the refined axes (none: not refined), the highest level planned, the finest level,
+  // and whether no level will be added (the refinement is done once its runs are)
+  std::vector<std::string> refine_axes;
+  int refine_level = 0, refine_levels = 0;
+  bool refine_final = false;
   std::vector<std::string> numeric_columns;  // U, U_r, f, seed, then numeric axis keys
   std::vector<std::string> numeric_units;
   std::vector<std::string> text_columns;     // geometry, then text axis keys

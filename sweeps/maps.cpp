@@ -42,6 +42,16 @@ double verdict_code(const std::string& v, double period) {
   return 4;
 }
 
+void SeedVerdict::add(const RunRow& row) {
+  const double c = verdict_code(row.text("chaos_verdict"), row.num("chaos_period"));
+  if (std::isnan(c)) return;
+  const double k = c <= 1 ? row.num("chaos_period") : NAN;  // periodic: its k (NaN != any k: they differ)
+  period = analysed == 0 || period == k ? k : NAN;
+  code = analysed == 0 || code == c ? c : kVerdictMixed;
+  ++analysed;
+  chaotic += row.text("chaos_verdict") == "chaotic" ? 1 : 0;
+}
+
 std::string verdict_legend() {
   std::string s;
   for (const auto& v : kVerdictCodes) {
@@ -80,7 +90,7 @@ Grouping group_runs(const Manifest& m) {
   std::vector<int> extra_num;
   for (std::size_t c = 0; c < m.numeric_columns.size(); ++c) {
     const auto& k = m.numeric_columns[c];
-    if (k != "U" && k != "U_r" && k != "f" && k != "seed" && k != "path_order") extra_num.push_back(static_cast<int>(c));
+    if (k != "U" && k != "U_r" && k != "f" && k != "seed" && k != "path_order" && k != "refine_level") extra_num.push_back(static_cast<int>(c));
   }
   // a continuation plan: one map per branch (the paths of the seeds are averaged as seeds are)
   std::vector<int> extra_text;
@@ -115,13 +125,12 @@ void add_verdict_and_note(Map& mp, std::size_t cell, const RunRow& row, std::siz
     ++mp.below_validated[cell];
     if (noted++ == 0) mp.warning = note;
   }
-  const double code = verdict_code(row.text("chaos_verdict"), row.num("chaos_period"));
-  if (std::isnan(code)) return;
-  const double k = code <= 1 ? row.num("chaos_period") : NAN;  // periodic: its k (NaN != any k: they differ)
-  mp.period[cell] = mp.analysed[cell] == 0 || mp.period[cell] == k ? k : NAN;
-  mp.verdict[cell] = mp.analysed[cell] == 0 || mp.verdict[cell] == code ? code : kVerdictMixed;
-  ++mp.analysed[cell];
-  mp.chaotic[cell] += row.text("chaos_verdict") == "chaotic" ? 1 : 0;
+  SeedVerdict v{mp.verdict[cell], mp.period[cell], mp.analysed[cell], mp.chaotic[cell]};
+  v.add(row);
+  mp.verdict[cell] = v.code;
+  mp.period[cell] = v.period;
+  mp.analysed[cell] = v.analysed;
+  mp.chaotic[cell] = v.chaotic;
 }
 
 void fill_map(Map& mp, const std::vector<const ManifestRun*>& members, const std::map<std::string, RunRow>& rows, std::size_t iU,

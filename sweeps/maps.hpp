@@ -34,6 +34,16 @@ inline constexpr double kVerdictMixed = 5;
 // Codes 0-2 (periodic 1, periodic k, quasi-periodic): the damper settles, not chaotic.
 inline bool verdict_not_chaotic(double code) { return code >= 0 && code <= 2; }
 double verdict_code(const std::string& verdict, double period);
+
+// The verdict of a cell's replicate seeds (the maps' cells, and the corners of a refined plan's
+// cells, sweeps/refine.cpp): the seeds' common verdict code, or mixed when they disagree; the k of
+// their common periodic verdict (NaN otherwise); how many have a verdict and how many are chaotic.
+// Runs without a verdict (failed, or not analysed) are not counted.
+struct SeedVerdict {
+  double code = NAN, period = NAN;
+  std::int64_t analysed = 0, chaotic = 0;
+  void add(const RunRow& row);
+};
 std::string verdict_legend();  // the `legend` attribute
 
 struct Map {

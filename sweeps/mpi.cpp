@@ -63,6 +63,15 @@ void MpiSession::configure(SweepOptions& opt) {
     MPI_Win_unlock(0, impl->win);
     return static_cast<std::size_t>(got);
   };
+  opt.reset_tasks = [impl, root = rank_ == 0] {
+    if (!root) return;  // (called between two levels: no rank takes a task until the next level's first barrier)
+    std::lock_guard<std::mutex> l(impl->m);
+    const long long zero = 0;
+    long long old = 0;
+    MPI_Win_lock(MPI_LOCK_EXCLUSIVE, 0, 0, impl->win);
+    MPI_Fetch_and_op(&zero, &old, MPI_LONG_LONG, 0, 0, MPI_REPLACE, impl->win);
+    MPI_Win_unlock(0, impl->win);
+  };
   opt.barrier = [impl] {
     std::lock_guard<std::mutex> l(impl->m);
     MPI_Barrier(MPI_COMM_WORLD);

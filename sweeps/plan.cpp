@@ -21,6 +21,20 @@ namespace gds::sweep {
 
 namespace fs = std::filesystem;
 
+double lin_value(double lo, double hi, long long i, long long n) {
+  if (i == 0) return lo;
+  if (i == n - 1) return hi;
+  return lo + (hi - lo) * static_cast<double>(i) / static_cast<double>(n - 1);
+}
+
+int lattice_level(const RefineSettings& r, long long i, long long j) {
+  // on the level-k lattice: i and j both multiples of 2^(levels - k); the coarsest such k
+  int level = 0;
+  for (long long s = r.stride(); s > 1; s /= 2, ++level)
+    if (i % s == 0 && j % s == 0) return level;
+  return r.levels;
+}
+
 std::string run_id(const Scene& scene) { return hex64(fnv1a(scene_identity_text(scene))); }
 
 std::string continued_run_id(const Scene& scene, const std::string& predecessor_id) {
@@ -141,6 +155,8 @@ Scene load_geometry(const std::string& spec, const std::string& base_dir, const 
 struct AxisValues {
   Axis axis;
   toml::array values;
+  bool lin = false, ints = false;  // a lin range (with integer ends), for [refine]
+  double lo = 0, hi = 0;
 };
 
 std::string too_many_runs(std::size_t max_runs) {
@@ -192,11 +208,15 @@ AxisValues parse_axis(const Leaf& leaf, std::size_t max_runs) {
       const double lo = num(&(*ends)[0], kind + "[0]"), hi = num(&(*ends)[1], kind + "[1]");
       if (lg && !(lo > 0 && hi > 0)) throw InputError(where + ".log", value_text(*ends), "a log range needs positive ends");
       const bool ints = (*ends)[0].is_integer() && (*ends)[1].is_integer() && lin;
+      a.lin = lin;
+      a.ints = ints;
+      a.lo = lo;
+      a.hi = hi;
       for (long long i = 0; i < n_pts; ++i) {
         double v;
-        if (i == 0) v = lo;
+        if (lin) v = lin_value(lo, hi, i, n_pts);
+        else if (i == 0) v = lo;
         else if (i == n_pts - 1) v = hi;
-        else if (lin) v = lo + (hi - lo) * static_cast<double>(i) / static_cast<double>(n_pts - 1);
         else v = std::exp(std::log(lo) + (std::log(hi) - std::log(lo)) * static_cast<double>(i) / static_cast<double>(n_pts - 1));
         if (ints) a.values.push_back(static_cast<long long>(std::llround(v)));
         else a.values.push_back(v);
@@ -389,13 +409,13 @@ std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
 namespace {
 
 void check_top_keys(const toml::table& tbl) {
-  static const std::set<std::string> top = {"name", "base", "set", "axes", "points", "checkpoint", "continuation"};
+  static const std::set<std::string> top = {"name", "base", "set", "axes", "points", "checkpoint", "continuation", "refine"};
   for (const auto& [k, v] : tbl)
     if (!top.count(std::string(k.str()))) {
       const std::string near = nearest_name(std::string(k.str()), {top.begin(), top.end()}, 3);
       throw InputError(std::string(k.str()), v.is_table() ? "{...}" : value_text(v),
                        "unknown plan key" + (near.empty() ? std::string() : " (did you mean " + near + "?)") +
-                           "; a plan has: name, base, [set], [axes], [[points]], [checkpoint], [continuation]");
+                           "; a plan has: name, base, [set], [axes], [[points]], [checkpoint], [continuation], [refine]");
     }
 }
 
@@ -508,24 +528,53 @@ struct RunAdder {
   }
 };
 
-// The grid: every combination of the axes' values, the last axis fastest.
+// One run of the grid: the axes' values at `idx`; on a refined plan the refined axes take the
+// lattice values at the fine indices `fine` (lin_value: the values of the uniform finest grid).
+PlannedRun grid_run(const std::vector<AxisValues>& axes, const GeometryAxis& geo, const std::vector<Leaf>& set_items, const Plan& plan,
+                    const std::vector<std::size_t>& idx, const long long* fine) {
+  PlannedRun r;
+  r.scene = geo.index >= 0 ? geo.scenes[idx[geo.index]] : plan.base;
+  if (geo.index >= 0) apply_set(r.scene, set_items);
+  r.geometry = geo.index >= 0 ? axes[geo.index].axis.labels[idx[geo.index]] : geometry_label(plan.base_spec);
+  const RefineSettings& rf = plan.refine;
+  std::size_t combo = 0;
+  for (std::size_t i = 0; i < axes.size(); ++i) {
+    int refined = -1;
+    for (std::size_t k = 0; k < rf.axes.size(); ++k)
+      if (rf.axes[k].axis == i) refined = static_cast<int>(k);
+    toml::value<double> lattice(0.0);
+    const toml::node* v = &axes[i].values[idx[i]];
+    if (refined >= 0) {
+      const auto& ax = rf.axes[static_cast<std::size_t>(refined)];
+      lattice = toml::value<double>(lin_value(ax.lo, ax.hi, fine[refined], rf.fine_n(static_cast<std::size_t>(refined))));
+      v = &lattice;
+    } else {
+      combo = combo * axes[i].values.size() + idx[i];
+    }
+    Coord c{axes[i].axis.key, refined >= 0 ? value_text(*v) : axes[i].axis.labels[idx[i]], 0, false};
+    c.numeric = value_number(*v, c.number);
+    r.coords.push_back(c);
+    if (static_cast<int>(i) != geo.index) apply(r.scene, "axes.", axes[i].axis.key, *v);
+  }
+  if (rf.enabled()) {
+    r.combo = combo;
+    r.lattice_i = fine[0];
+    r.lattice_j = fine[1];
+    r.level = lattice_level(rf, fine[0], fine[1]);
+  }
+  return r;
+}
+
+// The grid: every combination of the axes' values, the last axis fastest (on a refined plan, the
+// level-0 lattice).
 void expand_grid(const std::vector<AxisValues>& axes, const GeometryAxis& geo, const std::vector<Leaf>& set_items, RunAdder& runs) {
   if (axes.empty()) return;
   const Plan& plan = runs.plan;
   std::vector<std::size_t> idx(axes.size(), 0);
   while (true) {
-    PlannedRun r;
-    r.scene = geo.index >= 0 ? geo.scenes[idx[geo.index]] : plan.base;
-    if (geo.index >= 0) apply_set(r.scene, set_items);
-    r.geometry = geo.index >= 0 ? axes[geo.index].axis.labels[idx[geo.index]] : geometry_label(plan.base_spec);
-    for (std::size_t i = 0; i < axes.size(); ++i) {
-      const auto& v = axes[i].values[idx[i]];
-      Coord c{axes[i].axis.key, axes[i].axis.labels[idx[i]], 0, false};
-      c.numeric = value_number(v, c.number);
-      r.coords.push_back(c);
-      if (static_cast<int>(i) != geo.index) apply(r.scene, "axes.", axes[i].axis.key, v);
-    }
-    runs.add(std::move(r));
+    long long fine[2] = {0, 0};
+    for (std::size_t k = 0; k < plan.refine.axes.size(); ++k) fine[k] = static_cast<long long>(idx[plan.refine.axes[k].axis]) * plan.refine.stride();
+    runs.add(grid_run(axes, geo, set_items, plan, idx, fine));
     // odometer, last axis fastest
     std::size_t d = axes.size();
     while (d > 0) {
@@ -535,6 +584,33 @@ void expand_grid(const std::vector<AxisValues>& axes, const GeometryAxis& geo, c
       if (d == 0) { d = axes.size() + 1; break; }
     }
     if (d == axes.size() + 1) break;
+  }
+}
+
+// The refined plan's points beyond level 0 (sorted by level, then combination and indices), each
+// made as the grid makes its runs.
+void add_lattice_points(const std::vector<AxisValues>& axes, const GeometryAxis& geo, const std::vector<Leaf>& set_items,
+                        std::vector<LatticePoint> extra, std::size_t max_runs, RunAdder& runs) {
+  const Plan& plan = runs.plan;
+  const RefineSettings& rf = plan.refine;
+  std::stable_sort(extra.begin(), extra.end(), [&](const LatticePoint& a, const LatticePoint& b) {
+    const int la = lattice_level(rf, a.i, a.j), lb = lattice_level(rf, b.i, b.j);
+    return la != lb ? la < lb : a < b;
+  });
+  for (const auto& p : extra) {
+    if (p.i < 0 || p.j < 0 || p.i >= rf.fine_n(0) || p.j >= rf.fine_n(1)) throw std::out_of_range("a lattice point off the lattice");
+    std::vector<std::size_t> idx(axes.size(), 0);
+    std::size_t c = p.combo;
+    for (std::size_t i = axes.size(); i-- > 0;) {
+      if (i == rf.axes[0].axis || i == rf.axes[1].axis) continue;
+      idx[i] = c % axes[i].values.size();
+      c /= axes[i].values.size();
+    }
+    if (c != 0) throw std::out_of_range("a lattice point of no combination of the axes");
+    const long long fine[2] = {p.i, p.j};
+    runs.add(grid_run(axes, geo, set_items, plan, idx, fine));
+    if (plan.runs.size() > max_runs)
+      throw InputError("refine.levels", std::to_string(rf.levels), "the refined points exceed the cap: " + too_many_runs(max_runs));
   }
 }
 
@@ -583,14 +659,88 @@ void add_points(const toml::node& p, const std::vector<Leaf>& set_items, const s
   }
 }
 
+
+// [refine]: axes (two lin axes of [axes]), levels, and the criteria; every error names its key.
+RefineSettings parse_refine(const toml::node& node, const std::vector<AxisValues>& axes, std::size_t max_runs) {
+  const auto* t = node.as_table();
+  if (!t) throw InputError("refine", value_text(node), "must be a table: axes = [\"U_r\", \"f\"], levels = N, and the criteria");
+  RefineSettings r;
+  std::vector<std::string> names;
+  bool has_axes = false, has_levels = false;
+  const auto tolerance = [&](const std::string& key, const toml::node& v) {
+    double x;
+    if (!value_number(v, x) || v.is_boolean() || !std::isfinite(x) || !(x > 0))
+      throw InputError(key, value_text(v), "must be a tolerance > 0 (refine where the corners differ by more)");
+    return x;
+  };
+  for (const auto& [k, v] : *t) {
+    const std::string key = "refine." + std::string(k.str());
+    if (k.str() == "axes") {
+      const auto* a = v.as_array();
+      if (!a || a->size() != 2 || !(*a)[0].is_string() || !(*a)[1].is_string())
+        throw InputError(key, value_text(v), "must name two axes of [axes], e.g. axes = [\"U_r\", \"f\"]");
+      for (const auto& n : *a) names.push_back(n.as_string()->get());
+      has_axes = true;
+    } else if (k.str() == "levels") {
+      const auto* i = v.as_integer();
+      if (!i || i->get() < 1 || i->get() > 12) throw InputError(key, value_text(v), "must be an integer from 1 to 12 (the finest step is the coarse step / 2^levels)");
+      r.levels = static_cast<int>(i->get());
+      has_levels = true;
+    } else if (k.str() == "verdict") {
+      if (!v.is_boolean()) throw InputError(key, value_text(v), "must be true or false (refine where the chaos verdicts of the corners differ)");
+      r.verdict = v.as_boolean()->get();
+    } else if (k.str() == "eta") {
+      r.eta = tolerance(key, v);
+    } else if (k.str() == "mass_ratio") {
+      r.mass_ratio = tolerance(key, v);
+    } else {
+      throw InputError(key, value_text(v), "unknown key; valid: axes, levels, verdict, eta, mass_ratio");
+    }
+  }
+  if (!has_axes) throw InputError("refine.axes", "(missing)", "name the two axes of [axes] to refine, e.g. axes = [\"U_r\", \"f\"]");
+  if (!has_levels) throw InputError("refine.levels", "(missing)", "give the finest level, e.g. levels = 2 (the coarse step / 4)");
+  if (!r.verdict && r.eta < 0 && r.mass_ratio < 0)
+    throw InputError("refine.verdict", "false", "a refinement needs a criterion: verdict = true, or eta = tolerance, or mass_ratio = tolerance");
+  if (names[0] == names[1] || alias(names[0]) == alias(names[1])) throw InputError("refine.axes", value_text(*t->get("axes")), "must name two different axes");
+  std::string listed;
+  for (const auto& a : axes) listed += (listed.empty() ? "" : ", ") + a.axis.key;
+  for (const auto& name : names) {
+    const std::string shown = "\"" + name + "\"";
+    std::size_t found = axes.size();
+    for (std::size_t i = 0; i < axes.size(); ++i)
+      if (axes[i].axis.key == name || axes[i].axis.scene_key == alias(name)) found = i;
+    if (found == axes.size()) throw InputError("refine.axes", shown, "is not an axis of [axes]" + (listed.empty() ? std::string(" (the plan has none)") : " (axes: " + listed + ")"));
+    const AxisValues& a = axes[found];
+    if (a.axis.scene_key == "geometry" || a.axis.scene_key == "seed")
+      throw InputError("refine.axes", shown, "must be a numeric axis (geometry and seed are refined separately per value, not bisected)");
+    if (!a.lin) throw InputError("axes." + a.axis.key, "(not a lin range)", "a refined axis must be a range { lin = [a, b], n = N } (its points are the coarsest grid)");
+    if (a.ints) throw InputError("axes." + a.axis.key + ".lin", "[" + table_text(a.lo) + ", " + table_text(a.hi) + "]", "a refined axis needs real ends (write 8.0, not 8): bisected values are not integers");
+    if (a.values.size() < 2) throw InputError("axes." + a.axis.key + ".n", std::to_string(a.values.size()), "a refined axis needs n >= 2 (cells between its points)");
+    RefineAxis ra;
+    ra.key = a.axis.key;
+    ra.axis = found;
+    ra.lo = a.lo;
+    ra.hi = a.hi;
+    ra.n = static_cast<long long>(a.values.size());
+    r.axes.push_back(ra);
+    if (r.fine_n(r.axes.size() - 1) > static_cast<long long>(max_runs))
+      throw InputError("refine.levels", std::to_string(r.levels), "the finest lattice of " + ra.key + " has " + std::to_string(r.fine_n(r.axes.size() - 1)) + " values; " + too_many_runs(max_runs));
+  }
+  return r;
+}
 }  // namespace
 
-Plan parse_plan(const std::string& text, const std::string& origin, const std::string& base_dir, std::size_t max_runs) {
+namespace {
+
+Plan parse_plan_with(const std::string& text, const std::string& origin, const std::string& base_dir, std::size_t max_runs,
+                     const std::vector<LatticePoint>* extra) {
   const toml::table tbl = parse_toml(text, origin);
   check_top_keys(tbl);
   Plan plan;
   plan.origin = origin;
   plan.text = text;
+  plan.base_dir = base_dir;
+  plan.max_runs = max_runs;
   plan.name = tbl["name"].value_or(fs::path(origin).stem().string());
   if (auto b = tbl["base"]; b && !b.is_string()) throw InputError("base", value_text(*b.node()), "must be a preset name or a scene file");
   plan.base_spec = tbl["base"].value_or(std::string("flat"));
@@ -604,9 +754,14 @@ Plan parse_plan(const std::string& text, const std::string& origin, const std::s
   for (const auto& a : axes) plan.axes.push_back(a.axis);
   const GeometryAxis geo = load_geometry_axis(axes, base_dir);
   probe_axis_keys(axes, plan.base);
+  if (auto rf = tbl["refine"]) {
+    if (tbl["continuation"]) throw InputError("refine", "{...}", "cannot be combined with [continuation] (a refined level's points are independent runs)");
+    plan.refine = parse_refine(*rf.node(), axes, max_runs);
+  }
 
   RunAdder runs{plan, {}};
   expand_grid(axes, geo, set_items, runs);
+  if (extra && plan.refined()) add_lattice_points(axes, geo, set_items, *extra, max_runs, runs);
   if (auto c = tbl["continuation"]) add_continuation(*c.node(), points, max_runs, runs);
   if (auto p = tbl["points"]) add_points(*p.node(), set_items, base_dir, runs);
   if (plan.runs.empty() && axes.empty()) {
@@ -617,6 +772,18 @@ Plan parse_plan(const std::string& text, const std::string& origin, const std::s
     runs.add(std::move(r));
   }
   return plan;
+}
+
+}  // namespace
+
+Plan parse_plan(const std::string& text, const std::string& origin, const std::string& base_dir, std::size_t max_runs) {
+  return parse_plan_with(text, origin, base_dir, max_runs, nullptr);
+}
+
+Plan with_lattice_points(const Plan& plan, const std::vector<LatticePoint>& extra) {
+  Plan p = parse_plan_with(plan.text, plan.origin, plan.base_dir, plan.max_runs, &extra);
+  for (const auto& r : p.runs) p.refine_level = std::max(p.refine_level, r.level);
+  return p;
 }
 
 Plan load_plan(const std::string& path) {

@@ -36,7 +36,44 @@ struct PlannedRun {
   int order = 0;
   long long predecessor = -1;
   std::string predecessor_id;
+  // On the finest lattice of a refined plan ([refine], sweeps/refine.hpp): the combination of the
+  // other axes (odometer index over them, last fastest), the indices along the two refined axes
+  // and the level that first needs the point (-1: not on the lattice, an explicit point).
+  std::size_t combo = 0;
+  long long lattice_i = -1, lattice_j = -1;
+  int level = -1;
 };
+
+// [refine]: two numeric lin axes whose cells are bisected, level by level, where a criterion holds
+// between the corners (sweeps/refine.hpp, sweeps/README.md "Refinement").
+struct RefineAxis {
+  std::string key;        // as written in [axes]
+  std::size_t axis = 0;   // index into Plan::axes
+  double lo = 0, hi = 0;  // the ends of its lin range
+  long long n = 0;        // its values: the coarsest grid (level 0)
+};
+struct RefineSettings {
+  std::vector<RefineAxis> axes;  // two; empty: the plan is not refined
+  int levels = 0;                // the finest step is the coarse step / 2^levels
+  bool verdict = true;           // refine where the corners' chaos verdicts differ
+  double eta = -1, mass_ratio = -1;  // refine where |delta eta| (|delta m/m_p|) exceeds this (< 0: not a criterion)
+  bool enabled() const { return !axes.empty(); }
+  long long stride() const { return 1LL << levels; }  // fine lattice steps per coarse step
+  long long fine_n(std::size_t a) const { return (axes[a].n - 1) * stride() + 1; }
+};
+
+// A point of the finest lattice: the combination of the other axes and the fine indices.
+struct LatticePoint {
+  std::size_t combo = 0;
+  long long i = 0, j = 0;
+  bool operator<(const LatticePoint& o) const { return combo != o.combo ? combo < o.combo : i != o.i ? i < o.i : j < o.j; }
+  bool operator==(const LatticePoint& o) const { return combo == o.combo && i == o.i && j == o.j; }
+};
+
+// The i-th of the n values of a lin axis from lo to hi (ends exact). The one formula of lin axes
+// and of the refinement lattice: a lattice point gets the value, and so the scene and the run id,
+// it has in the uniform plan of the finest step.
+double lin_value(double lo, double hi, long long i, long long n);
 
 // [continuation]: one axis swept as paths, each point starting from its predecessor's final state.
 struct ContinuationSettings {
@@ -80,6 +117,12 @@ struct Plan {
   ContinuationSettings continuation;
   std::vector<Path> paths;       // empty without [continuation]
   bool continued() const { return !continuation.axis.empty(); }
+  std::string base_dir = ".";    // where relative scene files are (the plan file's folder)
+  std::size_t max_runs = 0;      // the expansion cap it was parsed with
+  RefineSettings refine;         // [refine]; the runs are those of `refine_level` and below
+  int refine_level = 0;          // the highest level the runs hold
+  bool refine_final = false;     // no level will be added (the finest, or nothing to refine)
+  bool refined() const { return refine.enabled(); }
 };
 
 // The most runs a plan may expand to (grid + points). A larger plan is refused before anything
@@ -91,6 +134,12 @@ inline constexpr std::size_t kMaxPlanRuns = 100000;
 Plan parse_plan(const std::string& text, const std::string& origin = "plan", const std::string& base_dir = ".",
                 std::size_t max_runs = kMaxPlanRuns);
 Plan load_plan(const std::string& path);
+// A refined plan with the lattice points `extra` (beside the level-0 grid, which it always holds)
+// at the levels their indices give: the plan re-parsed from its text, so every run is made as the
+// grid makes its runs. Throws InputError (naming refine.levels) past the plan's run cap.
+Plan with_lattice_points(const Plan& plan, const std::vector<LatticePoint>& extra);
+// The coarsest level at which a lattice point lies on the grid (0: the plan's own axes).
+int lattice_level(const RefineSettings& r, long long i, long long j);
 
 // The run identity of a resolved scene.
 std::string run_id(const Scene& scene);

@@ -15,6 +15,7 @@
 
 #include "engine/placement.hpp"
 #include "engine/run.hpp"
+#include "sweeps/run_columns.hpp"
 
 namespace gds::sweep {
 
@@ -26,6 +27,7 @@ struct Outcome {
   std::string status;     // Kind::failed: "invalid" or "error"
   std::string reason;
   std::shared_ptr<const SettledState> new_settled;  // settled by this run's worker: persist it
+  std::optional<RunRow> synthetic;                  // SweepOptions::synthetic's row (tests): stored as it is
 };
 
 // Indices of `cost` sorted by decreasing cost, ties in index order.

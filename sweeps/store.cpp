@@ -97,6 +97,10 @@ Manifest make_manifest(const Plan& plan) {
   m.base_hash = hex64(plan.base_hash);
   for (const auto& a : plan.axes) m.axes.push_back(a.key);
   m.continuation_axis = plan.continuation.axis;
+  for (const auto& a : plan.refine.axes) m.refine_axes.push_back(a.key);
+  m.refine_level = plan.refine_level;
+  m.refine_levels = plan.refine.levels;
+  m.refine_final = plan.refine_final;
   m.numeric_columns = {"U", "U_r", "f", "seed"};
   m.numeric_units = {"m", "1", "Hz", "1"};
   m.text_columns = {"geometry"};
@@ -113,6 +117,11 @@ Manifest make_manifest(const Plan& plan) {
     m.numeric_columns.push_back("path_order");
     m.numeric_units.push_back("1");
     seen.insert({"path", "branch", "predecessor", "path_order"});
+  }
+  if (plan.refined()) {  // refinement: the level that first needed the point
+    m.numeric_columns.push_back("refine_level");
+    m.numeric_units.push_back("1");
+    seen.insert("refine_level");
   }
   for (const auto& k : keys) {
     if (builtin.count(k) || !seen.insert(k).second) continue;
@@ -137,6 +146,7 @@ Manifest make_manifest(const Plan& plan) {
       double v = NAN;
       std::string unit;
       if (col == "path_order") v = r.path >= 0 ? r.order : NAN;
+      else if (col == "refine_level") v = r.level >= 0 ? r.level : NAN;
       else if (!resolved_number(r.scene, entries, col, v, unit)) v = NAN;
       mr.numbers.push_back(v);
     }
@@ -164,6 +174,9 @@ void write_manifest(const Paths& p, const Manifest& m) {
   os << "axes = " << list(m.axes) << "\nnumeric_columns = " << list(m.numeric_columns) << "\n";
   os << "numeric_units = " << list(m.numeric_units) << "\ntext_columns = " << list(m.text_columns) << "\n";
   if (!m.continuation_axis.empty()) os << "continuation_axis = " << quote(m.continuation_axis) << "\n";
+  if (!m.refine_axes.empty())
+    os << "refine_axes = " << list(m.refine_axes) << "\nrefine_level = " << m.refine_level << "\nrefine_levels = " << m.refine_levels
+       << "\nrefine_final = " << (m.refine_final ? "true" : "false") << "\n";
   for (const auto& r : m.runs) {
     std::vector<std::string> nums;
     for (double v : r.numbers) nums.push_back(table_text(v));
@@ -204,6 +217,10 @@ std::optional<Manifest> read_manifest(const Paths& p) {
   m.numeric_units = read_list(t["numeric_units"].node());
   m.text_columns = read_list(t["text_columns"].node());
   m.continuation_axis = t["continuation_axis"].value_or(std::string());
+  m.refine_axes = read_list(t["refine_axes"].node());
+  m.refine_level = static_cast<int>(t["refine_level"].value_or(std::int64_t{0}));
+  m.refine_levels = static_cast<int>(t["refine_levels"].value_or(std::int64_t{0}));
+  m.refine_final = t["refine_final"].value_or(false);
   if (const auto* runs = t["runs"].as_array())
     for (const auto& n : *runs) {
       const auto* rt = n.as_table();
@@ -291,6 +308,39 @@ void write_failed_record(const Paths& p, const PlannedRun& run, const std::strin
     res.attr("status", status);
     res.attr("failure_reason", reason);
     write_sweep_attrs(root, run);
+    f.save();
+  });
+}
+
+void write_synthetic_record(const Paths& p, const PlannedRun& run, const RunRow& row) {
+  replace_file(p.run_file(run.id), [&](const std::string& tmp) {
+    const h5::File f(tmp, h5::File::Mode::in_memory);
+    const auto root = f.root();
+    root.attr("format", std::string("gdsweep-run"));
+    root.attr("format_version", static_cast<std::int64_t>(kRunFormatVersion));
+    root.attr("status", row.status);
+    root.attr("synthetic", std::string("a test stand-in's result, not a simulation (SweepOptions::synthetic)"));
+    const auto scene = root.create_group("scene");
+    scene.attr("toml", scene_to_toml(run.scene));
+    scene.attr("name", run.scene.name);
+    const auto res = root.create_group("results");
+    res.attr("status", row.status);
+    if (!row.reason.empty()) res.attr("failure_reason", row.reason);
+    write_sweep_attrs(root, run);
+    for (std::size_t c = 0; c < kRunColumnCount; ++c) {  // where read_row_of reads each column
+      const RunColumn& col = kRunColumns[c];
+      const bool text = col.kind == ColumnKind::text;
+      if (text ? row.texts[c].empty() : std::isnan(row.numbers[c])) continue;
+      const auto g = root.exists(col.group) ? root.open_group(col.group) : root.create_group(col.group);
+      if (col.item[0] == '@') {
+        if (text) g.attr(col.item + 1, row.texts[c]);
+        else g.attr(col.item + 1, row.numbers[c]);
+      } else if (text) {
+        g.write_string(col.item, row.texts[c]);
+      } else {
+        g.write_scalar(col.item, row.numbers[c]);
+      }
+    }
     f.save();
   });
 }
@@ -445,8 +495,15 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
     root.attr("runs_total", static_cast<std::int64_t>(n));
     root.attr("runs_done", static_cast<std::int64_t>(done));
     root.attr("runs_failed", static_cast<std::int64_t>(failed));
-    root.attr("complete", static_cast<std::int64_t>(done == n ? 1 : 0));
+    // a refined sweep is complete once no level will be added and its runs are done
+    root.attr("complete", static_cast<std::int64_t>(done == n && (m.refine_axes.empty() || m.refine_final) ? 1 : 0));
     root.attr("plan", plan_text);
+    if (!m.refine_axes.empty()) {  // [refine] (sweeps/README.md "Refinement")
+      root.attr("refine_axes", m.refine_axes[0] + " " + m.refine_axes[1]);
+      root.attr("refine_level", static_cast<std::int64_t>(m.refine_level));
+      root.attr("refine_finest_level", static_cast<std::int64_t>(m.refine_levels));
+      root.attr("refine_final", static_cast<std::int64_t>(m.refine_final ? 1 : 0));
+    }
     root.attr("Conventions", std::string(h5::kConventions));  // netCDF-4/CF readers (engine/h5.hpp)
 
     const h5::Group sum = root.create_group("summary");

@@ -52,6 +52,9 @@ bool status_is_done(const std::string& status);
 // Atomic writes of one run file (temporary file + rename). Writer thread only.
 void write_run_record(const Paths& p, const PlannedRun& run, const RunResult& result);
 void write_failed_record(const Paths& p, const PlannedRun& run, const std::string& status, const std::string& reason);
+// A run file that holds a given result row (SweepOptions::synthetic, tests): the row's columns at
+// the places the column table reads them from, the run's scene and /sweep, and @synthetic.
+void write_synthetic_record(const Paths& p, const PlannedRun& run, const RunRow& row);
 // The final state a run on a continuation path stored (/final_state), as a System of `scene`
 // (the run's scene). Throws h5::Error if the file has none or it is damaged.
 std::shared_ptr<const System> read_final_state(const std::string& run_file, const Scene& scene);

@@ -434,6 +434,10 @@ class SweepSession {
     Outcome o;
     o.index = i;
     if (!r.valid) return failed(std::move(o), "invalid", r.invalid_reason);
+    if (opt_.synthetic) {  // a test stand-in: its row is the result
+      o.synthetic = opt_.synthetic(r);
+      return o;
+    }
     ++running_;
     struct Dec { std::atomic<std::size_t>& c; ~Dec() { --c; } } dec{running_};
     std::shared_ptr<const SettledState> st;
@@ -507,7 +511,8 @@ class SweepSession {
       ++rep_.interrupted;
       return;
     }
-    if (o.kind == Outcome::Kind::result) write_run_record(paths_, r, o.result);
+    if (o.synthetic) write_synthetic_record(paths_, r, *o.synthetic);
+    else if (o.kind == Outcome::Kind::result) write_run_record(paths_, r, o.result);
     else write_failed_record(paths_, r, o.status, o.reason);
     if (o.new_settled) save_settled_once(paths_, *o.new_settled);
     remove_checkpoints(paths_, r.id);
@@ -742,7 +747,12 @@ int print_status(const Paths& p, bool digest, std::ostream& out) {
   for (const auto& r : m->runs)
     if (auto it = rows.find(r.id); it != rows.end() && it->second.failed())
       out << "  failed " << r.id << " (" << r.geometry << "): " << it->second.status << ": " << it->second.reason << "\n";
-  out << (ok + failed == m->runs.size() ? "complete" : live ? "incomplete: a sweep is running" : "incomplete: rerun the same gdsweep sweep command to continue") << "\n";
+  // a refined sweep plans its next level from the results of the last one (sweeps/refine.hpp)
+  const bool more_levels = !m->refine_axes.empty() && !m->refine_final;
+  if (!m->refine_axes.empty())
+    out << "refinement " << m->refine_axes[0] << " x " << m->refine_axes[1] << ": level " << m->refine_level << " of " << m->refine_levels << " planned"
+        << (m->refine_final ? " (the last)" : "; the next level is planned from its results") << "\n";
+  out << (ok + failed == m->runs.size() && !more_levels ? "complete" : live ? "incomplete: a sweep is running" : "incomplete: rerun the same gdsweep sweep command to continue") << "\n";
   if (!live)
     if (const std::size_t behind = rebuild_store_if_behind(p, *m, rows, "gdsweep status " + p.dir))
       out << "store.h5 was behind the run files (" << behind << " run(s)): rebuilt from them\n";

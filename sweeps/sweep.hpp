@@ -33,6 +33,11 @@ struct SweepOptions {
   int rank = 0, ranks = 1;
   std::function<std::size_t()> next_task;  // MPI: global task counter (fetch-and-add); empty: local
   std::function<void()> barrier;           // MPI barrier; empty: none
+  std::function<void()> reset_tasks;       // MPI: the global task counter back to 0 (a refined sweep's next level)
+  // Tests: a stand-in for the simulation. When set, a run is not settled nor simulated: its result
+  // row is this function's, stored as a run file (write_synthetic_record) the store, the maps and
+  // a resume read like any other. Called on worker threads; must be deterministic.
+  std::function<RunRow(const PlannedRun&)> synthetic;
 };
 
 struct SweepReport {

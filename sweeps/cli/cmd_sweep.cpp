@@ -20,6 +20,7 @@
 #include "sweeps/hysteresis.hpp"
 #include "sweeps/maps.hpp"
 #include "sweeps/mpi.hpp"
+#include "sweeps/refine.hpp"
 #include "engine/progress.hpp"
 #include "sweeps/sweep.hpp"
 
@@ -64,7 +65,14 @@ int sweep_command(const SweepArgs& a) {
     if (noted) std::fprintf(stderr, "gdsweep: note: %zu of %zu runs are %s\n", noted, plan.runs.size(), first.c_str());
   }
   if (a.dry_run) {
-    if (mpi.rank() == 0) sweep::print_dry_run(plan, sweep::Paths{a.dir}, threads * mpi.ranks(), std::cout);
+    if (mpi.rank() == 0) {
+      try {
+        if (plan.refined()) sweep::print_refine_dry_run(plan, sweep::Paths{a.dir}, threads * mpi.ranks(), std::cout);
+        else sweep::print_dry_run(plan, sweep::Paths{a.dir}, threads * mpi.ranks(), std::cout);
+      } catch (const InputError& e) {
+        return report_input_error(e);
+      }
+    }
     return 0;
   }
   sweep::SweepOptions opt;
@@ -78,8 +86,14 @@ int sweep_command(const SweepArgs& a) {
   mpi.configure(opt);
   sweep::SignalGuard guard;
   sweep::SweepReport rep;
+  sweep::RefineReport refined;
   try {
-    rep = sweep::run_sweep(plan, opt);
+    if (plan.refined()) {
+      refined = sweep::run_refined_sweep(plan, opt);
+      rep = refined.sweep;
+    } else {
+      rep = sweep::run_sweep(plan, opt);
+    }
   } catch (const sweep::FolderBusy& e) {
     std::cerr << "gdsweep: error: " << e.what() << "\n";
     return sweep::kExitBusy;
@@ -98,6 +112,13 @@ int sweep_command(const SweepArgs& a) {
   std::printf("%s: %zu runs: %zu reused, %zu run now, %zu failed%s; %s on %d thread(s)%s\n", plan.name.c_str(), rep.total, rep.reused,
               rep.ran, rep.failed, rep.complete ? "" : ", not finished", Progress::format_duration(rep.wall_s).c_str(), threads,
               mpi.ranks() > 1 ? (" x " + std::to_string(mpi.ranks()) + " ranks").c_str() : "");
+  if (plan.refined()) {
+    std::printf("refinement %s x %s: level %d of %d planned%s", plan.refine.axes[0].key.c_str(), plan.refine.axes[1].key.c_str(), refined.level,
+                refined.levels, refined.final ? " (the last)" : "");
+    for (std::size_t k = 0; k < refined.cells.size(); ++k)
+      std::printf("%s level %zu: %zu of %zu cells bisected", k ? ";" : ":", k, refined.cells[k].refined, refined.cells[k].cells);
+    std::printf("\n");
+  }
   std::printf("store: %s/store.h5\n", a.dir.c_str());
   if (!rep.complete) {
     const char* why = sweep::stop_signalled() ? "interrupted" : "stopped at the wall-time limit";

@@ -2,6 +2,10 @@
 gdsweep_add_test(test_sweeps test_plan.cpp test_sweep.cpp test_continuation.cpp)
 target_link_libraries(test_sweeps PRIVATE gdsweep_sweeps)
 
+# Refinement ([refine]) on a synthetic response (SweepOptions::synthetic: no DEM).
+gdsweep_add_test(test_refine test_refine.cpp)
+target_link_libraries(test_refine PRIVATE gdsweep_sweeps)
+
 gdsweep_add_test(test_sweep_cli test_sweep_cli.cpp)
 target_link_libraries(test_sweep_cli PRIVATE gdsweep_sweeps)
 target_compile_definitions(test_sweep_cli PRIVATE GDSWEEP_BINARY="$<TARGET_FILE:gdsweep>")
