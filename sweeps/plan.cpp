@@ -713,7 +713,7 @@ RefineSettings parse_refine(const toml::node& node, const std::vector<AxisValues
     const AxisValues& a = axes[found];
     if (a.axis.scene_key == "geometry" || a.axis.scene_key == "seed")
       throw InputError("refine.axes", shown, "must be a numeric axis (geometry and seed are refined separately per value, not bisected)");
-    if (!a.lin) throw InputError("axes." + a.axis.key, "(not a lin range)", "a refined axis must be a range { lin = [a, b], n = N } (its points are the coarsest grid)");
+    if (!a.lin) throw InputError("axes." + a.axis.key, value_text(a.values), "a refined axis must be a range { lin = [a, b], n = N } (its points are the coarsest grid)");
     if (a.ints) throw InputError("axes." + a.axis.key + ".lin", "[" + table_text(a.lo) + ", " + table_text(a.hi) + "]", "a refined axis needs real ends (write 8.0, not 8): bisected values are not integers");
     if (a.values.size() < 2) throw InputError("axes." + a.axis.key + ".n", std::to_string(a.values.size()), "a refined axis needs n >= 2 (cells between its points)");
     RefineAxis ra;

@@ -269,7 +269,7 @@ void print_refine_dry_run(const Plan& plan, const Paths& p, int threads, std::os
   if (st.final) {
     out << "  level " << st.level << " is the last: the refinement is complete once the runs listed are\n";
   } else {
-    out << "  the runs listed are levels 0-" << st.level << "; level " << st.level
+    out << "  the runs listed are level" << (st.level ? "s 0-" + std::to_string(st.level) : std::string(" 0")) << "; level " << st.level
         << " is the first with runs to do, and the later levels depend on its results: at most " << uniform - static_cast<long long>(on_lattice)
         << " more runs (every cell bisected down to level " << rf.levels << ")\n";
   }

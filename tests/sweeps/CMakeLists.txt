@@ -5,6 +5,11 @@ target_link_libraries(test_sweeps PRIVATE gdsweep_sweeps)
 # Refinement ([refine]) on a synthetic response (SweepOptions::synthetic: no DEM).
 gdsweep_add_test(test_refine test_refine.cpp)
 target_link_libraries(test_refine PRIVATE gdsweep_sweeps)
+# ... and killed: SIGKILL at random moments, resumed, same digest, no stored point run again.
+add_executable(refine_driver refine_driver.cpp)
+target_link_libraries(refine_driver PRIVATE gdsweep_sweeps gdsweep_warnings)
+add_test(NAME sweep_refine_kill COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_refine_kill.py $<TARGET_FILE:gdsweep> $<TARGET_FILE:refine_driver> --kills 6)
+set_tests_properties(sweep_refine_kill PROPERTIES TIMEOUT 120)
 
 gdsweep_add_test(test_sweep_cli test_sweep_cli.cpp)
 target_link_libraries(test_sweep_cli PRIVATE gdsweep_sweeps)
