@@ -784,6 +784,39 @@ def maps_as_lines(maps, quantities, have_verdict, axis, meta):
     return fig
 
 
+def scattered(m):
+    """A map of scattered points (a refined sweep, sweeps/README.md "Refinement"): the finest grid's
+    values with cells that were not run; None for a full grid."""
+    runs = m["counts"].get("runs")
+    return None if runs is None or np.all(runs > 0) else runs > 0
+
+
+def nearest_filled(codes, run):
+    """The verdict regions of a refined map: a cell that was not run takes the verdict of the
+    nearest point run (in lattice steps); inside a cell that was not bisected every corner has
+    the same verdict, so this is the refinement's own answer there."""
+    ii, kk = np.nonzero(run & ~np.isnan(codes))
+    if len(ii) == 0:
+        return codes
+    gi, gk = np.meshgrid(np.arange(codes.shape[0]), np.arange(codes.shape[1]), indexing="ij")
+    d = (gi[..., None] - ii) ** 2 + (gk[..., None] - kk) ** 2
+    filled = codes[ii, kk][np.argmin(d, axis=-1)]
+    return np.where(run, codes, filled)
+
+
+def points_run(ax, m, run, eta=None):
+    """The points actually run, and eta's contours through them (a triangulation of the points)."""
+    ii, kk = np.nonzero(run)
+    ax.scatter(m["U_r"][ii], m["f"][kk], s=2.0, c="black", lw=0, zorder=5)
+    if eta is None:
+        return
+    ok = run & np.isfinite(eta)
+    oi, ok_ = np.nonzero(ok)
+    if len(oi) >= 4 and len(set(oi)) > 1 and len(set(ok_)) > 1:
+        cs = ax.tricontour(m["U_r"][oi], m["f"][ok_], eta[oi, ok_], levels=6, colors="black", linewidths=0.5, zorder=4)
+        ax.clabel(cs, fontsize=5, fmt="%.2g")
+
+
 def maps_as_heat(maps, quantities, have_verdict, _axis, meta):
     ncol = len(quantities) + (1 if have_verdict else 0)
     w = min(COL2 * 1.25, 2.15 * ncol)
@@ -797,6 +830,13 @@ def maps_as_heat(maps, quantities, have_verdict, _axis, meta):
             ax = axes[irow][j]
             q = quantity(m, key)
             if q is None:
+                continue
+            run = scattered(m)
+            if run is not None:  # a refined map: shaded between the points run (a triangulation), and the points
+                ii, kk = np.nonzero(run & np.isfinite(q["mean"]))
+                if len(ii) >= 3 and len(set(ii)) > 1 and len(set(kk)) > 1:
+                    pc = ax.tripcolor(m["U_r"][ii], m["f"][kk], q["mean"][ii, kk], cmap=cmap, vmin=lo, vmax=hi, shading="gouraud")
+                points_run(ax, m, run)
                 continue
             pc = ax.pcolormesh(edges(m["U_r"]), edges(m["f"]), np.ma.masked_invalid(q["mean"].T), cmap=cmap,
                                vmin=lo, vmax=hi, shading="flat")
@@ -823,9 +863,15 @@ def maps_as_heat(maps, quantities, have_verdict, _axis, meta):
             ax = axes[irow][-1]
             if m["verdict"] is None:
                 continue
-            ax.pcolormesh(edges(m["U_r"]), edges(m["f"]), np.ma.masked_invalid(m["verdict"]["codes"].T), cmap=cmap,
+            codes, run = m["verdict"]["codes"], scattered(m)
+            if run is not None:  # a refined map: verdict regions, eta's contours, the points run
+                codes = nearest_filled(codes, run)
+                q = quantity(m, "eta")
+                points_run(ax, m, run, q["mean"] if q is not None else None)
+                meta.setdefault("scattered", []).append(m["name"])
+            ax.pcolormesh(edges(m["U_r"]), edges(m["f"]), np.ma.masked_invalid(codes.T), cmap=cmap,
                           norm=norm, shading="flat")
-            if len(m["U_r"]) * len(m["f"]) <= 64:
+            if len(m["U_r"]) * len(m["f"]) <= 64 and run is None:
                 for i, u in enumerate(m["U_r"]):
                     for k, fq in enumerate(m["f"]):
                         txt = verdict_text(m, i, k)
@@ -846,9 +892,10 @@ def maps_as_heat(maps, quantities, have_verdict, _axis, meta):
             ax.patch.set_edgecolor("0.82")
             ax.set_xlim(xe[0], xe[-1])
             ax.set_ylim(ye[0], ye[-1])
-            if len(m["U_r"]) <= 12:  # ticks on the grid's values
+            full = scattered(m) is None
+            if len(m["U_r"]) <= 12 and full:  # ticks on the grid's values
                 ax.set_xticks(m["U_r"], [f"{u:g}" for u in m["U_r"]])
-            if len(m["f"]) <= 12:
+            if len(m["f"]) <= 12 and full:
                 ax.set_yticks(m["f"], [f"{v:g}" for v in m["f"]])
             ax.set_xlabel("$U/r$")
             ax.tick_params(direction="out", top=False, right=False)

@@ -158,8 +158,10 @@ std::string as_argument(const std::string& path) { return !path.empty() && path[
 void draw_map_figures(const sweep::Paths& p) {
   const auto m = sweep::read_manifest(p);
   std::set<double> freqs;
+  const int level = m->column("refine_level");  // a refined sweep: the response at the coarse grid's frequencies
   if (const int c = m->column("f"); c >= 0)
-    for (const auto& r : m->runs) freqs.insert(r.numbers[static_cast<std::size_t>(c)]);
+    for (const auto& r : m->runs)
+      if (level < 0 || r.numbers[static_cast<std::size_t>(level)] == 0) freqs.insert(r.numbers[static_cast<std::size_t>(c)]);
   const std::string dir = as_argument(p.dir), out = as_argument(p.maps_dir());
   std::vector<std::vector<std::string>> cmds = {{"maps", dir, "-o", out + "/maps"}};
   if (!m->continuation_axis.empty()) cmds.push_back({"hysteresis", dir, "-o", out + "/hysteresis"});
