@@ -174,10 +174,35 @@ void fill_map(Map& mp, const std::vector<const ManifestRun*>& members, const std
 
 }  // namespace
 
+namespace {
+
+// Map::regions: the nearest cell run (ties: the first in row-major order) gives its verdict.
+void fill_regions(Map& mp) {
+  const std::size_t nU = mp.U.size(), nF = mp.f.size();
+  if (std::all_of(mp.runs.begin(), mp.runs.end(), [](std::int64_t r) { return r > 0; })) return;
+  const auto scaled = [](const std::vector<double>& x, std::size_t i) { return x.size() > 1 ? (x[i] - x.front()) / (x.back() - x.front()) : 0.0; };
+  mp.regions = mp.verdict;
+  for (std::size_t a = 0; a < nU; ++a)
+    for (std::size_t b = 0; b < nF; ++b) {
+      if (mp.runs[a * nF + b] > 0) continue;
+      double best = INFINITY;
+      for (std::size_t c = 0; c < nU * nF; ++c) {
+        if (mp.runs[c] == 0) continue;
+        const double du = scaled(mp.U_r, a) - scaled(mp.U_r, c / nF), df = scaled(mp.f, b) - scaled(mp.f, c % nF), d = du * du + df * df;
+        if (d < best) best = d, mp.regions[a * nF + b] = mp.verdict[c];
+      }
+    }
+}
+
+}  // namespace
+
 std::vector<Map> build_maps(const Manifest& m, const std::map<std::string, RunRow>& rows) {
   const auto col = [&](const char* name) { return static_cast<std::size_t>(m.column(name)); };
   Grouping g = group_runs(m);
-  for (std::size_t k = 0; k < g.maps.size(); ++k) fill_map(g.maps[k], g.members[k], rows, col("U"), col("U_r"), col("f"));
+  for (std::size_t k = 0; k < g.maps.size(); ++k) {
+    fill_map(g.maps[k], g.members[k], rows, col("U"), col("U_r"), col("f"));
+    if (!m.refine_axes.empty()) fill_regions(g.maps[k]);
+  }
   return std::move(g.maps);
 }
 
@@ -200,7 +225,8 @@ AnswerSummary where_the_answer_stands(const Map& mp) {
   double total = 0, eta_area = 0, eta_sum = 0;
   for (std::size_t iU = 0; iU < mp.U.size(); ++iU)
     for (std::size_t iF = 0; iF < mp.f.size(); ++iF) {
-      const double w = wU[iU] * wF[iF], code = mp.at(mp.verdict, iU, iF);
+      // (a refined map: its verdict regions, which give the cells not run their nearest point's verdict)
+      const double w = wU[iU] * wF[iF], code = mp.at(mp.regions.empty() ? mp.verdict : mp.regions, iU, iF);
       total += w;
       if (std::isnan(code)) {
         a.not_analysed += w;
@@ -279,6 +305,8 @@ void write_maps(const h5::Group& parent, const std::vector<Map>& maps) {
     }
     real("chaos_verdict", mp.verdict, "chaos verdict of the primary-mass response (the seeds' common verdict, or mixed)", "1");
     real("chaos_period", mp.period, "k of the seeds' common periodic verdict (NaN: not all periodic with one k)", "1");
+    if (!mp.regions.empty())
+      real("chaos_verdict_regions", mp.regions, "chaos verdict regions of a refined map: a cell not run takes the verdict of the nearest cell run", "1");
     struct Count { const char* name; const std::vector<std::int64_t>& v; const char* long_name; };
     const Count counts[] = {
         {"runs", mp.runs, "planned runs in the cell"},
@@ -291,7 +319,8 @@ void write_maps(const h5::Group& parent, const std::vector<Map>& maps) {
     mg.dimension(U);  // U_r, a coordinate along U
     const h5::Dataset verdict = mg.dataset("chaos_verdict");
     verdict.attr("legend", verdict_legend());
-    verdict.attr("ancillary_variables", std::string("chaos_period analysed_runs chaotic_runs"));  // a cell's label
+    verdict.attr("ancillary_variables", std::string(mp.regions.empty() ? "chaos_period analysed_runs chaotic_runs"
+                                                                        : "chaos_period analysed_runs chaotic_runs chaos_verdict_regions"));  // a cell's label
     std::vector<double> codes;  // CF flags: the codes in the data's type, one word each
     std::string words;
     for (const auto& v : kVerdictCodes) {

@@ -66,6 +66,10 @@ struct Map {
   // are not all periodic with one k
   std::vector<double> period;
   std::vector<std::int64_t> analysed, chaotic;  // replicates with a verdict, of which chaotic
+  // A refined sweep's map (cells not run, sweeps/refine.hpp): the verdict regions, every cell not
+  // run taking the verdict of the nearest cell run (distance in units of each axis's range; inside
+  // a cell that was not bisected all corners agree). Empty for a map whose every cell was run.
+  std::vector<double> regions;
   std::vector<std::int64_t> below_validated;    // runs shorter or coarser than the study validated
   std::string warning;                          // non-empty when any run of the map is (their note)
   double at(const std::vector<double>& m, std::size_t iU, std::size_t iF) const { return m[iU * f.size() + iF]; }

@@ -791,19 +791,6 @@ def scattered(m):
     return None if runs is None or np.all(runs > 0) else runs > 0
 
 
-def nearest_filled(codes, run):
-    """The verdict regions of a refined map: a cell that was not run takes the verdict of the
-    nearest point run (in lattice steps); inside a cell that was not bisected every corner has
-    the same verdict, so this is the refinement's own answer there."""
-    ii, kk = np.nonzero(run & ~np.isnan(codes))
-    if len(ii) == 0:
-        return codes
-    gi, gk = np.meshgrid(np.arange(codes.shape[0]), np.arange(codes.shape[1]), indexing="ij")
-    d = (gi[..., None] - ii) ** 2 + (gk[..., None] - kk) ** 2
-    filled = codes[ii, kk][np.argmin(d, axis=-1)]
-    return np.where(run, codes, filled)
-
-
 def points_run(ax, m, run, eta=None):
     """The points actually run, and eta's contours through them (a triangulation of the points)."""
     ii, kk = np.nonzero(run)
@@ -865,7 +852,7 @@ def maps_as_heat(maps, quantities, have_verdict, _axis, meta):
                 continue
             codes, run = m["verdict"]["codes"], scattered(m)
             if run is not None:  # a refined map: verdict regions, eta's contours, the points run
-                codes = nearest_filled(codes, run)
+                codes = m["verdict"]["extra"].get("chaos_verdict_regions", codes)  # (sweeps/maps.cpp: the nearest point's verdict)
                 q = quantity(m, "eta")
                 points_run(ax, m, run, q["mean"] if q is not None else None)
                 meta.setdefault("scattered", []).append(m["name"])

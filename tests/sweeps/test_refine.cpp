@@ -111,6 +111,8 @@ struct Refined {
   }
 };
 
+bool same_code(double a, double b) { return (std::isnan(a) && std::isnan(b)) || a == b; }
+
 }  // namespace
 
 TEST(RefinePlan, LatticePointsAreThoseOfTheUniformPlansOfEachStep) {
@@ -308,6 +310,47 @@ TEST(Refine, MapsHoldTheScatteredPointsOnTheFinestValues) {
   EXPECT_LE(mp.U_r.size(), 9u);
   EXPECT_LE(mp.f.size(), 9u);
   EXPECT_EQ(m->column("refine_level") >= 0, true);
+  ASSERT_EQ(mp.regions.size(), mp.verdict.size());
+  for (std::size_t c = 0; c < mp.runs.size(); ++c)
+    if (mp.runs[c] > 0) EXPECT_TRUE(same_code(mp.regions[c], mp.verdict[c]));
+}
+
+// The verdict regions of a refined map are the uniform finest grid's verdicts (the synthetic
+// boundary never crosses a cell that was not bisected), and so is where the answer stands.
+TEST(Refine, VerdictRegionsAreThoseOfTheUniformFinestGrid) {
+  const synthetic::Response resp;
+  const std::string dr = tiny::fresh_dir("regions_refined"), du = tiny::fresh_dir("regions_uniform");
+  ASSERT_TRUE(refine(parse_plan(refined_plan(3)), dr, 2, resp).sweep.complete);
+  SweepOptions o = tiny::quiet(du, 2);
+  o.synthetic = resp;
+  ASSERT_TRUE(run_sweep(parse_plan(uniform_plan(3)), o).complete);
+  const auto maps_of = [](const std::string& dir) {
+    const Paths p{dir};
+    const auto m = read_manifest(p);
+    return build_maps(*m, load_rows(p, *m)).at(0);
+  };
+  const Map r = maps_of(dr), u = maps_of(du);
+  ASSERT_EQ(u.U_r.size(), 17u);
+  EXPECT_TRUE(u.regions.empty());  // not a refined sweep: no regions
+  std::size_t common = 0;
+  for (std::size_t a = 0; a < r.U_r.size(); ++a)
+    for (std::size_t b = 0; b < r.f.size(); ++b) {
+      const std::size_t ua = std::find(u.U_r.begin(), u.U_r.end(), r.U_r[a]) - u.U_r.begin(), ub = std::find(u.f.begin(), u.f.end(), r.f[b]) - u.f.begin();
+      ASSERT_LT(ua, u.U_r.size());
+      ASSERT_LT(ub, u.f.size());
+      EXPECT_TRUE(same_code(r.at(r.regions, a, b), u.at(u.verdict, ua, ub))) << "U/r " << r.U_r[a] << ", f " << r.f[b];
+      ++common;
+    }
+  EXPECT_GE(2 * common, u.runs.size());
+  std::printf("refined map %zu x %zu (uniform %zu x %zu), %zu cells compared\n", r.U_r.size(), r.f.size(), u.U_r.size(), u.f.size(), common);
+  // where the answer stands: every cell has a verdict; the chaotic area is the uniform grid's to
+  // within the coarser quadrature of the values the refined map has (12 f values of 17 here), and
+  // both near the exact 0.4 above the curve f = 12 Hz + 4 Hz U/r
+  const AnswerSummary ar = where_the_answer_stands(r), au = where_the_answer_stands(u);
+  EXPECT_EQ(ar.not_analysed, 0.0);
+  std::printf("chaotic area: refined %.4f, uniform %.4f\n", ar.fraction[3], au.fraction[3]);
+  EXPECT_NEAR(ar.fraction[3], au.fraction[3], 0.02);
+  EXPECT_NEAR(au.fraction[3], 0.4, 0.02);
 }
 
 TEST(RefinePlan, BadInputNamesKeyValueAndRule) {
@@ -337,7 +380,7 @@ TEST(RefinePlan, BadInputNamesKeyValueAndRule) {
       {ok_axes, "axes = [\"U_r\", \"f\"]\nlevels = 2\nverdict = false\n", "refine.verdict", "false", "needs a criterion"},
       {ok_axes, "axes = [\"U_r\", \"f\"]\nlevels = 2\nverdict = 1\n", "refine.verdict", "1", "true or false"},
       {ok_axes, "axes = [\"U_r\", \"f\"]\nlevels = 2\ntolerance = 1\n", "refine.tolerance", "1", "unknown key"},
-      {"[axes]\nU_r = [0.5, 1.0]\nf = { lin = [10.0, 20.0], n = 3 }\n", "axes = [\"U_r\", \"f\"]\nlevels = 2\n", "axes.U_r", "not a lin range",
+      {"[axes]\nU_r = [0.5, 1.0]\nf = { lin = [10.0, 20.0], n = 3 }\n", "axes = [\"U_r\", \"f\"]\nlevels = 2\n", "axes.U_r", "[ 0.5, 1.0 ]",
        "{ lin = [a, b], n = N }"},
       {"[axes]\nU_r = { lin = [0.5, 1.5], n = 2 }\nf = { lin = [10, 20], n = 3 }\n", "axes = [\"U_r\", \"f\"]\nlevels = 2\n", "axes.f.lin", "[10, 20]",
        "real ends"},
