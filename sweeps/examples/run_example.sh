@@ -2,7 +2,7 @@
 # Runs one example plan and draws its figures, in one command:
 #   sweeps/examples/run_example.sh NAME [OUT]        e.g.  sweeps/examples/run_example.sh paper-phase
 # NAME is a plan of this folder (paper-response, paper-response-long, paper-phase, paper-hysteresis,
-# chaos-map, verdict-table, quick-response, quick-phase, quick-chaos-map, quick, quick-flat); OUT defaults to NAME in the current folder.
+# chaos-map, paper-atlas, verdict-table, quick-response, quick-phase, quick-chaos-map, quick-atlas, quick, quick-flat); OUT defaults to NAME in the current folder.
 # Rerunning resumes an interrupted sweep (stored runs are kept). Environment: GDSWEEP (the
 # binary, default build/gdsweep or gdsweep on PATH), THREADS (default 2).
 set -euo pipefail

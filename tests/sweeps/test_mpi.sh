@@ -47,3 +47,28 @@ P1=$("$BIN" status "$WORK/paths_single" --digest | sed -n 's/^result digest: //p
 P2=$("$BIN" status "$WORK/paths_mpi" --digest | sed -n 's/^result digest: //p')
 echo "continuation paths: single process: $P1   2 ranks: $P2"
 [ -n "$P1" ] && [ "$P1" = "$P2" ] || { echo "FAILED: the 2-rank continuation store differs from the single-process one"; exit 1; }
+
+# a refined plan ([refine]): each level is one distributed batch (the task counter reset between
+# levels), every rank plans the same next level from the shared folder: the store equals the
+# single process's, and a rerun under mpirun runs nothing
+{ echo 'name = "mpi-refine"'; cat "$(dirname "$0")/tiny_set.toml"; cat <<'PLAN'
+[axes]
+U_r = { lin = [0.5, 1.5], n = 2 }
+f = { lin = [10.0, 20.0], n = 2 }
+[refine]
+axes = ["U_r", "f"]
+levels = 2
+verdict = false
+eta = 0.0025
+PLAN
+} > "$WORK/refine.toml"
+"$BIN" sweep "$WORK/refine.toml" -o "$WORK/refine_single" --threads 2 --progress none > "$WORK/rs.log"
+"${MPIRUN[@]}" "$BIN" sweep "$WORK/refine.toml" -o "$WORK/refine_mpi" --threads 1 --progress none > "$WORK/rm.log" 2>&1 || { cat "$WORK/rm.log"; exit 1; }
+grep -q "x 2 ranks" "$WORK/rm.log" && grep -q "level 2 of 2 planned" "$WORK/rm.log" || { echo "not 2 ranks down to level 2:"; cat "$WORK/rm.log"; exit 1; }
+R1=$("$BIN" status "$WORK/refine_single" --digest | sed -n 's/^result digest: //p')
+R2=$("$BIN" status "$WORK/refine_mpi" --digest | sed -n 's/^result digest: //p')
+echo "refinement: single process: $R1   2 ranks: $R2"
+[ -n "$R1" ] && [ "$R1" = "$R2" ] || { echo "FAILED: the 2-rank refined store differs from the single-process one"; exit 1; }
+"${MPIRUN[@]}" "$BIN" sweep "$WORK/refine.toml" -o "$WORK/refine_mpi" --threads 1 --progress none > "$WORK/rm2.log" 2>&1
+grep -q " 0 run now" "$WORK/rm2.log" || { cat "$WORK/rm2.log"; exit 1; }
+echo "MPI refinement: identical results, resume runs nothing"
