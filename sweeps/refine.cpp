@@ -236,7 +236,8 @@ RefineReport run_refined_sweep(const Plan& plan, const SweepOptions& opt) {
     rep.sweep.failed = r.failed;
     rep.sweep.interrupted = r.interrupted;
     rep.sweep.skipped = r.skipped;
-    rep.sweep.reused = r.total > rep.sweep.ran ? r.total - rep.sweep.ran : 0;
+    const std::size_t stored = r.ran + r.reused;  // (run_sweep: every run of the plan stored at its end)
+    rep.sweep.reused = stored > rep.sweep.ran ? stored - rep.sweep.ran : 0;
     rep.level = st.level;
     rep.final = st.final;
     rep.cells = st.levels;
@@ -267,7 +268,7 @@ void print_refine_dry_run(const Plan& plan, const Paths& p, int threads, std::os
     out << "  level " << k << ": " << st.levels[k].points << " runs, " << st.levels[k].refined << " of " << st.levels[k].cells
         << " cells bisected (decided by the stored results)\n";
   if (st.final) {
-    out << "  level " << st.level << " is the last: the refinement is complete once the runs listed are\n";
+    out << "  level " << st.level << " is the last: the refinement is complete once the runs listed are done\n";
   } else {
     out << "  the runs listed are level" << (st.level ? "s 0-" + std::to_string(st.level) : std::string(" 0")) << "; level " << st.level
         << " is the first with runs to do, and the later levels depend on its results: at most " << uniform - static_cast<long long>(on_lattice)

@@ -248,9 +248,13 @@ TEST(Refine, AStoppedSweepResumesWithoutRerunningAPointAndStoresTheSame) {
   // stopped after 20 runs (inside level 1 or 2), then after 10 more, then to the end on 2 threads
   const RefineReport r1 = refine(plan, b, 1, resp, &parts, 20);
   EXPECT_FALSE(r1.sweep.complete);
+  EXPECT_GE(r1.sweep.ran, 20u);  // (a stop request: the runs already computed are stored too)
+  EXPECT_LT(r1.sweep.ran, full.sweep.total);
+  EXPECT_EQ(r1.sweep.reused, 0u);  // the runs not started are neither run nor reused
   EXPECT_FALSE(read_manifest(Paths{b})->refine_final);
   const RefineReport r2 = refine(plan, b, 1, resp, &parts, 10);
   EXPECT_FALSE(r2.sweep.complete);
+  EXPECT_EQ(r2.sweep.reused, r1.sweep.ran);
   const RefineReport r3 = refine(plan, b, 2, resp, &parts);
   EXPECT_TRUE(r3.sweep.complete);
   EXPECT_EQ(parts.load(), whole.load()) << "a point was run twice";
