@@ -34,6 +34,16 @@ inline constexpr double kVerdictMixed = 5;
 // Codes 0-2 (periodic 1, periodic k, quasi-periodic): the damper settles, not chaotic.
 inline bool verdict_not_chaotic(double code) { return code >= 0 && code <= 2; }
 double verdict_code(const std::string& verdict, double period);
+
+// The verdict of a cell's replicate seeds (the maps' cells, and the corners of a refined plan's
+// cells, sweeps/refine.cpp): the seeds' common verdict code, or mixed when they disagree; the k of
+// their common periodic verdict (NaN otherwise); how many have a verdict and how many are chaotic.
+// Runs without a verdict (failed, or not analysed) are not counted.
+struct SeedVerdict {
+  double code = NAN, period = NAN;
+  std::int64_t analysed = 0, chaotic = 0;
+  void add(const RunRow& row);
+};
 std::string verdict_legend();  // the `legend` attribute
 
 struct Map {
@@ -56,6 +66,10 @@ struct Map {
   // are not all periodic with one k
   std::vector<double> period;
   std::vector<std::int64_t> analysed, chaotic;  // replicates with a verdict, of which chaotic
+  // A refined sweep's map (cells not run, sweeps/refine.hpp): the verdict regions, every cell not
+  // run taking the verdict of the nearest cell run (distance in units of each axis's range; inside
+  // a cell that was not bisected all corners agree). Empty for a map whose every cell was run.
+  std::vector<double> regions;
   std::vector<std::int64_t> below_validated;    // runs shorter or coarser than the study validated
   std::string warning;                          // non-empty when any run of the map is (their note)
   double at(const std::vector<double>& m, std::size_t iU, std::size_t iF) const { return m[iU * f.size() + iF]; }
