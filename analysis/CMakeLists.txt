@@ -45,7 +45,7 @@ else()
   file(RELATIVE_PATH gdsweep_python_path /P/share/gdsweep/plots /P/${GDSWEEP_PYTHON_INSTALL_DIR})
 endif()
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/python_path CONTENT "${gdsweep_python_path}\n")
-install(FILES plots/gdsweep_plot.py plots/gds_runfile.py plots/gds_movie.py ${CMAKE_CURRENT_BINARY_DIR}/python_path
+install(FILES plots/gdsweep_plot.py plots/gds_runfile.py plots/gds_movie.py plots/gds_design.py ${CMAKE_CURRENT_BINARY_DIR}/python_path
         DESTINATION share/gdsweep/plots)
 # `pip install analysis/python` (pyproject.toml) takes the package's version from its __version__:
 # it must be the project's.

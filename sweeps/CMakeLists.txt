@@ -22,7 +22,7 @@ if(GDSWEEP_MPI)
   target_compile_definitions(gdsweep_sweeps PRIVATE GDSWEEP_WITH_MPI=1)
 endif()
 
-add_executable(gdsweep cli/main.cpp cli/cmd_run.cpp cli/cmd_sweep.cpp)
+add_executable(gdsweep cli/main.cpp cli/cmd_run.cpp cli/cmd_sweep.cpp cli/cmd_design.cpp)
 target_link_libraries(gdsweep PRIVATE gdsweep_engine gdsweep_sweeps CLI11::CLI11 gdsweep_warnings)
 # `gdsweep analyse` and `gdsweep plot` (analysis/), when present
 foreach(src cli/cmd_analyse.cpp cli/cmd_plot.cpp)
@@ -35,6 +35,9 @@ if(TARGET gdsweep_analysis)
 endif()
 # the source tree (cmd_plot.cpp finds analysis/plots/gdsweep_plot.py there)
 target_compile_definitions(gdsweep PRIVATE GDSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# `gdsweep design` runs the package's gdsweep.design: the installed copy (prefix-relative), else the build's
+target_compile_definitions(gdsweep PRIVATE GDSWEEP_BUILD_PYTHON_DIR="${PROJECT_BINARY_DIR}/python"
+                                           GDSWEEP_PYTHON_INSTALL_DIR="${GDSWEEP_PYTHON_INSTALL_DIR}")
 set_target_properties(gdsweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS gdsweep RUNTIME DESTINATION bin)
 install(DIRECTORY examples/ DESTINATION share/gdsweep/examples PATTERN results EXCLUDE

@@ -3,7 +3,7 @@
 
     gdsweep_plot.py KIND INPUT... [-o OUT] [options]
 
-KIND: trajectory, phase, poincare, spectrum, twins, response, maps, hysteresis, movie (``KIND --help`` for each). OUT is a
+KIND: trajectory, phase, poincare, spectrum, twins, response, maps, hysteresis, movie, design (``KIND --help`` for each). OUT is a
 path without extension; OUT.png (300 dpi) and OUT.pdf (vector) are both written. Missing data
 (file, dataset, column) gives exit code 2 and a message naming it. See analysis/plots/README.md.
 """
@@ -994,6 +994,12 @@ def build_parser():
 
     kind("hysteresis", "up and down branches of a continuation sweep, bistable intervals and jumps",
          "a sweep folder (its maps/hysteresis.csv) or a hysteresis.csv", plot_hysteresis)
+
+    sp = sub.add_parser("design", help="a design search (gdsweep design): objective against constraint margin with the "
+                                       "front, and the best cavity beside the presets (gds_design.py)")
+    sp.add_argument("inputs", nargs=1, metavar="DIR", help="a gdsweep design folder (its report.json)")
+    sp.add_argument("-o", "--output", help="output path prefix (default DIR/design: DIR/design_front.*, DIR/design_cavities.*)")
+    sp.set_defaults(func=lambda a: __import__("gds_design").plot_design(a), select=[])
     return p
 
 

@@ -16,6 +16,7 @@ Action add_maps_command(CLI::App& app);    // gdsweep maps DIR
 Action add_analyse_command(CLI::App& app);  // cmd_analyse.cpp
 Action add_plot_command(CLI::App& app);     // cmd_plot.cpp
 Action add_hysteresis_command(CLI::App& app);  // cmd_sweep.cpp
+Action add_design_command(CLI::App& app);   // cmd_design.cpp: gdsweep design PLAN -o DIR (gdsweep.design)
 
 // Shared helpers.
 // "key=value" overrides of scene keys (value in TOML syntax: 0.5, "funnel", true).

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
   actions.push_back(gds::cli::add_hysteresis_command(app));
   actions.push_back(gds::cli::add_analyse_command(app));
   actions.push_back(gds::cli::add_plot_command(app));
+  actions.push_back(gds::cli::add_design_command(app));
   // A first word that is no subcommand (`gdsweep swep`): say so, with the nearest one, rather than
   // CLI11's "arguments were not expected".
   if (argc > 1 && argv[1][0] != '-') {

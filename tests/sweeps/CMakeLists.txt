@@ -43,3 +43,9 @@ set_tests_properties(sweep_netcdf_access PROPERTIES TIMEOUT 120)
 # Provenance: the binary's commit is the source tree's present one (rewritten at every build).
 add_test(NAME provenance_commit COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_provenance_commit.sh $<TARGET_FILE:gdsweep> ${PROJECT_SOURCE_DIR})
 set_tests_properties(provenance_commit PROPERTIES TIMEOUT 30)
+# Design search (issue 37): a synthetic response with a known constrained optimum stands in for the
+# sweep (design_fake_gdsweep.py): the optimum found, seeded choices, SIGKILL and resume with no run
+# stored twice, undetermined verdicts, bad plans; and one tiny real search through `gdsweep design`.
+# Needs Debian's python3-optuna. By hand (one case): /usr/bin/python3 tests/sweeps/test_design.py build/gdsweep --only NAME
+add_test(NAME sweep_design COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_design.py $<TARGET_FILE:gdsweep>)
+set_tests_properties(sweep_design PROPERTIES TIMEOUT 600)
