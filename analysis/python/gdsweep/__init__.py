@@ -16,7 +16,10 @@ open_sweep refreshes a store that is behind its folder's run files (a sweep kill
 stored them) with `gdsweep maps DIR --no-plot`, and warns (StaleStoreWarning) when it cannot; a
 damaged store or run file raises DamagedFileError (an OSError) saying how to repair it.
 
-Needs numpy, h5py and xarray (Debian: python3-numpy python3-h5py python3-xarray). Installed with
+`open_design` reads a design search folder's report (`gdsweep design`, module gdsweep.design:
+the best feasible design with its band table, the front, every evaluation, the presets).
+
+Needs numpy, h5py and xarray (the design search also Optuna: python3-optuna) (Debian: python3-numpy python3-h5py python3-xarray). Installed with
 `pip install analysis/python` (pyproject.toml there) or by `cmake --install`.
 """
 # The project's version (CMakeLists.txt project(VERSION)): pyproject.toml reads it from here, and the
@@ -26,5 +29,6 @@ __version__ = "0.1.0"
 from ._files import DamagedFileError
 from ._sweep import open_sweep, axes_of, StaleStoreWarning
 from ._run import open_run, RunFile
+from .design import open_design
 
-__all__ = ["open_sweep", "open_run", "RunFile", "axes_of", "DamagedFileError", "StaleStoreWarning"]
+__all__ = ["open_sweep", "open_run", "RunFile", "axes_of", "DamagedFileError", "StaleStoreWarning", "open_design"]

@@ -23,6 +23,7 @@ import argparse
 import hashlib
 import json
 import math
+import re
 import os
 import signal
 import subprocess
@@ -90,6 +91,14 @@ def _table(parent, key, where, required=False):
 
 
 # ---- the plan ---------------------------------------------------------------------------------
+
+class PlanRefused(DesignError):
+    """The engine's own rule, as `gdsweep sweep --dry-run` states it (key = value: rule)."""
+
+    def __init__(self, message):
+        Exception.__init__(self, message)
+        self.key, self.value, self.rule = "", "", message
+
 
 class Param:
     """A free scene key: kind 'float', 'int' or 'categorical'."""
@@ -473,8 +482,11 @@ def validate_against_binary(spec, base_dir, binary):
         r = subprocess.run([binary, "sweep", plan, "-o", os.path.join(tmp, "probe"), "--dry-run"],
                            stdin=subprocess.DEVNULL, capture_output=True, text=True)
     if r.returncode != 0:
+        # the engine's message names a key of the probe's points: say it of the design's free key
         msg = (r.stderr.strip() or r.stdout.strip()).replace(plan, "the design plan")
-        raise DesignError("design", "(the plan's scene keys)", f"refused by `gdsweep sweep`: {msg}")
+        msg = "\n".join(line for line in msg.splitlines() if line.strip())
+        msg = re.sub(r"^gdsweep: error: ", "", msg.splitlines()[-1] if msg else "refused by gdsweep sweep")
+        raise PlanRefused(re.sub(r"points\[\d+\]\.", "design.params.", msg))
 
 
 # ---- results of the store ------------------------------------------------------------------------
