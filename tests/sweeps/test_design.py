@@ -53,7 +53,7 @@ undetermined = "{undetermined}"
 max_undetermined_fraction = 0.25
 {bounds}
 [design.budget]
-evaluations = {evaluations}
+{budget}
 """
 
 failures = []
@@ -68,7 +68,8 @@ def check(cond, what):
 def write_plan(folder, **kw):
     opts = dict(seed=7, sampler="tpe", batch=4, presets="[]", undetermined="infeasible", bounds="", evaluations=48)
     opts.update(kw)
-    path = os.path.join(folder, f"plan-{opts['seed']}-{opts['sampler']}-{opts['evaluations']}.toml")
+    opts.setdefault("budget", f"evaluations = {opts['evaluations']}")
+    path = os.path.join(folder, f"plan-{opts['seed']}-{opts['sampler']}-{opts['evaluations']}-{len(os.listdir(folder))}.toml")
     with open(path, "w") as fh:
         fh.write(SYNTH.format(**opts))
     return path
@@ -183,6 +184,19 @@ def case_kill_resume(tmp, a):
     check(r.returncode == 0 and rep["evaluations"] == 32 and choices(rep)[:24] == choices(report(ref)),
           "raising the budget to 32 replays the first 24 designs and adds 8")
     check(len(new) <= 8 * 4 and not (set(new) & ref_runs), f"and runs only new points ({len(new)} runs, none stored before)")
+
+
+def case_budget(tmp, _a):
+    # the fake's runs take wall_time_s = 1: the flat preset costs 4 CPU s, a design 4
+    out = os.path.join(tmp, "cpu")
+    r = design(write_plan(tmp, presets='["flat"]', batch=2, budget="cpu_s = 30"), out)
+    rep = report(out)
+    last = rep["designs"][-2:]
+    before = rep["cpu_s_runs"] - sum(d["result"]["cpu_s"] for d in last if d["name"] not in {e["name"] for e in rep["designs"][:-2]})
+    check(r.returncode == 0 and rep["cpu_s_runs"] >= 30 and before < 30,
+          f"cpu_s = 30: batches go on while the runs' CPU (presets included) is below it ({before:g} s before the last batch, "
+          f"{rep['cpu_s_runs']:g} s after it, {rep['evaluations']} evaluations)")
+    check(rep["presets"] and rep["presets"][0]["result"]["objective"] is not None, "the preset is evaluated on the band")
 
 
 def case_undetermined(tmp, _a):
@@ -303,7 +317,7 @@ def case_real(tmp, a):
 
 
 CASES = {"optimum": case_optimum, "seeded": case_seeded, "kill_resume": case_kill_resume,
-         "undetermined": case_undetermined, "bad_plans": case_bad_plans, "real": case_real}
+         "budget": case_budget, "undetermined": case_undetermined, "bad_plans": case_bad_plans, "real": case_real}
 
 
 def main():

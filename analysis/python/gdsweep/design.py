@@ -669,6 +669,7 @@ def run_search(spec, plan_path, out_dir, binary, threads=None, log=print, sweep_
     evaluated, designs, cpu, t0 = [], [], 0.0, time.monotonic()
     counted_ids = set()
     reused = ran = 0
+    presets_counted = not spec.presets
     code = EXIT_OK
 
     def need(names):
@@ -708,30 +709,36 @@ def run_search(spec, plan_path, out_dir, binary, threads=None, log=print, sweep_
             presets_missing = need([preset_name(p) for p in spec.presets])
         else:
             reused += len(batch)
+        if not presets_counted and not presets_missing:  # the presets' runs count against cpu_s too
+            presets_counted = True
+            for p in spec.presets:
+                cpu += _count_cpu(band_rows(rows, spec, preset_name(p)), counted_ids)
         for trial, name, values in batch:
             rs = band_rows(rows, spec, name)
             if any(r is None for r in rs):  # (the sweep completed, so this is an error of ours or of the store)
                 log(f"gdsweep design: error: design {name} has runs missing from the store after its sweep")
                 return EXIT_FAILURE, None
             res = evaluate(spec, rs)
-            for r in rs:
-                if r["id"] not in counted_ids and _number(r.get("wall_time_s")):
-                    counted_ids.add(r["id"])
-                    cpu += r["wall_time_s"]
+            cpu += _count_cpu(rs, counted_ids)
             _tell(study, trial, spec, res)
             evaluated.append({"trial": trial.number, "name": name, "params": values, "result": res,
                               "band": band_table(spec, rs)})
-    for p in spec.presets:
-        for r in band_rows(rows, spec, preset_name(p)):
-            if r is not None and r["id"] not in counted_ids and _number(r.get("wall_time_s")):
-                counted_ids.add(r["id"])
-                cpu += r["wall_time_s"]
     report = make_report(spec, rows, evaluated, cpu, time.monotonic() - t0, complete=(code == EXIT_OK),
                          reused=reused, ran=ran)
     write_outputs(out_dir, spec, report)
     if code == EXIT_STOPPED:
-        log(f"gdsweep design: stopped; rerun the same command to resume (no stored run is evaluated again)")
+        log("gdsweep design: stopped; rerun the same command to resume (no stored run is evaluated again)")
     return code, report
+
+
+def _count_cpu(rs, counted_ids):
+    """CPU seconds (wall_time_s of single-threaded runs) of the rows not counted yet."""
+    total = 0.0
+    for r in rs:
+        if r is not None and r["id"] not in counted_ids and _number(r.get("wall_time_s")):
+            counted_ids.add(r["id"])
+            total += r["wall_time_s"]
+    return total
 
 
 def make_report(spec, rows, evaluated, cpu, wall, complete, reused=0, ran=0):
@@ -786,7 +793,7 @@ def make_report(spec, rows, evaluated, cpu, wall, complete, reused=0, ran=0):
                         "max_undetermined_fraction": spec.max_undetermined, "bounds": spec.bounds},
         "budget": {"evaluations": spec.evaluations, "cpu_s": spec.cpu_s},
         "evaluations": len(evaluated), "distinct_designs": len(unique),
-        "batches_run": ran, "batches_from_store": reused,
+        "designs_run_now": ran, "designs_from_store": reused,
         "cpu_s_runs": cpu, "wall_s_this_call": wall,
         "undetermined_runs": und, "design_runs": runs,
         "warnings": warn,
