@@ -171,6 +171,13 @@ def case_kill_resume(tmp, a):
     ref_runs = set(os.listdir(os.path.join(ref, "sweep", "runs")))
     check(set(os.listdir(os.path.join(out, "sweep", "runs"))) == ref_runs,
           f"and holds the same {len(ref_runs)} runs, no more")
+    # a second search on the folder while one runs: refused with exit 6, the first goes on
+    p = design(write_plan(tmp, evaluations=28), out, dict(env, FAKE_DELAY="0.5"), wait=False)  # 4 designs more: 8 s of runs
+    time.sleep(1.5)
+    r2 = design(plan, out, env)
+    p.wait()
+    check(r2.returncode == 6 and "in use by another gdsweep design" in r2.stderr and p.returncode == 0,
+          f"a second search on the folder is refused with exit 6 while the first runs ({r2.returncode}, {r2.stderr.strip()[-120:]})")
     before = len(log_lines(logf))
     r = design(plan, out, env)
     check(r.returncode == 0 and len(log_lines(logf)) == before and choices(report(out)) == choices(report(ref)),

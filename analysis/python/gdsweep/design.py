@@ -20,6 +20,7 @@ so a search stopped anywhere (SIGKILL included) goes on where it stopped and eva
 and a rerun from scratch makes the same choices.
 """
 import argparse
+import fcntl
 import hashlib
 import json
 import math
@@ -660,6 +661,18 @@ def run_search(spec, plan_path, out_dir, binary, threads=None, log=print, sweep_
     base_dir = os.path.dirname(os.path.abspath(plan_path))
     sweep_dir = os.path.join(out_dir, "sweep")
     os.makedirs(out_dir, exist_ok=True)
+    # one search per folder (the kernel drops the lock when its holder dies, so a killed search never blocks its resume)
+    lock = open(os.path.join(out_dir, ".design.lock"), "a+")
+    try:
+        fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        lock.seek(0)
+        log(f"gdsweep design: error: -o = {json.dumps(out_dir)}: is in use by another gdsweep design ({lock.read().strip()})")
+        return EXIT_BUSY, None
+    lock.seek(0)
+    lock.truncate()
+    lock.write(f"pid {os.getpid()}, started {time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n")
+    lock.flush()
     _write_atomic(os.path.join(out_dir, "design.toml"), spec.text)
     os.environ["GDSWEEP_BINARY"] = binary  # open_sweep refreshes a store behind its run files with it
     stop = _Stop()
