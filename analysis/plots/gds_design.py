@@ -117,10 +117,10 @@ def plot_cavities(rep, out):
     if rep.get("best"):
         b = rep["best"]
         path = next((p for p in b.get("run_paths", []) if p), "")
-        items.append(("best: " + ", ".join(f"{k.split('.')[-1]} {v:g}" if isinstance(v, (int, float)) else f"{k.split('.')[-1]} {v}"
-                                            for k, v in b["params"].items()), path))
+        items.append(("best\n" + "\n".join(f"{k.split('.')[-1]} {v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool)
+                                             else f"{k.split('.')[-1]} {v}" for k, v in b["params"].items()), path))
     for p in rep["presets"]:
-        items.append((f"preset {p['name']}", next((x for x in p.get("run_paths", []) if x), "")))
+        items.append((f"preset\n{p['name']}", next((x for x in p.get("run_paths", []) if x), "")))
     items = [(t, p) for t, p in items if p and os.path.isfile(p)]
     if not items:
         raise DataError("no run file of the best design or of a preset to draw")

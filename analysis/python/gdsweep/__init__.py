@@ -29,6 +29,13 @@ __version__ = "0.1.0"
 from ._files import DamagedFileError
 from ._sweep import open_sweep, axes_of, StaleStoreWarning
 from ._run import open_run, RunFile
-from .design import open_design
+
+
+def open_design(path):
+    """The report of a design search folder (DIR/report.json, `gdsweep design`) as a dict: see
+    gdsweep.design.open_design (imported on call, so that `python3 -m gdsweep.design` runs the module once)."""
+    from .design import open_design as _open
+    return _open(path)
+
 
 __all__ = ["open_sweep", "open_run", "RunFile", "axes_of", "DamagedFileError", "StaleStoreWarning", "open_design"]

@@ -510,8 +510,35 @@ def read_rows(sweep_dir):
         row["id"] = str(rid)
         key = (row.get("name", ""), _key_number(row.get("U_r")), _key_number(row.get("U")),
                _key_number(row.get("f")), int(row["seed"]) if _number(row.get("seed")) else None)
+        row["cpu_s"] = _run_cpu_s(row)
         rows[key] = row
     return rows
+
+
+_CPU_CACHE = {}
+
+
+def _run_cpu_s(row):
+    """The CPU seconds of a stored run: its run file's provenance@cpu_time_s (the CPU time of the
+    run's thread in the session that finished it: a run resumed from a checkpoint counts its last
+    session only), else its wall_time_s (a store without run files). Wall times of runs on a shared
+    machine are several times their CPU time (4.4x in the search of the results page)."""
+    rid, path = row["id"], row.get("run_path") or ""
+    if rid in _CPU_CACHE:
+        return _CPU_CACHE[rid]
+    v = None
+    if path and row.get("status") not in ("pending", "interrupted"):
+        try:
+            import h5py
+            with h5py.File(path, "r") as f:
+                v = float(f["provenance"].attrs["cpu_time_s"])
+        except (OSError, KeyError, TypeError, ValueError):
+            v = None
+    if v is None:
+        w = row.get("wall_time_s")
+        return float(w) if _number(w) else 0.0
+    _CPU_CACHE[rid] = v
+    return v
 
 
 def _key_number(v):
@@ -540,8 +567,7 @@ def evaluate(spec, rows):
     """A design's result from its band rows: objective, constraint values (<= 0 feasible), margin, counts."""
     n = len(rows)
     failed = [r for r in rows if r["status"] not in _GOOD_STATUS]
-    res = {"runs": n, "run_ids": [r["id"] for r in rows], "cpu_s": sum(r.get("wall_time_s", 0.0) or 0.0 for r in rows
-                                                                      if _number(r.get("wall_time_s")))}
+    res = {"runs": n, "run_ids": [r["id"] for r in rows], "cpu_s": sum(r.get("cpu_s", 0.0) for r in rows)}
     verdicts = [str(r.get("chaos_verdict") or "") for r in rows]
     res["chaotic"] = sum(v == "chaotic" for v in verdicts)
     res["undetermined"] = sum(v == "undetermined" for v in verdicts)
@@ -575,7 +601,7 @@ def evaluate(spec, rows):
             cons.append((x - b["limit"]) / scale if b["side"] == "max" else (b["limit"] - x) / scale)
         names.append(f"{b['quantity']}_{b['reduce']}_{b['side']}")
     res["constraints"] = dict(zip(names, cons))
-    res["margin"] = -max(cons) if cons else 0.0
+    res["margin"] = 0.0 - max(cons) if cons else 0.0  # (0.0 - 0.0 is 0.0, where -0.0 would print as "-0")
     res["feasible"] = all(c <= 0 for c in cons)
     # an undetermined verdict taken as feasible: the design stands on runs whose verdict is unknown
     res["undetermined_share"] = unknown / n
@@ -745,12 +771,12 @@ def run_search(spec, plan_path, out_dir, binary, threads=None, log=print, sweep_
 
 
 def _count_cpu(rs, counted_ids):
-    """CPU seconds (wall_time_s of single-threaded runs) of the rows not counted yet."""
+    """CPU seconds of the rows not counted yet (_run_cpu_s)."""
     total = 0.0
     for r in rs:
-        if r is not None and r["id"] not in counted_ids and _number(r.get("wall_time_s")):
+        if r is not None and r["id"] not in counted_ids:
             counted_ids.add(r["id"])
-            total += r["wall_time_s"]
+            total += r.get("cpu_s", 0.0)
     return total
 
 
@@ -857,7 +883,7 @@ def report_text(rep):
            f"constraints: no chaotic run = {rep['constraints']['no_chaotic']}, undetermined counts as "
            f"{rep['constraints']['undetermined']}; bounds {rep['constraints']['bounds']}",
            f"sampler: optuna {rep['sampler']['version']} {rep['sampler']['sampler']}, seed {rep['sampler']['seed']}",
-           f"CPU: {rep['cpu_s_runs']:.0f} s of runs (sum of the stored runs' wall_time_s, presets included)"]
+           f"CPU: {rep['cpu_s_runs']:.0f} s of runs (their run files' provenance@cpu_time_s, presets included)"]
     for w in rep["warnings"]:
         out.append("WARNING: " + w)
 
