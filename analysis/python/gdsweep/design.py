@@ -494,11 +494,12 @@ def validate_against_binary(spec, base_dir, binary):
 
 def read_rows(sweep_dir):
     """{(name, amplitude, f, seed): row} of every run in the store (through gdsweep.open_sweep)."""
-    from ._sweep import open_sweep
+    from ._sweep import open_sweep, StaleStoreWarning
     if not os.path.exists(os.path.join(sweep_dir, "store.h5")):
         return {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
+        warnings.simplefilter("default", StaleStoreWarning)  # a store that could not be refreshed is said
         ds = open_sweep(sweep_dir, dims=["id"])
     cols = [c for c in ("name", "geometry", "U", "U_r", "f", "seed", "status", "reason", "chaos_verdict", "run_path")
             + RESULT_COLUMNS if c in ds.variables]
