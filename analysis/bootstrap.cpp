@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "engine/rng.hpp"
+#include "engine/common/rng.hpp"
 
 namespace gds::analysis {
 

@@ -4,7 +4,7 @@
 // integrated autocorrelation time of the residuals, so that the resampled sequences keep the
 // period-to-period memory of the scatter (the grains' force is correlated from period to period:
 // D1 over 200 points has an effective sample of ~20, not 200). Deterministic: xoshiro256** seeded
-// from BootstrapOptions::seed (engine/rng.hpp, Rng::from_seed).
+// from BootstrapOptions::seed (engine/common/rng.hpp, Rng::from_seed).
 #include <cstddef>
 #include <cstdint>
 #include <span>

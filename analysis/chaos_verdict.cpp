@@ -7,7 +7,7 @@
 #include <optional>
 #include <vector>
 
-#include "engine/number_text.hpp"
+#include "engine/common/number_text.hpp"
 
 namespace gds::analysis {
 

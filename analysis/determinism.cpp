@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "engine/rng.hpp"
+#include "engine/common/rng.hpp"
 
 namespace gds::analysis {
 

@@ -7,8 +7,8 @@
 #include <stdexcept>
 
 #include "analysis/poincare.hpp"
-#include "engine/atomic_file.hpp"
-#include "engine/run_output.hpp"
+#include "engine/output/atomic_file.hpp"
+#include "engine/output/run_output.hpp"
 #include "gdsweep/version.hpp"
 
 namespace gds::analysis {

@@ -1,5 +1,5 @@
 #pragma once
-// Per-run analysis of a stored run (engine/run_output.cpp layout): the chaos verdict of the
+// Per-run analysis of a stored run (engine/output/run_output.cpp layout): the chaos verdict of the
 // primary-mass response from the stroboscopic samples, spectra of the stored signals, and the
 // fundamentals of eq. (3)-(6) recomputed from the stored F and Gamma for comparison with the
 // engine's on-the-fly values. Written back into the run as an `/analysis` group (layout in
@@ -12,7 +12,7 @@
 #include "analysis/chaos_verdict.hpp"
 #include "analysis/fundamentals.hpp"
 #include "analysis/spectrum.hpp"
-#include "engine/h5.hpp"
+#include "engine/output/h5.hpp"
 
 namespace gds::analysis {
 

@@ -6,7 +6,7 @@
 #include <functional>
 #include <limits>
 
-#include "engine/twins.hpp"  // kTwinFlatRatio, kTwinGrownFactor: the settled stop tests what this reads
+#include "engine/twins/twins.hpp"  // kTwinFlatRatio, kTwinGrownFactor: the settled stop tests what this reads
 
 namespace gds::analysis {
 

@@ -5,7 +5,7 @@
 #include <numeric>
 #include <stdexcept>
 
-#include "engine/rng.hpp"
+#include "engine/common/rng.hpp"
 
 namespace gds::analysis {
 

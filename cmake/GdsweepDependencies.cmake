@@ -3,7 +3,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # Eigen's heap arrays on 64-byte boundaries (the stack ones as before), for every target alike (one
 # rule for the whole program: an array allocated in one file may be freed in another). Each
 # column of the grain state then starts at the same offset within a cache line in every array,
-# so the integration sweeps can align all their loads and stores at once (engine/system.cpp,
+# so the integration sweeps can align all their loads and stores at once (engine/system/system.cpp,
 # kick_drift). The arithmetic does not change: Eigen's SSE2 packets need 16 bytes either way.
 add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=64 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
 find_package(OpenMP REQUIRED COMPONENTS CXX)

@@ -38,7 +38,7 @@ endif()
 # or a division may be evaluated speculatively). Without them the loops over contacts keep a
 # library call and branches, and do not vectorise. And -ffp-contract=off: GCC's default in C++ is
 # to fuse a * b + c into one FMA wherever the target has it (AVX-512F, the first of the kernels'
-# clones in engine/system.cpp, and -march=native), which rounds once instead of twice and so
+# clones in engine/system/system.cpp, and -march=native), which rounds once instead of twice and so
 # changes results between machines.
 add_compile_options(-fno-math-errno -fno-trapping-math -ffp-contract=off)
 if(GDSWEEP_SANITIZE)

@@ -9,8 +9,8 @@
 #include <sstream>
 #include <utility>
 
-#include "engine/atomic_file.hpp"
-#include "engine/input_error.hpp"
+#include "engine/output/atomic_file.hpp"
+#include "engine/common/input_error.hpp"
 
 namespace gds::sweep {
 

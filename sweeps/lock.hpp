@@ -9,11 +9,11 @@
 #include <stdexcept>
 #include <string>
 
-#include "engine/exit_codes.hpp"
+#include "engine/common/exit_codes.hpp"
 
 namespace gds::sweep {
 
-using gds::kExitBusy;  // engine/exit_codes.hpp
+using gds::kExitBusy;  // engine/common/exit_codes.hpp
 
 class FolderBusy : public std::runtime_error {
  public:

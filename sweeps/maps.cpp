@@ -8,8 +8,8 @@
 #include <stdexcept>
 #include <tuple>
 
-#include "engine/h5.hpp"
-#include "engine/number_text.hpp"
+#include "engine/output/h5.hpp"
+#include "engine/common/number_text.hpp"
 
 namespace gds::sweep {
 

@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-#include "engine/h5.hpp"
+#include "engine/output/h5.hpp"
 #include "sweeps/manifest.hpp"
 #include "sweeps/run_columns.hpp"
 

@@ -11,11 +11,11 @@
 #include <set>
 #include <sstream>
 
-#include "engine/hash.hpp"
-#include "engine/input_error.hpp"
-#include "engine/number_text.hpp"
-#include "engine/placement.hpp"
-#include "engine/scene_io.hpp"
+#include "engine/common/hash.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/common/number_text.hpp"
+#include "engine/system/placement.hpp"
+#include "engine/scene/scene_io.hpp"
 
 namespace gds::sweep {
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/number_text.hpp"
-#include "engine/scene.hpp"
+#include "engine/common/number_text.hpp"
+#include "engine/scene/scene.hpp"
 
 namespace gds::sweep {
 
@@ -97,7 +97,7 @@ std::string run_id(const Scene& scene);
 // The identity of a point on a continuation path: its scene and where it starts, the settled
 // packing (predecessor "") or the final state of the run `predecessor_id`.
 std::string continued_run_id(const Scene& scene, const std::string& predecessor_id);
-using gds::hex64;  // (engine/number_text.hpp)
+using gds::hex64;  // (engine/common/number_text.hpp)
 
 // Expected cost of a run in grain-steps ((driven + twin) steps x max(grains, 1) x a geometry factor).
 double expected_cost(const Scene& scene);

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "engine/progress.hpp"
+#include "engine/run/progress.hpp"
 
 namespace gds::sweep {
 

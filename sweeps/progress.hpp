@@ -1,5 +1,5 @@
 #pragma once
-// What the sweep's progress line says (drawn by gds::Progress, engine/progress.hpp): runs done /
+// What the sweep's progress line says (drawn by gds::Progress, engine/run/progress.hpp): runs done /
 // total, running, failed, elapsed and ETA (from the expected costs of what is left and the rate
 // measured in this session, the finished runs and the done part of the running ones), after a bar
 // when the line is redrawn in place.

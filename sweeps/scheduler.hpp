@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/placement.hpp"
-#include "engine/run.hpp"
+#include "engine/system/placement.hpp"
+#include "engine/run/run.hpp"
 
 namespace gds::sweep {
 

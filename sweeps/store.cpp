@@ -12,15 +12,15 @@
 #include <sstream>
 
 #include "analysis/run_analysis.hpp"
-#include "engine/atomic_file.hpp"
-#include "engine/h5.hpp"
-#include "engine/hash.hpp"
-#include "engine/input_error.hpp"
-#include "engine/number_text.hpp"
-#include "engine/run_output.hpp"
-#include "engine/scene_accuracy.hpp"
-#include "engine/scene_io.hpp"
-#include "engine/system_state.hpp"
+#include "engine/output/atomic_file.hpp"
+#include "engine/output/h5.hpp"
+#include "engine/common/hash.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/common/number_text.hpp"
+#include "engine/output/run_output.hpp"
+#include "engine/scene/scene_accuracy.hpp"
+#include "engine/scene/scene_io.hpp"
+#include "engine/system/system_state.hpp"
 #include "sweeps/maps.hpp"
 
 namespace gds::sweep {
@@ -240,7 +240,7 @@ void write_sweep_attrs(const h5::Group& root, const PlannedRun& run) {
   const auto sw = root.create_group("sweep");
   sw.attr("run_id", run.id);
   sw.attr("geometry", run.geometry);
-  // shorter or coarser than the run-time/error study validated (engine/scene_accuracy.hpp)
+  // shorter or coarser than the run-time/error study validated (engine/scene/scene_accuracy.hpp)
   if (const std::string note = outside_validated_protocol(run.scene); !note.empty()) sw.attr("accuracy_note", note);
   for (const auto& c : run.coords) {
     if (c.numeric) sw.attr(c.key, c.number);
@@ -447,7 +447,7 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
     root.attr("runs_failed", static_cast<std::int64_t>(failed));
     root.attr("complete", static_cast<std::int64_t>(done == n ? 1 : 0));
     root.attr("plan", plan_text);
-    root.attr("Conventions", std::string(h5::kConventions));  // netCDF-4/CF readers (engine/h5.hpp)
+    root.attr("Conventions", std::string(h5::kConventions));  // netCDF-4/CF readers (engine/output/h5.hpp)
 
     const h5::Group sum = root.create_group("summary");
     sum.attr("rows", static_cast<std::int64_t>(n));
@@ -527,7 +527,7 @@ bool excluded(const std::string& name) {
   return ex.count(name) > 0;
 }
 
-// What the files carry for netCDF-4/CF readers (engine/h5.hpp): CF units, long names, coordinates,
+// What the files carry for netCDF-4/CF readers (engine/output/h5.hpp): CF units, long names, coordinates,
 // ancillary variables (a map's seed scatter, the verdict's counts: what a reader draws them with),
 // flags and conventions, and the dimension scales' bookkeeping. Metadata, not results: left out,
 // as are the dimensions without values (h5::Dataset::is_bare_dimension), so that the digest of a

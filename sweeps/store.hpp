@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/run.hpp"
+#include "engine/run/run.hpp"
 #include "sweeps/manifest.hpp"
 #include "sweeps/plan.hpp"
 #include "sweeps/run_columns.hpp"

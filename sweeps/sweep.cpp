@@ -15,12 +15,12 @@
 #include <set>
 #include <sstream>
 
-#include "engine/atomic_file.hpp"
+#include "engine/output/atomic_file.hpp"
 #include "gdsweep/version.hpp"
-#include "engine/h5.hpp"
-#include "engine/input_error.hpp"
-#include "engine/progress.hpp"
-#include "engine/scene_io.hpp"
+#include "engine/output/h5.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/run/progress.hpp"
+#include "engine/scene/scene_io.hpp"
 #include "sweeps/continuation.hpp"
 #include "sweeps/progress.hpp"
 #include "sweeps/scheduler.hpp"

@@ -8,14 +8,14 @@
 
 #include <memory>
 
-#include "engine/exit_codes.hpp"
+#include "engine/common/exit_codes.hpp"
 #include "sweeps/lock.hpp"
 #include "sweeps/plan.hpp"
 #include "sweeps/store.hpp"
 
 namespace gds::sweep {
 
-using gds::kExitInterrupted;  // engine/exit_codes.hpp
+using gds::kExitInterrupted;  // engine/common/exit_codes.hpp
 
 struct SweepOptions {
   std::string dir;

@@ -1,6 +1,6 @@
 """`gdsweep plot movie`: the cavity and its grains from the frames a run wrote (record.particles).
 
-The frames are VTK XML PolyData files in the run's folder RUN.vtk (engine/particle_frames.hpp):
+The frames are VTK XML PolyData files in the run's folder RUN.vtk (engine/output/particle_frames.hpp):
 grains.pvd / walls.pvd list them with their times. They are read here with a small reader of that
 one layout (base64 binary or ASCII DataArrays), so a movie needs numpy and matplotlib only, not VTK.
 The picture: the cavity seen from the front (x-z) and from the side (y-z), in the lab frame (the

@@ -1,4 +1,4 @@
-"""Reading gdsweep run files (engine/run_output.cpp layout) and sweep folders for the plots.
+"""Reading gdsweep run files (engine/output/run_output.cpp layout) and sweep folders for the plots.
 
 Every missing file, group or dataset raises DataError with a message that names it; the plotting
 command turns that into exit code 2.
@@ -251,7 +251,7 @@ def _no_rows(what):
 
 
 def rows_from_runs(files, warn):
-    """One dict per successful run file (engine/run_output.cpp layout); failed runs go to warn()."""
+    """One dict per successful run file (engine/output/run_output.cpp layout); failed runs go to warn()."""
     rows, failed = [], []
     for p in files:
         r = Run(p)

@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "analysis/run_analysis.hpp"
-#include "engine/atomic_file.hpp"
-#include "engine/input_error.hpp"
-#include "engine/number_text.hpp"
+#include "engine/output/atomic_file.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/common/number_text.hpp"
 #include "sweeps/cli/commands.hpp"
 
 namespace gds::cli {

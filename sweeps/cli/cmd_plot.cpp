@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/input_error.hpp"
+#include "engine/common/input_error.hpp"
 #include "sweeps/cli/commands.hpp"
 
 // The build gives the source tree (sweeps/CMakeLists.txt: GDSWEEP_SOURCE_DIR), used when no

@@ -13,14 +13,14 @@
 #include <iostream>
 #include <optional>
 
-#include "engine/atomic_file.hpp"
-#include "engine/checkpoint.hpp"
-#include "engine/input_error.hpp"
-#include "engine/placement.hpp"
-#include "engine/run.hpp"
-#include "engine/run_output.hpp"
-#include "engine/scene_accuracy.hpp"
-#include "engine/scene_io.hpp"
+#include "engine/output/atomic_file.hpp"
+#include "engine/run/checkpoint.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/system/placement.hpp"
+#include "engine/run/run.hpp"
+#include "engine/output/run_output.hpp"
+#include "engine/scene/scene_accuracy.hpp"
+#include "engine/scene/scene_io.hpp"
 #include "sweeps/cli/commands.hpp"
 #include "sweeps/sweep.hpp"
 

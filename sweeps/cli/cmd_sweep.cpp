@@ -13,14 +13,14 @@
 #include <sstream>
 #include <thread>
 
-#include "engine/atomic_file.hpp"
-#include "engine/input_error.hpp"
-#include "engine/scene_accuracy.hpp"
+#include "engine/output/atomic_file.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/scene/scene_accuracy.hpp"
 #include "sweeps/cli/commands.hpp"
 #include "sweeps/hysteresis.hpp"
 #include "sweeps/maps.hpp"
 #include "sweeps/mpi.hpp"
-#include "engine/progress.hpp"
+#include "engine/run/progress.hpp"
 #include "sweeps/sweep.hpp"
 
 namespace gds::cli {

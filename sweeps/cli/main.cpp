@@ -6,14 +6,14 @@
 #include <string>
 #include <vector>
 
-#include "engine/input_error.hpp"
-#include "engine/scene_io.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/scene/scene_io.hpp"
 #include "gdsweep/version.hpp"
 #include "sweeps/cli/commands.hpp"
 
 namespace {
 
-// The one error path of every subcommand (engine/exit_codes.hpp): each handles what it expects
+// The one error path of every subcommand (engine/common/exit_codes.hpp): each handles what it expects
 // and returns its code; whatever escapes it still gets a message and a catalogued code.
 int run_action(const gds::cli::Action& action) {
   try {

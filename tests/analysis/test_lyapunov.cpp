@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "analysis/lyapunov.hpp"
-#include "engine/rng.hpp"
+#include "engine/common/rng.hpp"
 #include "test_systems.hpp"
 
 namespace ga = gds::analysis;

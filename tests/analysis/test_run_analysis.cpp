@@ -14,10 +14,10 @@
 #include <vector>
 
 #include "analysis/run_analysis.hpp"
-#include "engine/h5.hpp"
-#include "engine/run.hpp"
-#include "engine/run_output.hpp"
-#include "engine/scene_io.hpp"
+#include "engine/output/h5.hpp"
+#include "engine/run/run.hpp"
+#include "engine/output/run_output.hpp"
+#include "engine/scene/scene_io.hpp"
 #include "test_systems.hpp"
 #include "twin_systems.hpp"
 

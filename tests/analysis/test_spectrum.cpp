@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "engine/rng.hpp"
+#include "engine/common/rng.hpp"
 #include "analysis/spectrum.hpp"
 
 namespace ga = gds::analysis;

@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "engine/rng.hpp"
+#include "engine/common/rng.hpp"
 
 namespace gds::analysis::testing {
 

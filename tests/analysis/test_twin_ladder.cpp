@@ -8,7 +8,7 @@
 //   (c) a thin orbit (a linear oscillator) driven weakly by a chaotic 40-site bath: a kick below
 //       the many-body floor is carried up to the floor, which alone looks like chaos; with a kick
 //       above the floor in the ladder the verdict is periodic 1.
-// Each also with the engine's settled stop (twins.stop = "settled", engine/twins.hpp): every rung
+// Each also with the engine's settled stop (twins.stop = "settled", engine/twins/twins.hpp): every rung
 // cut where its first pair's separation is flat (the engine's own test, twin_settled), the rows
 // after it NaN as the engine leaves them: the same verdict, at a fraction of the twin periods.
 #include <gtest/gtest.h>
@@ -20,8 +20,8 @@
 
 #include "analysis/chaos_verdict.hpp"
 #include "analysis/twins.hpp"
-#include "engine/rng.hpp"
-#include "engine/twins.hpp"
+#include "engine/common/rng.hpp"
+#include "engine/twins/twins.hpp"
 #include "twin_systems.hpp"
 
 namespace ga = gds::analysis;
@@ -77,7 +77,7 @@ ga::TwinData synthetic_twins(std::size_t pairs, std::size_t L, double d0, std::i
   return t;
 }
 
-// The ladder as the engine's settled stop leaves it (engine/twins.hpp): rung r's length is the
+// The ladder as the engine's settled stop leaves it (engine/twins/twins.hpp): rung r's length is the
 // first n >= min_periods at which its first pair is flat (twin_settled_length; omega 1: the synthetic
 // rows are in normalised units already), else L; each pair's rows after its rung's length NaN.
 ga::TwinData settled(ga::TwinData t, int min_periods = 12) {

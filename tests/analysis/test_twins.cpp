@@ -14,7 +14,7 @@
 
 #include "analysis/bootstrap.hpp"
 #include "analysis/chaos_verdict.hpp"
-#include "engine/rng.hpp"
+#include "engine/common/rng.hpp"
 #include "analysis/twins.hpp"
 #include "twin_systems.hpp"
 

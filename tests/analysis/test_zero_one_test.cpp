@@ -4,7 +4,7 @@
 #include <cmath>
 #include <vector>
 
-#include "engine/rng.hpp"
+#include "engine/common/rng.hpp"
 #include "analysis/zero_one_test.hpp"
 #include "test_systems.hpp"
 

@@ -21,7 +21,7 @@
 
 #include "analysis/chaos_verdict.hpp"
 #include "analysis/poincare.hpp"
-#include "engine/rng.hpp"
+#include "engine/common/rng.hpp"
 #include "analysis/twins.hpp"
 
 namespace gds::analysis::testing {

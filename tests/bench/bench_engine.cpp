@@ -7,10 +7,10 @@
 #include <map>
 #include <memory>
 
-#include "engine/placement.hpp"
-#include "engine/run.hpp"
-#include "engine/scene_io.hpp"
-#include "engine/system.hpp"
+#include "engine/system/placement.hpp"
+#include "engine/run/run.hpp"
+#include "engine/scene/scene_io.hpp"
+#include "engine/system/system.hpp"
 
 namespace {
 

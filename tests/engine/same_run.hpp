@@ -3,7 +3,7 @@
 // account, every signal, the stroboscopic samples, and the step and neighbour-list counts.
 #include <gtest/gtest.h>
 
-#include "engine/run.hpp"
+#include "engine/run/run.hpp"
 
 namespace gds::test {
 

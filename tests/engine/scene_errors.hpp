@@ -4,8 +4,8 @@
 
 #include <string>
 
-#include "engine/input_error.hpp"
-#include "engine/scene_io.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/scene/scene_io.hpp"
 
 namespace gds::test {
 

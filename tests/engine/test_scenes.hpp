@@ -1,7 +1,7 @@
 #pragma once
 // Small scenes for the validation tests.
-#include "engine/scene.hpp"
-#include "engine/system.hpp"
+#include "engine/scene/scene.hpp"
+#include "engine/system/system.hpp"
 
 namespace gds::test {
 

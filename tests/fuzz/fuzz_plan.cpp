@@ -12,8 +12,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "engine/input_error.hpp"
-#include "engine/scene_io.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/scene/scene_io.hpp"
 #include "sweeps/plan.hpp"
 
 namespace {

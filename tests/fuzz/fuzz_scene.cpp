@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "engine/input_error.hpp"
-#include "engine/scene_io.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/scene/scene_io.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

@@ -14,10 +14,10 @@
 #include <string>
 
 #include "analysis/hysteresis.hpp"
-#include "engine/input_error.hpp"
-#include "engine/placement.hpp"
-#include "engine/run.hpp"
-#include "engine/scene_io.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/system/placement.hpp"
+#include "engine/run/run.hpp"
+#include "engine/scene/scene_io.hpp"
 #include "sweeps/continuation.hpp"
 #include "sweeps/hysteresis.hpp"
 #include "sweeps/store.hpp"

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <set>
 
-#include "engine/input_error.hpp"
-#include "engine/scene_io.hpp"
+#include "engine/common/input_error.hpp"
+#include "engine/scene/scene_io.hpp"
 #include "sweeps/plan.hpp"
 #include "sweeps/store.hpp"
 #include "tiny.hpp"

@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "engine/h5.hpp"
-#include "engine/input_error.hpp"
+#include "engine/output/h5.hpp"
+#include "engine/common/input_error.hpp"
 #include "sweeps/maps.hpp"
 #include "sweeps/progress.hpp"
 #include "sweeps/scheduler.hpp"

@@ -12,7 +12,7 @@
 #include <sstream>
 #include <thread>
 
-#include "engine/h5.hpp"
+#include "engine/output/h5.hpp"
 #include "sweeps/lock.hpp"
 #include "sweeps/store.hpp"
 #include "tiny.hpp"

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <string>
 
-#include "engine/input_error.hpp"
+#include "engine/common/input_error.hpp"
 #include "sweeps/plan.hpp"
 #include "sweeps/sweep.hpp"
 

@@ -1,4 +1,4 @@
-"""One run file (engine/run_output.cpp layout, README "The run file") as arrays."""
+"""One run file (engine/output/run_output.cpp layout, README "The run file") as arrays."""
 import os
 import shlex
 

@@ -5,7 +5,7 @@ case(name, command, exit code, expected message substrings, setup=..., may_chang
 - command: the gdsweep arguments (shell syntax), run in the case's own empty folder {W};
   {C} is this folder (tests/sweeps/bad_inputs); {CKPT} is the id of the checkpointed run below,
   {RUN0} the first run id of the good sweep. An argument with `*` is a glob in {W}.
-- exit code: exactly this (engine/input_error.hpp, sweeps/README.md): 2 bad input or refused
+- exit code: exactly this (engine/common/input_error.hpp, sweeps/README.md): 2 bad input or refused
   output, 4 I/O error, 5 stopped early; 0 only for a "recovered" case (a damaged file gdsweep is
   documented to get past).
 - expected substrings: all must appear in stderr + stdout: the key, the value, the rule, the
