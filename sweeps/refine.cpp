@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <tuple>
 
-#include "engine/number_text.hpp"
+#include "engine/common/number_text.hpp"
 #include "sweeps/maps.hpp"
 
 namespace gds::sweep {

@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/exit_codes.hpp"
+#include "engine/common/exit_codes.hpp"
 #include "sweeps/cli/commands.hpp"
 
 #ifndef GDSWEEP_BUILD_PYTHON_DIR

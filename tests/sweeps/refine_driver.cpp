@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <string>
 
-#include "engine/input_error.hpp"
+#include "engine/common/input_error.hpp"
 #include "refine_synthetic.hpp"
 #include "sweeps/refine.hpp"
 

@@ -12,7 +12,7 @@
 #include <set>
 #include <tuple>
 
-#include "engine/input_error.hpp"
+#include "engine/common/input_error.hpp"
 #include "refine_synthetic.hpp"
 #include "sweeps/maps.hpp"
 #include "sweeps/refine.hpp"
