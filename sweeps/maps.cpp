@@ -267,6 +267,31 @@ std::string answer_line(const Map& mp, const AnswerSummary& a) {
   return out + buf;
 }
 
+namespace {
+
+// Where the answer stands (where_the_answer_stands) in the map's group: one number per verdict
+// code over the coordinate verdict_code (codes, CF flags words), and eta where not chaotic.
+void write_answer(const h5::Group& mg, const Map& mp, const std::vector<double>& codes, const std::string& words) {
+  const AnswerSummary a = where_the_answer_stands(mp);
+  const h5::Dataset fr = mg.write("verdict_area_fraction", a.fraction, "1");
+  fr.attr("long_name", std::string("fraction of the mapped (U/r, f) region with each chaos verdict (cells weighted by their extent)"));
+  fr.attr("not_analysed", a.not_analysed);
+  const h5::Dataset code = mg.write("verdict_code", codes, "1");  // its coordinate: which code each entry is
+  code.attr("flag_values", codes);
+  code.attr("flag_meanings", words);
+  code.make_scale("verdict_code");
+  mg.dimension(code);
+  for (const auto& [name, value, long_name] : {std::tuple{"eta_max_not_chaotic", a.eta_max, "largest seed-mean loss factor of the cells periodic or quasi-periodic"},
+                                               std::tuple{"eta_mean_not_chaotic", a.eta_mean, "area-weighted mean loss factor over the cells periodic or quasi-periodic"}}) {
+    const h5::Dataset d = mg.write_scalar(name, value, "1");
+    d.attr("long_name", std::string(long_name));
+  }
+  mg.dataset("eta_max_not_chaotic").attr("U_r", a.eta_max_U_r);
+  mg.dataset("eta_max_not_chaotic").attr("f", a.eta_max_f);
+}
+
+}  // namespace
+
 void write_maps(const h5::Group& parent, const std::vector<Map>& maps) {
   const h5::Group g = parent.create_group("maps");
   g.attr("description",
@@ -330,23 +355,7 @@ void write_maps(const h5::Group& parent, const std::vector<Map>& maps) {
     }
     verdict.attr("flag_values", codes);
     verdict.attr("flag_meanings", words);
-    // where the answer stands (where_the_answer_stands): one number per verdict code, and eta
-    const AnswerSummary a = where_the_answer_stands(mp);
-    const h5::Dataset fr = mg.write("verdict_area_fraction", a.fraction, "1");
-    fr.attr("long_name", std::string("fraction of the mapped (U/r, f) region with each chaos verdict (cells weighted by their extent)"));
-    fr.attr("not_analysed", a.not_analysed);
-    const h5::Dataset code = mg.write("verdict_code", codes, "1");  // its coordinate: which code each entry is
-    code.attr("flag_values", codes);
-    code.attr("flag_meanings", words);
-    code.make_scale("verdict_code");
-    mg.dimension(code);
-    for (const auto& [name, value, long_name] : {std::tuple{"eta_max_not_chaotic", a.eta_max, "largest seed-mean loss factor of the cells periodic or quasi-periodic"},
-                                                 std::tuple{"eta_mean_not_chaotic", a.eta_mean, "area-weighted mean loss factor over the cells periodic or quasi-periodic"}}) {
-      const h5::Dataset d = mg.write_scalar(name, value, "1");
-      d.attr("long_name", std::string(long_name));
-    }
-    mg.dataset("eta_max_not_chaotic").attr("U_r", a.eta_max_U_r);
-    mg.dataset("eta_max_not_chaotic").attr("f", a.eta_max_f);
+    write_answer(mg, mp, codes, words);
   }
 }
 

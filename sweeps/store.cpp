@@ -456,6 +456,31 @@ std::string set_aside_run_file(const Paths& p, const std::string& id) {
   return to;
 }
 
+namespace {
+
+// The store's root attributes: its format, the sweep's name and plan, how far it is.
+void write_store_header(const h5::Group& root, const Manifest& m, std::size_t done, std::size_t failed, const std::string& plan_text) {
+  root.attr("format", std::string("gdsweep-sweep"));
+  root.attr("format_version", static_cast<std::int64_t>(kStoreFormatVersion));
+  root.attr("name", m.name);
+  root.attr("base_hash", m.base_hash);
+  root.attr("runs_total", static_cast<std::int64_t>(m.runs.size()));
+  root.attr("runs_done", static_cast<std::int64_t>(done));
+  root.attr("runs_failed", static_cast<std::int64_t>(failed));
+  // a refined sweep is complete once no level will be added and its runs are done
+  root.attr("complete", static_cast<std::int64_t>(done == m.runs.size() && (m.refine_axes.empty() || m.refine_final) ? 1 : 0));
+  root.attr("plan", plan_text);
+  if (!m.refine_axes.empty()) {  // [refine] (sweeps/README.md "Refinement")
+    root.attr("refine_axes", m.refine_axes[0] + " " + m.refine_axes[1]);
+    root.attr("refine_level", static_cast<std::int64_t>(m.refine_level));
+    root.attr("refine_finest_level", static_cast<std::int64_t>(m.refine_levels));
+    root.attr("refine_final", static_cast<std::int64_t>(m.refine_final ? 1 : 0));
+  }
+  root.attr("Conventions", std::string(h5::kConventions));  // netCDF-4/CF readers (engine/output/h5.hpp)
+}
+
+}  // namespace
+
 void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string, RunRow>& rows, const std::string& plan_text) {
   replace_file(p.store(), [&](const std::string& tmp) {
     // the store's layout (h5::Options): no modification times, so the same content gives the same bytes
@@ -488,23 +513,7 @@ void rebuild_store(const Paths& p, const Manifest& m, const std::map<std::string
         col_text[c].push_back(row.texts[c]);
       }
     }
-    root.attr("format", std::string("gdsweep-sweep"));
-    root.attr("format_version", static_cast<std::int64_t>(kStoreFormatVersion));
-    root.attr("name", m.name);
-    root.attr("base_hash", m.base_hash);
-    root.attr("runs_total", static_cast<std::int64_t>(n));
-    root.attr("runs_done", static_cast<std::int64_t>(done));
-    root.attr("runs_failed", static_cast<std::int64_t>(failed));
-    // a refined sweep is complete once no level will be added and its runs are done
-    root.attr("complete", static_cast<std::int64_t>(done == n && (m.refine_axes.empty() || m.refine_final) ? 1 : 0));
-    root.attr("plan", plan_text);
-    if (!m.refine_axes.empty()) {  // [refine] (sweeps/README.md "Refinement")
-      root.attr("refine_axes", m.refine_axes[0] + " " + m.refine_axes[1]);
-      root.attr("refine_level", static_cast<std::int64_t>(m.refine_level));
-      root.attr("refine_finest_level", static_cast<std::int64_t>(m.refine_levels));
-      root.attr("refine_final", static_cast<std::int64_t>(m.refine_final ? 1 : 0));
-    }
-    root.attr("Conventions", std::string(h5::kConventions));  // netCDF-4/CF readers (engine/output/h5.hpp)
+    write_store_header(root, m, done, failed, plan_text);
 
     const h5::Group sum = root.create_group("summary");
     sum.attr("rows", static_cast<std::int64_t>(n));

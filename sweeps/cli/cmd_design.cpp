@@ -61,16 +61,11 @@ std::string package_dir(const fs::path& exe) {
 }  // namespace
 
 Action add_design_command(CLI::App& app) {
-  auto args = std::make_shared<std::vector<std::string>>();
-  CLI::App* cmd = app.add_subcommand(
-      "design",
+  auto args = add_pass_through_command(
+      app, "design",
       "Design search: design PLAN.toml -o DIR [--threads N] [--no-plot]: the plan's [design] names free scene keys, "
       "a band, an objective, constraints and a budget; Optuna's TPE proposes designs, each run as sweep points in DIR/sweep "
       "(gdsweep design --help for the search's help)");
-  cmd->prefix_command();
-  cmd->set_help_flag();
-  cmd->allow_extras();
-  cmd->final_callback([cmd, args] { *args = cmd->remaining(); });
   return [args] {
     const char* py_env = std::getenv("GDSWEEP_PYTHON");
     const std::string python = py_env && *py_env ? py_env : "/usr/bin/python3";

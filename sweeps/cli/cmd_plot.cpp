@@ -94,18 +94,22 @@ int run_plot(const std::vector<std::string>& args) {
   return kExitFailure;
 }
 
-Action add_plot_command(CLI::App& app) {
+std::shared_ptr<std::vector<std::string>> add_pass_through_command(CLI::App& app, const std::string& name, const std::string& help) {
   auto args = std::make_shared<std::vector<std::string>>();
-  CLI::App* cmd = app.add_subcommand(
-      "plot",
-      "Figures as PNG and PDF: plot KIND INPUT... [-o OUT], KIND = trajectory, phase, poincare, spectrum, response, maps, twins, hysteresis; "
-      "movie (GIF or MP4 of the grain frames) "
-      "(gdsweep plot --help for the script's help)");
-  // Everything after `plot` belongs to the script, including -h/--help.
+  CLI::App* cmd = app.add_subcommand(name, help);
   cmd->prefix_command();
   cmd->set_help_flag();
   cmd->allow_extras();
   cmd->final_callback([cmd, args] { *args = cmd->remaining(); });
+  return args;
+}
+
+Action add_plot_command(CLI::App& app) {
+  auto args = add_pass_through_command(
+      app, "plot",
+      "Figures as PNG and PDF: plot KIND INPUT... [-o OUT], KIND = trajectory, phase, poincare, spectrum, response, maps, twins, hysteresis; "
+      "movie (GIF or MP4 of the grain frames) "
+      "(gdsweep plot --help for the script's help)");
   return [args] { return run_plot(*args); };
 }
 

@@ -40,6 +40,25 @@ struct SweepArgs {
   double max_walltime = 0;
 };
 
+// Says at the start when runs are shorter or coarser than the study validated.
+void note_outside_validated_protocol(const sweep::Plan& plan) {
+  std::size_t noted = 0;
+  std::string first;
+  for (const auto& r : plan.runs)
+    if (r.valid)
+      if (std::string n = outside_validated_protocol(r.scene); !n.empty() && noted++ == 0) first = n;
+  if (noted) std::fprintf(stderr, "gdsweep: note: %zu of %zu runs are %s\n", noted, plan.runs.size(), first.c_str());
+}
+
+// A refined sweep's levels: how far it got, and how many cells each level bisected.
+void print_refinement(const sweep::Plan& plan, const sweep::RefineReport& refined) {
+  std::printf("refinement %s x %s: level %d of %d planned%s", plan.refine.axes[0].key.c_str(), plan.refine.axes[1].key.c_str(), refined.level,
+              refined.levels, refined.final ? " (the last)" : "");
+  for (std::size_t k = 0; k < refined.cells.size(); ++k)
+    std::printf("%s level %zu: %zu of %zu cells bisected", k ? ";" : ":", k, refined.cells[k].refined, refined.cells[k].cells);
+  std::printf("\n");
+}
+
 int sweep_command(const SweepArgs& a) {
   sweep::Plan plan;
   try {
@@ -56,14 +75,7 @@ int sweep_command(const SweepArgs& a) {
                                          "must be at most " + std::to_string(most) + " (" + std::to_string(kThreadsPerCore) + " per core; this machine has " +
                                              std::to_string(cores) + " cores); leave --threads out to use every core"));
   sweep::MpiSession mpi;
-  if (mpi.rank() == 0) {  // say at the start when runs are shorter or coarser than the study validated
-    std::size_t noted = 0;
-    std::string first;
-    for (const auto& r : plan.runs)
-      if (r.valid)
-        if (std::string n = outside_validated_protocol(r.scene); !n.empty() && noted++ == 0) first = n;
-    if (noted) std::fprintf(stderr, "gdsweep: note: %zu of %zu runs are %s\n", noted, plan.runs.size(), first.c_str());
-  }
+  if (mpi.rank() == 0) note_outside_validated_protocol(plan);
   if (a.dry_run) {
     if (mpi.rank() == 0) {
       try {
@@ -112,13 +124,7 @@ int sweep_command(const SweepArgs& a) {
   std::printf("%s: %zu runs: %zu reused, %zu run now, %zu failed%s; %s on %d thread(s)%s\n", plan.name.c_str(), rep.total, rep.reused,
               rep.ran, rep.failed, rep.complete ? "" : ", not finished", Progress::format_duration(rep.wall_s).c_str(), threads,
               mpi.ranks() > 1 ? (" x " + std::to_string(mpi.ranks()) + " ranks").c_str() : "");
-  if (plan.refined()) {
-    std::printf("refinement %s x %s: level %d of %d planned%s", plan.refine.axes[0].key.c_str(), plan.refine.axes[1].key.c_str(), refined.level,
-                refined.levels, refined.final ? " (the last)" : "");
-    for (std::size_t k = 0; k < refined.cells.size(); ++k)
-      std::printf("%s level %zu: %zu of %zu cells bisected", k ? ";" : ":", k, refined.cells[k].refined, refined.cells[k].cells);
-    std::printf("\n");
-  }
+  if (plan.refined()) print_refinement(plan, refined);
   std::printf("store: %s/store.h5\n", a.dir.c_str());
   if (!rep.complete) {
     const char* why = sweep::stop_signalled() ? "interrupted" : "stopped at the wall-time limit";

@@ -3,6 +3,9 @@
 // returns a callback that runs it and gives the exit code.
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <memory>
+#include <string>
+#include <vector>
 
 namespace gds::cli {
 
@@ -29,5 +32,8 @@ CLI::Validator number_at_least(double lo, bool integer, const std::string& rule)
 // `gdsweep plot ARGS...`: runs the plot script with this argument vector (never through a shell)
 // and returns its exit code (cmd_plot.cpp).
 int run_plot(const std::vector<std::string>& args);
+// A subcommand whose every argument after its name, -h/--help included, belongs to a Python
+// program it runs (plot, design): the arguments it will be handed (cmd_plot.cpp).
+std::shared_ptr<std::vector<std::string>> add_pass_through_command(CLI::App& app, const std::string& name, const std::string& help);
 
 }  // namespace gds::cli
