@@ -11,6 +11,7 @@ add_library(gdsweep_analysis STATIC
   twins.cpp
   chaos_verdict.cpp
   run_analysis.cpp
+  answer.cpp
   hysteresis.cpp)
 # Users write #include "analysis/spectrum.hpp". The public headers include neither FFTW nor Eigen.
 target_include_directories(gdsweep_analysis PUBLIC ${PROJECT_SOURCE_DIR})

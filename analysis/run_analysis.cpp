@@ -129,7 +129,18 @@ struct RunInputs {
   double t_ms = 0.0;      // start of the first measured period
   MeasuredWindow w;
   bool has_signal(const char* name) const { return have_signals && w.periods > 0 && sig.exists(name); }
+  bool has_z_zdot(const VerdictInputs& v) const { return have_signals && w.periods > 0 && v.have_z && v.have_zdot; }
 };
+
+// The measured periods and the start of the first: from the driven time and the transient (s),
+// and the periods the engine measured (`stored`, > 0: an early stop measures fewer).
+void measured_periods(RunInputs& in, double transient, double duration, long long stored) {
+  const auto first_period = static_cast<long long>(std::ceil(transient / in.T - 1e-9));
+  const auto last_period = static_cast<long long>(std::floor(duration / in.T + 1e-9));
+  in.periods = std::max(0LL, last_period - first_period);
+  if (stored > 0) in.periods = std::min(in.periods, stored);
+  in.t_ms = static_cast<double>(first_period) * in.T;
+}
 
 // The scene's drive and measured periods, and the results group.
 RunInputs read_inputs(const h5::Group& root) {
@@ -150,31 +161,18 @@ RunInputs read_inputs(const h5::Group& root) {
   };
   const double transient = periods_or("time.transient_periods", "time.transient");
   const double duration = periods_or("time.periods", "time.duration");
-  const auto first_period = static_cast<long long>(std::ceil(transient / T - 1e-9));
-  const auto last_period = static_cast<long long>(std::floor(duration / T + 1e-9));
-  in.periods = std::max(0LL, last_period - first_period);
-
   if (root.exists("results")) in.results = root.open_group("results");
   in.have_results = root.exists("results") && in.results.exists("eta");
-  if (in.have_results && in.results.exists("periods")) {
-    const auto p = std::llround(in.results.read_scalar("periods"));
-    if (p > 0) in.periods = std::min(in.periods, p);  // an early stop measures fewer periods
-  }
-  in.t_ms = static_cast<double>(first_period) * T;
+  const long long stored = in.have_results && in.results.exists("periods") ? std::llround(in.results.read_scalar("periods")) : 0;
+  measured_periods(in, transient, duration, stored);
   return in;
 }
 
 // ---- continuous signals: the measurement window ----
-void measurement_window(const h5::Group& root, RunInputs& in, std::vector<std::string>& notes) {
-  in.have_signals = root.exists("signals") && root.open_group("signals").exists("t");
-  if (!in.have_signals) {
-    notes.push_back("no /signals: no spectra or recomputed fundamentals");
-    return;
-  }
+// The window of `in.w.t` (already read) that the measured periods cover.
+void window_of(RunInputs& in, std::vector<std::string>& notes) {
   MeasuredWindow& w = in.w;
   const double T = in.T;
-  in.sig = root.open_group("signals");
-  w.t = in.sig.read_doubles("t");
   if (w.t.size() < 3) {
     notes.push_back("fewer than 3 signal samples: no spectra or recomputed fundamentals");
     return;
@@ -199,16 +197,26 @@ void measurement_window(const h5::Group& root, RunInputs& in, std::vector<std::s
     notes.push_back("signals cover " + std::to_string(w.periods) + " of " + std::to_string(in.periods) + " measured periods");
 }
 
+void measurement_window(const h5::Group& root, RunInputs& in, std::vector<std::string>& notes) {
+  in.have_signals = root.exists("signals") && root.open_group("signals").exists("t");
+  if (!in.have_signals) {
+    notes.push_back("no /signals: no spectra or recomputed fundamentals");
+    return;
+  }
+  in.sig = root.open_group("signals");
+  in.w.t = in.sig.read_doubles("t");
+  window_of(in, notes);
+}
+
 // ---- normalisation of the section: the signals' spread, else the fundamental's, else none ----
-void section_scales(const RunInputs& in, RunAnalysis& a) {
-  if (in.has_signal("z") && in.has_signal("zdot")) {
-    const auto z = in.sig.read_doubles("z"), zd = in.sig.read_doubles("zdot");
-    a.scale_z = stdev(z, in.w.start, std::min(in.w.end, z.size()));
-    a.scale_zdot = stdev(zd, in.w.start, std::min(in.w.end, zd.size()));
+void section_scales(const RunInputs& in, const VerdictInputs& v, RunAnalysis& a) {
+  if (in.has_z_zdot(v)) {
+    a.scale_z = stdev(v.z, in.w.start, std::min(in.w.end, v.z.size()));
+    a.scale_zdot = stdev(v.zdot, in.w.start, std::min(in.w.end, v.zdot.size()));
     a.scale_source = "signals";
   }
-  if (!(a.scale_z > 0.0 && a.scale_zdot > 0.0) && in.have_results && in.results.exists("A_G")) {
-    const double A = in.results.read_scalar("A_G");
+  if (!(a.scale_z > 0.0 && a.scale_zdot > 0.0) && in.have_results && v.have_A_G) {
+    const double A = v.A_G;
     a.scale_z = A / (in.omega * in.omega) / std::numbers::sqrt2;
     a.scale_zdot = A / in.omega / std::numbers::sqrt2;
     a.scale_source = "fundamental";
@@ -220,10 +228,10 @@ void section_scales(const RunInputs& in, RunAnalysis& a) {
 }
 
 // ---- twin runs (the main evidence when present); empty when absent or without a scale ----
-TwinData usable_twins(const h5::Group& root, RunAnalysis& a) {
+TwinData usable_twins(const VerdictInputs& v, RunAnalysis& a) {
   TwinData twins;
-  if (root.exists("twins")) {
-    twins = read_twins(root.open_group("twins"));
+  if (v.have_twins) {
+    twins = v.twins;
     if (!twins.empty() && !(a.scale_z > 0.0 && a.scale_zdot > 0.0)) {
       a.notes.push_back("/twins present but no attractor scale (no z/zdot signals, no A_G): twins not used");
       twins = TwinData{};
@@ -235,17 +243,13 @@ TwinData usable_twins(const h5::Group& root, RunAnalysis& a) {
 }
 
 // ---- the section: the measured stroboscopic samples, else interpolated from z, z' ----
-Section measured_section(const h5::Group& root, const RunInputs& in, RunAnalysis& a) {
-  if (root.exists("strobe") && root.open_group("strobe").exists("z")) {
-    const h5::Group st = root.open_group("strobe");
-    for (const char* name : {"zdot", "measured"})
-      if (!st.exists(name)) throw h5::Error(std::string("missing dataset /strobe/") + name);
-    const auto z = st.read_doubles("z"), zd = st.read_doubles("zdot");
-    const auto measured = st.read_ints("measured");
-    if (z.size() != zd.size() || z.size() != measured.size()) throw h5::Error("/strobe: z, zdot and measured lengths differ");
+Section measured_section(const RunInputs& in, const VerdictInputs& v, RunAnalysis& a) {
+  if (v.have_strobe) {
+    if (v.strobe_z.size() != v.strobe_zdot.size() || v.strobe_z.size() != v.measured.size())
+      throw h5::Error("/strobe: z, zdot and measured lengths differ");
     std::vector<double> zm, zdm;
-    for (std::size_t i = 0; i < z.size(); ++i)
-      if (measured[i]) zm.push_back(z[i]), zdm.push_back(zd[i]);
+    for (std::size_t i = 0; i < v.strobe_z.size(); ++i)
+      if (v.measured[i]) zm.push_back(v.strobe_z[i]), zdm.push_back(v.strobe_zdot[i]);
     Section s;
     s.x = zm;
     s.v = zdm;
@@ -253,12 +257,39 @@ Section measured_section(const h5::Group& root, const RunInputs& in, RunAnalysis
     s.scale_v = a.scale_zdot;
     return s;
   }
-  if (in.has_signal("z") && in.has_signal("zdot")) {
+  if (in.has_z_zdot(v)) {
     a.notes.push_back("no /strobe: section interpolated from the stored z, zdot");
-    const auto z = in.sig.read_doubles("z"), zd = in.sig.read_doubles("zdot");
-    return stroboscopic_section(z, zd, in.w.dt, in.omega, in.w.start);
+    return stroboscopic_section(v.z, v.zdot, in.w.dt, in.omega, in.w.start);
   }
   throw h5::Error("missing dataset /strobe/z (and no /signals/z, /signals/zdot to build a section from)");
+}
+
+// What the verdict reads of a run file.
+VerdictInputs verdict_inputs(const h5::Group& root, const RunInputs& in) {
+  VerdictInputs v;
+  v.have_z = in.has_signal("z"), v.have_zdot = in.has_signal("zdot");
+  if (v.have_z && v.have_zdot) v.z = in.sig.read_doubles("z"), v.zdot = in.sig.read_doubles("zdot");
+  v.have_A_G = in.have_results && in.results.exists("A_G");
+  if (v.have_A_G) v.A_G = in.results.read_scalar("A_G");
+  if (root.exists("strobe") && root.open_group("strobe").exists("z")) {
+    const h5::Group st = root.open_group("strobe");
+    for (const char* name : {"zdot", "measured"})
+      if (!st.exists(name)) throw h5::Error(std::string("missing dataset /strobe/") + name);
+    v.have_strobe = true;
+    v.strobe_z = st.read_doubles("z"), v.strobe_zdot = st.read_doubles("zdot");
+    v.measured = st.read_ints("measured");
+  }
+  v.have_twins = root.exists("twins");
+  if (v.have_twins) v.twins = read_twins(root.open_group("twins"));
+  return v;
+}
+
+// The verdict from what was read (a run file, or a run under way: verdict_of below).
+void verdict_from(const RunInputs& in, const VerdictInputs& v, const VerdictOptions& opt, RunAnalysis& a) {
+  section_scales(in, v, a);
+  const TwinData twins = usable_twins(v, a);
+  const Section s = measured_section(in, v, a);
+  a.verdict = twins.empty() ? classify_section(s, opt) : classify_section(s, twins, opt);
 }
 
 // ---- spectra of the stored signals over the measured whole periods ----
@@ -323,15 +354,34 @@ void recompute_fundamentals(const RunInputs& in, RunAnalysis& a) {
 
 }  // namespace
 
+RunAnalysis verdict_so_far(const RunSoFar& run, const RunAnalysisOptions& opt) {
+  RunAnalysis a;
+  RunInputs in;
+  in.f = run.frequency_Hz;
+  in.T = 1.0 / in.f;
+  in.omega = 2.0 * std::numbers::pi * in.f;
+  // as read_inputs reads them from /scene/parameters (the same arithmetic)
+  const double transient = run.transient_periods > 0 ? run.transient_periods * in.T : run.transient_s;
+  const double duration = run.periods > 0 ? run.periods * in.T : run.duration_s;
+  in.have_results = run.have_results;
+  measured_periods(in, transient, duration, run.have_results ? run.measured_periods : 0);
+  in.have_signals = run.have_signals;
+  if (!in.have_signals) {
+    a.notes.push_back("no /signals: no spectra or recomputed fundamentals");
+  } else {
+    in.w.t = run.t;
+    window_of(in, a.notes);
+  }
+  verdict_from(in, run.v, opt.verdict, a);
+  return a;
+}
+
 RunAnalysis analyse_run(const h5::Group& root, const RunAnalysisOptions& opt) {
   RunAnalysis a;
   a.status = root.has_attr("status") ? root.attr_string("status") : "unknown";
   RunInputs in = read_inputs(root);
   measurement_window(root, in, a.notes);
-  section_scales(in, a);
-  const TwinData twins = usable_twins(root, a);
-  const Section s = measured_section(root, in, a);
-  a.verdict = twins.empty() ? classify_section(s, opt.verdict) : classify_section(s, twins, opt.verdict);
+  verdict_from(in, verdict_inputs(root, in), opt.verdict, a);
   spectra(in, opt, a);
   recompute_fundamentals(in, a);
   return a;

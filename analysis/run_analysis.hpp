@@ -5,6 +5,7 @@
 // engine's on-the-fly values. Written back into the run as an `/analysis` group (layout in
 // analysis/run_analysis.md).
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -73,6 +74,37 @@ struct RunAnalysis {
   std::string status;                              ///< the run's status attribute
   std::vector<std::string> notes;                  ///< what was skipped and why
 };
+
+/// What the chaos verdict reads of a run (analyse_run: from its file; verdict_so_far: from a run
+/// under way, as its file would hold it if it stopped now).
+struct VerdictInputs {
+  bool have_z = false, have_zdot = false;  ///< /signals/z, /signals/zdot
+  std::vector<double> z, zdot;
+  bool have_A_G = false;  ///< /results/A_G
+  double A_G = 0.0;
+  bool have_strobe = false;  ///< /strobe
+  std::vector<double> strobe_z, strobe_zdot;
+  std::vector<std::int64_t> measured;
+  bool have_twins = false;  ///< /twins
+  TwinData twins;
+};
+
+/// The run's drive and time protocol as its /scene/parameters hold them, and what it has recorded
+/// so far (a run under way: engine AnswerView, analysis/answer.cpp).
+struct RunSoFar {
+  double frequency_Hz = 0.0;
+  double transient_periods = 0.0, transient_s = 0.0;  ///< time.transient_periods (0: time.transient in s)
+  double periods = 0.0, duration_s = 0.0;             ///< time.periods (0: time.duration in s)
+  bool have_results = false;                          ///< /results/eta (not a failed run)
+  long long measured_periods = 0;                     ///< /results/periods
+  bool have_signals = false;                          ///< /signals/t
+  std::vector<double> t;
+  VerdictInputs v;
+};
+
+/// The verdict (with the section's scales and notes) that analyse_run gives the run file of
+/// `run` (the same code after the file is read). The answer stop decides with it.
+RunAnalysis verdict_so_far(const RunSoFar& run, const RunAnalysisOptions& opt = {});
 
 /// Analyses a run stored under `run_root` (a run file's root or a per-run group of a sweep store).
 /// Throws gds::h5::Error (naming the missing dataset) when the run has no measured strobe samples

@@ -54,6 +54,13 @@ void write_file(const std::string& path, const System& sys, const Recorder& rec,
   for (const auto& h : st.history) { hist.push_back(h[0]); hist.push_back(h[1]); }
   r.write("history", hist);
   r.attr("converged", static_cast<std::int64_t>(st.converged ? 1 : 0));
+  if (rec.keeps_period_sums()) {  // stop.when = "answer" only: every other checkpoint keeps its layout
+    write_sums(r, "Fp", st.Fp);
+    write_sums(r, "Gp", st.Gp);
+    std::vector<double> ps;
+    for (const auto& q : st.period_sums) ps.insert(ps.end(), q.begin(), q.end());
+    r.write("period_sums", ps);
+  }
   r.write("t", rec.time());
   for (int k = 0; k < kSignalCount; ++k) r.write(std::string("signal_") + signal_name(static_cast<Signal>(k)), rec.all_signals()[k]);
   std::vector<double> strobe;
@@ -115,6 +122,13 @@ void read_file(const std::string& path, System& sys, Recorder& rec, SettledState
   const auto hist = r.read_doubles("history");
   for (std::size_t k = 0; k + 1 < hist.size(); k += 2) st.history.push_back({hist[k], hist[k + 1]});
   st.converged = r.attr_int("converged") != 0;
+  if (rec.keeps_period_sums()) {
+    st.Fp = read_sums(r, "Fp");
+    st.Gp = read_sums(r, "Gp");
+    const auto ps = r.read_doubles("period_sums");
+    if (ps.size() % 4 != 0 || ps.size() / 4 != st.history.size()) throw h5::Error("recorder: period_sums has the wrong size");
+    for (std::size_t k = 0; k < ps.size(); k += 4) st.period_sums.push_back({ps[k], ps[k + 1], ps[k + 2], ps[k + 3]});
+  }
   std::array<std::vector<double>, kSignalCount> data;
   for (int k = 0; k < kSignalCount; ++k) data[k] = r.read_doubles(std::string("signal_") + signal_name(static_cast<Signal>(k)));
   std::vector<StrobeSample> strobe;

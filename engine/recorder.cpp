@@ -45,6 +45,7 @@ Recorder::Recorder(const Scene& scene, const System& sys) : scene_(scene) {
     energy_signals_ |= signal_needs_energy(s);
   }
   every_ = std::max(1LL, std::llround(1.0 / (scene.record.sample_rate_Hz * dt)));
+  keep_periods_ = scene.stop.when == StopWhen::answer;
   if (any_signal_) {
     const auto expected = static_cast<std::size_t>(total_ / every_ + 2);
     t_.reserve(expected);
@@ -60,6 +61,10 @@ void Recorder::after_step(const System& sys) {
     const std::complex<double> e = std::polar(1.0, -omega_ * t);
     F_.add(sys.forces().F, e);
     G_.add(sys.cavity().zacc, e);
+    if (keep_periods_) {
+      Fp_.add(sys.forces().F, e);
+      Gp_.add(sys.cavity().zacc, e);
+    }
   }
   // Period boundaries: exact steps when dt is aligned, otherwise the first step at or after k T.
   long long period = -1;
@@ -74,7 +79,15 @@ void Recorder::after_step(const System& sys) {
   if (period >= 0) {
     if (scene_.record.strobe)
       strobe_.push_back({period, t, sys.cavity().z, sys.cavity().zdot, n >= measure_start_ && n <= measure_end_});
-    if (n > measure_start_ && n <= measure_end_ && !converged_) check_convergence(period);
+    if (n > measure_start_ && n <= measure_end_ && !converged_) {
+      if (keep_periods_) {
+        const auto f = Fp_.integral(), g = Gp_.integral();
+        period_sums_.push_back({f.real(), f.imag(), g.real(), g.imag()});
+        Fp_ = {};
+        Gp_ = {};
+      }
+      check_convergence(period);
+    }
   }
   if (any_signal_ && n % every_ == 0 && (scene_.record.record_transient || n >= measure_start_)) sample(sys);
 }
@@ -136,6 +149,9 @@ void Recorder::restore(const State& s, std::vector<double> t, std::array<std::ve
   G_ = s.G;
   history_ = s.history;
   converged_ = s.converged;
+  Fp_ = s.Fp;
+  Gp_ = s.Gp;
+  period_sums_ = s.period_sums;
   t_ = std::move(t);
   data_ = std::move(data);
   strobe_ = std::move(strobe);

@@ -64,13 +64,21 @@ class Recorder {
   long long measure_end_step() const { return measure_end_; }
   long long total_steps() const { return total_; }
 
+  // stop.when = "answer": each measured period's own complex integrals of F and Gamma
+  // (re F, im F, re G, im G; eq. 3-4 over that period alone), for the block bootstrap of eta and
+  // m/m_p (analysis/answer.hpp). Empty otherwise.
+  bool keeps_period_sums() const { return keep_periods_; }
+  const std::vector<std::array<double, 4>>& period_sums() const { return period_sums_; }
+
   // State for checkpoints (the recorder's whole position).
   struct State {
     FourierSums F, G;
     std::vector<std::array<double, 2>> history;  // (eta, m/m_p) at the end of each measured period
     bool converged = false;
+    FourierSums Fp, Gp;                               // stop.when = "answer": the current period's
+    std::vector<std::array<double, 4>> period_sums;  // and the finished periods' (above)
   };
-  State state() const { return {F_, G_, history_, converged_}; }
+  State state() const { return {F_, G_, history_, converged_, Fp_, Gp_, period_sums_}; }
   void restore(const State& s, std::vector<double> t, std::array<std::vector<double>, kSignalCount> data, std::vector<StrobeSample> strobe);
   const std::array<std::vector<double>, kSignalCount>& all_signals() const { return data_; }
 
@@ -84,6 +92,9 @@ class Recorder {
   long long every_ = 1, spp_ = 0, measure_start_ = 0, measure_end_ = 0, total_ = 0;
   double T_ = 0, omega_ = 0;
   FourierSums F_, G_;
+  bool keep_periods_ = false;
+  FourierSums Fp_, Gp_;
+  std::vector<std::array<double, 4>> period_sums_;
   std::vector<std::array<double, 2>> history_;
   bool converged_ = false;
   std::vector<double> t_;

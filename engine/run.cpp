@@ -188,6 +188,8 @@ struct Session {
 struct DriveEnd {
   std::string failure;  // why the run went unstable; empty if it did not
   bool interrupted = false;
+  bool answered = false;    // stop.when = "answer": the answer was known (reason below)
+  std::string stop_reason;
 };
 
 // The drive loop: steps until the end or early convergence, watching stability, writing
@@ -224,6 +226,9 @@ DriveEnd drive(const Scene& scene, const RunOptions& opt, RunParts& parts, Check
     last_ckpt = Clock::now();
   };
   DriveEnd end;
+  const long long spp = steps_per_period(scene);
+  const bool ask = scene.stop.when == StopWhen::answer && opt.answer && spp > 0;
+  const long long ask_from = rec.measure_start_step(), ask_to = rec.measure_end_step();
   while (sys.step_index() < total && !rec.converged()) {
     sys.step_leaving_kick(track);
     rec.after_step(sys);
@@ -234,6 +239,14 @@ DriveEnd drive(const Scene& scene, const RunOptions& opt, RunParts& parts, Check
     const long long n = sys.step_index();
     if (end.failure.empty() && n % check_every == 0) end.failure = watch.periodic();
     if (!end.failure.empty()) break;
+    if (ask && n % spp == 0 && n > ask_from && n <= ask_to && n < total) {  // once per measured period, before the end
+      AnswerDecision d = opt.answer(AnswerView{scene, rec, parts.twins ? &parts.twins->results() : nullptr, n / spp});
+      if (d.stop) {
+        end.answered = true;
+        end.stop_reason = std::move(d.reason);
+        break;
+      }
+    }
     if (ckpt.enabled() && ckpt_steps > 0 && n % ckpt_steps == 0 && n < total) save();
     if (n % kStopPollSteps == 0) {  // the slower checks
       show_progress(false);
@@ -286,6 +299,7 @@ void finish_twins(const System& sys, const Recorder& rec, const DriveEnd& end, T
   if (end.interrupted) twins.finish("pending: the run was interrupted" + at + " (resume it from its checkpoint)");
   else if (!end.failure.empty()) twins.finish("not completed: the main run went unstable" + at);
   else if (rec.converged()) twins.finish("not completed: the main run stopped early (stop.early_stop)" + at);
+  else if (end.answered) twins.finish("not completed: the main run stopped once the answer was known (stop.when = \"answer\")" + at);
   else twins.finish("not completed: the main run ended" + at);
 }
 
@@ -300,8 +314,9 @@ void fill_result(const Scene& scene, const RunOptions& opt, const RunParts& part
     res.status = RunStatus::unstable;
     res.failure = {end.failure, sys.step_index(), sys.time(), watch.hint()};
   } else {
-    res.status = rec.converged() ? RunStatus::converged_early : RunStatus::completed;
+    res.status = rec.converged() || end.answered ? RunStatus::converged_early : RunStatus::completed;
     res.fundamentals = rec.fundamentals();
+    if (end.answered) res.stop_reason = end.stop_reason;
   }
   if (scene.record.energy_balance) fill_energy(sys, res.energy);
   if (parts.twins) {
@@ -318,6 +333,7 @@ void fill_result(const Scene& scene, const RunOptions& opt, const RunParts& part
   res.recorded = scene.record.signals;
   res.signals = rec.all_signals();
   res.strobe = rec.strobe();
+  res.period_sums = rec.period_sums();
 }
 
 }  // namespace

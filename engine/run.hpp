@@ -17,7 +17,7 @@ namespace gds {
 
 enum class RunStatus {
   completed,        // ran its full duration
-  converged_early,  // StopConfig early stop: eta and m/m_p converged
+  converged_early,  // StopConfig early stop: eta and m/m_p converged, or (stop.when = "answer") the answer was known
   unstable,         // numerical blow-up detected (Failure says where and why); no fundamentals
   interrupted       // stopped on request after writing a checkpoint; resume to finish
 };
@@ -64,6 +64,11 @@ struct RunResult {
   Provenance provenance;
   SettledState settled;
   TwinResults twins;  // twins.pairs > 0: the twin runs (engine/twins.hpp); else empty
+  // Why the run stopped before its end (status converged_early): the answer stop's reason
+  // (RunOptions::answer), or the early stop's; empty otherwise. Run file: /results attribute
+  // stop_reason.
+  std::string stop_reason;
+  std::vector<std::array<double, 4>> period_sums;  // stop.when = "answer": Recorder::period_sums
   // Grain frames (record.particles, engine/particle_frames.hpp): the folder and how many were
   // written; empty when none were asked for.
   std::string particles_dir;
@@ -76,6 +81,21 @@ struct RunResult {
 // Steps between the drive loop's slower checks: the progress line, stop_requested, checkpoints by
 // wall time.
 inline constexpr long long kStopPollSteps = 4096;
+
+// What the answer stop (stop.when = "answer", engine/MODEL.md §5.1) sees at a period boundary of
+// the measurement window: the recorder (strobe section, signals, per-period integrals) and the
+// twins' rows so far, read-only. The run is stopped right after the call when `stop` is set, so
+// the run file holds exactly what was seen (the twins that had not finished are marked so).
+struct AnswerView {
+  const Scene& scene;
+  const Recorder& recorder;
+  const TwinResults* twins;  // null without twins
+  long long period;          // drive period index k of this boundary (t = k T)
+};
+struct AnswerDecision {
+  bool stop = false;
+  std::string reason;  // stored as the run's stop_reason when it stops
+};
 
 struct RunOptions {
   bool progress = false;                 // progress line on stderr
@@ -107,6 +127,13 @@ struct RunOptions {
   // Where the grain frames go when the scene asks for them (record.particles): a folder beside
   // the run file (gdsweep run: OUT.vtk for OUT.h5; a sweep: runs/ID.vtk). Empty: none are written.
   std::string particles_dir;
+
+  // stop.when = "answer": called once per drive period inside the measurement window (never per
+  // step), after the twins' rows of that boundary; returns whether the answer is known. The
+  // engine does not decide it (the analysis does: analysis/answer.hpp, wired by the sweeps). Unset
+  // with the stop on: the run goes to its end. Must be a pure function of what it sees, so that a
+  // resumed run decides as an uninterrupted one.
+  std::function<AnswerDecision(const AnswerView&)> answer;
 };
 
 // Puts `from`'s whole state (grains with their last forces, primary mass, neighbour lists, list

@@ -66,6 +66,13 @@ void write_results(const RunResult& run, const h5::Group& root) {
     res.write_scalar("mass_ratio", f.mass_ratio, "1");
     res.write_scalar("A_G_over_g", f.A_G_over_g, "1");
     res.write_scalar("periods", static_cast<double>(f.periods), "1");
+    if (!run.stop_reason.empty()) res.attr("stop_reason", run.stop_reason);  // stop.when = "answer"
+    if (run.scene.stop.when == StopWhen::answer && !run.period_sums.empty()) {
+      // each measured period's own integrals (engine/recorder.hpp), for the intervals of eta, m/m_p
+      std::vector<double> ps;
+      for (const auto& q : run.period_sums) ps.insert(ps.end(), q.begin(), q.end());
+      res.write_matrix("period_integrals", ps.data(), run.period_sums.size(), 4);  // [period][re F, im F (N), re Gamma, im Gamma (m s-2)]
+    }
   }
 }
 

@@ -188,6 +188,19 @@ struct RecordConfig {
   ParticleFramesConfig particles;  // grain frames for ParaView (engine/particle_frames.hpp); off by default
 };
 
+// stop.when: "end" (default) runs the whole measurement window; "answer" stops the run once the
+// chaos verdict and eta, m/m_p are known (engine/MODEL.md §5.1, analysis/README.md "Runs that stop
+// when the answer is known"): the engine asks RunOptions::answer at period boundaries.
+enum class StopWhen { end, answer };
+
+// stop.when = "answer" (engine/MODEL.md §5.1): the verdict's minimum section points for an exactly
+// periodic section and for every other verdict (analysis VerdictOptions min_periods_periodic and
+// min_periods; asserted equal in analysis/answer.cpp). With the stop on, the twins start no earlier
+// than kAnswerExactPeriods measured periods (a section that is exactly periodic by then needs none)
+// and end within the first kAnswerPeriods: start_k = p0 + 32 + round(k (68 - L) / max(P - 1, 1)).
+inline constexpr int kAnswerExactPeriods = 32;
+inline constexpr int kAnswerPeriods = 100;
+
 struct StopConfig {
   // Early stop: end the measurement once eta and m/m_p have changed by less than `tolerance`
   // (relative, for m/m_p; absolute for eta) over the last `window_periods`, after `min_periods`.
@@ -195,6 +208,11 @@ struct StopConfig {
   double tolerance = 0.01;
   int min_periods = 20;
   int window_periods = 10;
+  // stop.when = "answer": the half-widths the 90 % block-bootstrap intervals of eta and m/m_p must
+  // be below (the run-time/error study's 2 SE of a 15-period seed mean: tests/bench/study/README.md).
+  StopWhen when = StopWhen::end;
+  double eta_tolerance = 0.002;
+  double mass_ratio_tolerance = 0.02;
 };
 
 struct ChecksConfig {

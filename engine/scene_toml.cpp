@@ -98,6 +98,9 @@ bool twin_ladder_set(const Scene& s) { return twins_set(s) && s.twins.ladder != 
 // The same for the settled stop: a scene with fixed-length twins keeps its text and run ids.
 bool twin_stop_set(const Scene& s) { return twins_set(s) && s.twins.stop != TwinsConfig{}.stop; }
 
+// stop.when = "answer" and its tolerances: written only when the stop is on.
+bool answer_stop_set(const Scene& s) { return s.stop.when != StopWhen::end; }
+
 Key num(const char* sec, const char* name, const char* unit, Rule rule, std::function<double&(Scene&)> f, bool length = false) {
   Key k{sec, name, length ? Kind::length : Kind::number, unit, rule, std::move(f), {}, {}, {}, {}, {}};
   return k;
@@ -141,6 +144,7 @@ constexpr EnumName<ConeOrientation> kConeOrient[] = {{ConeOrientation::apex_up, 
 constexpr EnumName<ObstacleLayout> kLayouts[] = {{ObstacleLayout::none, "none"}, {ObstacleLayout::layered, "layered"}, {ObstacleLayout::list, "list"}};
 constexpr EnumName<StartState> kStart[] = {{StartState::rigid_steady_state, "rigid_steady_state"}, {StartState::rest, "rest"}};
 constexpr EnumName<TwinStop> kTwinStop[] = {{TwinStop::fixed, "fixed"}, {TwinStop::settled, "settled"}};
+constexpr EnumName<StopWhen> kStopWhen[] = {{StopWhen::end, "end"}, {StopWhen::answer, "answer"}};
 constexpr EnumName<StepRule> kStepRule[] = {{StepRule::fixed, "fixed"}, {StepRule::impact, "impact"}};
 constexpr EnumName<ParticleFrames> kParticleFrames[] = {{ParticleFrames::off, "off"}, {ParticleFrames::steps, "steps"}, {ParticleFrames::phase, "phase"}};
 constexpr EnumName<VelocityEstimate> kVelEst[] = {{VelocityEstimate::half_step, "half_step"}, {VelocityEstimate::predicted, "predicted"}};
@@ -252,6 +256,16 @@ const std::vector<Key>& schema() {
                         [](Scene& s, long long v) { s.stop.min_periods = static_cast<int>(v); }));
     k.push_back(integer("stop", "window_periods", Rule::at_least_one, [](const Scene& s) { return s.stop.window_periods; },
                         [](Scene& s, long long v) { s.stop.window_periods = static_cast<int>(v); }));
+    // stop.when and its tolerances: written (and recorded in run files) only when the stop is on,
+    // so every scene without it keeps its text, run id, settle key and checkpoint hash
+    k.push_back(recorded_when_written(written_when(text("stop", "when", [](const Scene& s) { return enum_to(kStopWhen, s.stop.when); },
+                                                        [](Scene& s, const std::string& v, const std::string& key) { s.stop.when = enum_from(kStopWhen, v, key); }),
+                                                   answer_stop_set)));
+    k.push_back(recorded_when_written(written_when(num("stop", "eta_tolerance", "1", Rule::positive, [](Scene& s) -> double& { return s.stop.eta_tolerance; }),
+                                                   answer_stop_set)));
+    k.push_back(recorded_when_written(written_when(num("stop", "mass_ratio_tolerance", "1", Rule::positive,
+                                                       [](Scene& s) -> double& { return s.stop.mass_ratio_tolerance; }),
+                                                   answer_stop_set)));
     k.push_back(num("checks", "max_overlap_fraction", "1", Rule::fraction, [](Scene& s) -> double& { return s.checks.max_overlap_fraction; }));
     k.push_back(integer("checks", "check_interval_steps", Rule::at_least_one, [](const Scene& s) { return s.checks.check_interval_steps; },
                         [](Scene& s, long long v) { s.checks.check_interval_steps = static_cast<int>(v); }));

@@ -107,6 +107,13 @@ void validate_twins(const Scene& s) {
   constexpr long long kMaxTwinRows = 10000000;  // pairs x (periods + 1) values of dz and of dz', held in memory
   if (static_cast<long long>(s.twins.total_pairs()) * (static_cast<long long>(s.twins.periods) + 1) > kMaxTwinRows)
     throw InputError("twins.periods", std::to_string(s.twins.periods), "twins.pairs x twins.ladder x (twins.periods + 1) must not exceed " + std::to_string(kMaxTwinRows) + " recorded separations");
+  if (s.stop.when == StopWhen::answer && s.twins.stop != TwinStop::fixed)
+    throw InputError("twins.stop", "\"settled\"", "cannot be combined with stop.when = \"answer\" (the answer stop decides the run's length from the verdict; its twins are followed twins.periods periods)");
+  if (s.stop.when == StopWhen::answer && s.twins.periods > kAnswerPeriods - kAnswerExactPeriods)
+    throw InputError("twins.periods", std::to_string(s.twins.periods),
+                     "with stop.when = \"answer\" must be at most " + std::to_string(kAnswerPeriods - kAnswerExactPeriods) +
+                         ": the twins start after " + std::to_string(kAnswerExactPeriods) + " measured periods and end within the first " +
+                         std::to_string(kAnswerPeriods) + " (the verdict's minimum)");
   if (s.drive.mode != DriveMode::spring_mass)
     throw InputError("twins.pairs", pairs, "twin runs need drive.mode = \"spring_mass\" (the twin's perturbation is a kick of the primary mass's velocity z'); the scene has drive.mode = \"prescribed\"");
   if (!s.time.align_dt_to_period)
@@ -118,6 +125,19 @@ void validate_twins(const Scene& s) {
     throw InputError("twins.periods", std::to_string(s.twins.periods),
                      "each twin is followed for twins.periods periods inside the measurement window (periods " + std::to_string(p0) + ".." + std::to_string(p1) +
                          ", " + std::to_string(p1 - p0) + " periods after the first): needs twins.periods <= " + std::to_string(p1 - p0) + ", or a longer run");
+}
+
+// stop.when = "answer": the verdict needs kAnswerPeriods measured periods; the early stop of
+// stop.early_stop is another rule for the same thing.
+static void validate_answer_stop(const Scene& s) {
+  if (s.stop.when != StopWhen::answer) return;
+  if (s.stop.early_stop)
+    throw InputError("stop.early_stop", "true", "cannot be combined with stop.when = \"answer\" (two rules for when the run ends): set one");
+  const long long measured = last_measured_period(s) - first_measured_period(s);
+  if (measured < kAnswerPeriods)
+    throw InputError("stop.when", "\"answer\"", "needs at least " + std::to_string(kAnswerPeriods) + " measured periods (the chaos verdict's minimum); the scene measures " +
+                                                   std::to_string(measured) + ": set time.periods or time.duration longer");
+  if (!s.record.strobe) throw InputError("stop.when", "\"answer\"", "needs record.strobe = true (the verdict reads the stroboscopic section)");
 }
 
 // record.particles*: what the frame schedule (engine/particle_frames.hpp) needs.
@@ -214,6 +234,7 @@ void validate_scene(const Scene& s) {
   if (s.record.sample_rate_Hz * dt > 1.0 + 1e-9)
     throw InputError("record.sample_rate", fmt(s.record.sample_rate_Hz), "must not exceed 1/dt = " + fmt(1.0 / dt) + " Hz");
   validate_particle_frames(s);
+  validate_answer_stop(s);
   validate_twins(s);
 }
 

@@ -20,7 +20,8 @@ std::vector<long long> twin_start_periods(const Scene& s) {
   std::vector<long long> out;
   const long long P = s.twins.total_pairs(), L = s.twins.periods;
   if (P <= 0) return out;
-  const long long p0 = first_measured_period(s), p1 = last_measured_period(s);
+  long long p0 = first_measured_period(s), p1 = last_measured_period(s);
+  if (s.stop.when == StopWhen::answer) p1 = p0 + kAnswerPeriods, p0 += kAnswerExactPeriods;  // (validate_twins: L <= 68)
   const long long span = p1 - L - p0, den = std::max(P - 1, 1LL);
   // start_k = p0 + round(k span / den), in integers (round half up; span >= 0 after validation)
   for (long long k = 0; k < P; ++k) out.push_back(p0 + (2 * k * span + den) / (2 * den));

@@ -15,6 +15,7 @@
 #include <set>
 #include <sstream>
 
+#include "analysis/answer.hpp"
 #include "engine/atomic_file.hpp"
 #include "gdsweep/version.hpp"
 #include "engine/h5.hpp"
@@ -478,6 +479,7 @@ class SweepSession {
     ro.start = start;
     ro.keep_final_state = r.path >= 0;
     ro.particles_dir = paths_.particles_dir(r.id);  // (used only when the scene asks for frames)
+    if (r.scene.stop.when == StopWhen::answer) ro.answer = analysis::answer_hook();  // the verdict decides the length
     return ro;
   }
 

@@ -13,6 +13,7 @@
 #include <iostream>
 #include <optional>
 
+#include "analysis/answer.hpp"
 #include "engine/atomic_file.hpp"
 #include "engine/checkpoint.hpp"
 #include "engine/input_error.hpp"
@@ -196,6 +197,7 @@ int run_command(const RunArgs& a) {
     return Checkpointer(a.checkpoint).any_exists() ? std::string("\n  (the last good checkpoint is kept: rerun the same command to resume from it)")
                                            : std::string();
   };
+  if (scene.stop.when == StopWhen::answer) opt.answer = analysis::answer_hook();  // the verdict decides the length
   RunResult run;
   try {
     run = run_scene(scene, opt);

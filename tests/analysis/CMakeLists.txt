@@ -9,7 +9,8 @@ gdsweep_add_test(test_analysis
   test_chaos_verdict.cpp
   test_run_analysis.cpp
   test_twins.cpp
-  test_twin_ladder.cpp)
+  test_twin_ladder.cpp
+  test_answer.cpp)
 target_link_libraries(test_analysis PRIVATE gdsweep_analysis)
 target_include_directories(test_analysis PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(Threads REQUIRED)

@@ -13,12 +13,16 @@
 // after it NaN as the engine leaves them: the same verdict, at a fraction of the twin periods.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <numbers>
 #include <vector>
 
+#include "analysis/answer.hpp"
 #include "analysis/chaos_verdict.hpp"
+#include "analysis/run_analysis.hpp"
 #include "analysis/twins.hpp"
 #include "engine/rng.hpp"
 #include "engine/twins.hpp"
@@ -268,6 +272,124 @@ TEST(TwinLadder, RungsAreCutWhereTheirTwinsStopped) {
       for (const double x : r.dz[p]) EXPECT_TRUE(std::isfinite(x));
     }
   EXPECT_EQ(ga::analyse_twins(rungs[1], 1.0, 1.0).periods, 20u);
+}
+
+
+// ---- The answer stop (stop.when = "answer", analysis/answer.hpp) on the same systems ----
+// The run as the stop sees it, period by period (p0 = 0): section points 0..p; the twins laid into
+// the engine's answer window (start_k = 32 + round(k (68 - L) / (P - 1)), engine twin_start_periods;
+// their rows are the ones computed for them), "ok" once finished, cut at p and "not completed"
+// before; exact per-period integrals (eta and m/m_p known: the verdict alone decides); the continuous
+// y, y' as the stored signals when given, else the scales 1 from A_G. Returns the first stop, its
+// verdict (verdict_so_far: what the run file would give), and the verdict of the whole run.
+struct AnswerLoop {
+  long long stopped = -1;
+  ga::ChaosVerdict at_stop, full;
+  std::string reason;
+};
+AnswerLoop answer_loop(const ga::Section& s, const ga::TwinData& ladder, const std::vector<double>* y = nullptr,
+                       const std::vector<double>* ydot = nullptr, double dt = 0.0, double T = 0.0) {
+  AnswerLoop out;
+  const std::size_t N = s.size(), P = ladder.pairs, L = ladder.periods;
+  std::vector<std::int64_t> start(P);
+  for (std::size_t k = 0; k < P; ++k)
+    start[k] = 32 + static_cast<std::int64_t>((2 * k * (68 - L) + (P - 1)) / (2 * (P - 1)));
+  gds::StopConfig stop;
+  stop.when = gds::StopWhen::answer;
+  const std::complex<double> F0 = std::polar(7.0, -0.1), G0(-3.0, 0.0);
+  std::vector<std::array<double, 4>> sums;
+  const std::size_t per = y ? static_cast<std::size_t>(std::llround(T / dt)) : 0;
+  ga::RunSoFar run;
+  run.frequency_Hz = y ? 1.0 / T : 1.0 / (2.0 * std::numbers::pi);
+  run.periods = static_cast<double>(N);
+  run.have_results = true;
+  run.v.have_A_G = true;
+  run.v.A_G = std::numbers::sqrt2;  // without signals: the section's scales 1, 1
+  run.v.have_strobe = true;
+  run.v.have_twins = true;
+  for (std::size_t p = 0; p < N; ++p) {
+    run.v.strobe_z.push_back(s.x[p]), run.v.strobe_zdot.push_back(s.v[p]), run.v.measured.push_back(1);
+    run.measured_periods = static_cast<long long>(p);
+    if (p > 0) sums.push_back({F0.real(), F0.imag(), G0.real(), G0.imag()});
+    if (y) {
+      run.have_signals = run.v.have_z = run.v.have_zdot = true;
+      run.t.clear();
+      for (std::size_t i = 0; i <= per * p; ++i) run.t.push_back(static_cast<double>(i) * dt);
+      run.v.z.assign(y->begin(), y->begin() + static_cast<std::ptrdiff_t>(per * p + 1));
+      run.v.zdot.assign(ydot->begin(), ydot->begin() + static_cast<std::ptrdiff_t>(per * p + 1));
+    }
+    ga::TwinData t = ladder;
+    t.start_period = start;
+    for (std::size_t k = 0; k < P; ++k) {
+      const auto s0 = static_cast<std::size_t>(start[k]);
+      t.status[k] = s0 + L <= p ? "ok" : "not completed";
+      for (std::size_t n = 0; n <= L; ++n)
+        if (s0 + n > p) t.dz[k][n] = t.dzdot[k][n] = NAN;
+      if (s0 > p) t.delta_zdot[k] = NAN;
+    }
+    run.v.twins = t;
+    const gds::AnswerDecision d = ga::decide_answer(run, sums, stop, 1.0, 1.0, static_cast<long long>(p));
+    if (d.stop) {
+      out.stopped = static_cast<long long>(p);
+      out.reason = d.reason;
+      out.at_stop = ga::verdict_so_far(run).verdict;
+      break;
+    }
+  }
+  out.full = ga::classify_section(s, ladder);
+  return out;
+}
+
+void expect_answer_as_full(const char* name, const AnswerLoop& a) {
+  std::printf("[%s] answer stop at %lld of %zu periods: %s\n    full run: %s\n", name, a.stopped, a.full.periods, a.at_stop.summary.c_str(),
+              a.full.summary.c_str());
+  ASSERT_GE(a.stopped, 99) << "a verdict other than an exact period needs 100 section points";
+  EXPECT_LT(a.stopped, static_cast<long long>(a.full.periods) - 1) << "the stop did not come early";
+  EXPECT_EQ(a.at_stop.regime, a.full.regime) << a.at_stop.summary;
+  EXPECT_EQ(a.at_stop.period, a.full.period) << a.at_stop.summary;
+}
+
+// Law: on the three systems of known truth (a stable 6-cycle with jitter, twins that decay and then
+// diverge, a thin orbit in a chaotic bath) the answer stop ends the run at the verdict's minimum
+// of 100 section points (of 200) with the verdict of the whole run, which is the truth.
+TEST(TwinLadder, AnswerStopEndsEarlyWithTheFullRunsVerdict) {
+  {
+    gds::Rng rng = gds::Rng::from_seed(7);
+    const ga::Section s = six_cycle(rng);
+    ga::TwinData ladder;
+    add_rung(ladder, six_cycle_twins(rng, 3, 32, 0.4), 0.4);
+    add_rung(ladder, six_cycle_twins(rng, 3, 32, 0.025), 0.025);
+    const AnswerLoop a = answer_loop(s, ladder);
+    expect_answer_as_full("six-cycle", a);
+    EXPECT_EQ(a.full.regime, Regime::periodic);
+    EXPECT_EQ(a.full.period, 6u);
+  }
+  {
+    gds::Rng rng = gds::Rng::from_seed(11);
+    ga::Section s;
+    for (std::size_t n = 0; n < kPoints; ++n) s.x.push_back(0.5 * rng.normal()), s.v.push_back(0.5 * rng.normal());
+    s.scale_x = s.scale_v = 1.0;
+    ga::TwinData ladder;
+    add_rung(ladder, late_divergence(rng, 3, 32, 0.2), 0.2);
+    add_rung(ladder, late_divergence(rng, 3, 32, 0.05), 0.05);
+    const AnswerLoop a = answer_loop(s, ladder);
+    expect_answer_as_full("late divergence", a);
+    EXPECT_EQ(a.full.regime, Regime::chaotic);
+  }
+  {
+    gt::DamperModel m;
+    m.kf = 0.01;
+    m.kb = 1.0;
+    const auto hi = gt::twin_experiment(m, 300, kPoints, 3, 32, 0.1);
+    const auto lo = gt::twin_experiment(m, 300, kPoints, 3, 32, 0.004);
+    ga::TwinData ladder;
+    add_rung(ladder, hi.twins, 0.1);
+    add_rung(ladder, lo.twins, 0.004);
+    const AnswerLoop a = answer_loop(hi.section, ladder, &hi.y, &hi.ydot, hi.dt, m.T());
+    expect_answer_as_full("bath kf 0.01", a);
+    EXPECT_EQ(a.full.regime, Regime::periodic);
+    EXPECT_EQ(a.full.period, 1u);
+  }
 }
 
 }  // namespace

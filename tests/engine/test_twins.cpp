@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <complex>
 #include <filesystem>
 #include <numbers>
 
@@ -461,5 +462,140 @@ TEST(Twins, StartPeriodsAndResolvedScene) {
   EXPECT_NE(scene_to_toml(s).find("stop = 'settled'\nmin_periods = 12\n"), std::string::npos) << scene_to_toml(s);
 }
 
+
+// ---- stop.when = "answer" (engine/MODEL.md §8.3): the engine asks RunOptions::answer once per
+// measured period and ends the run where it says; the decision itself is the analysis's
+// (tests/analysis/test_answer.cpp). Here a stand-in that stops at one period, as a pure function.
+
+// The lively scene, long enough for the answer stop (100 measured periods), with fewer grains and
+// short twins to keep the test short: 102 periods, 2 of transient; 3 twins of 6 periods.
+Scene answer_scene() {
+  Scene s = lively_scene();
+  s.particles.count = 12;
+  s.time.periods = 102;
+  s.twins.pairs = 3;
+  s.twins.periods = 6;
+  s.stop.when = StopWhen::answer;
+  validate_scene(s);
+  return s;
+}
+
+// Law: with the stop on, the twins start after kAnswerExactPeriods measured periods and end within
+// the first kAnswerPeriods (start_k = p0 + 32 + round(k (68 - L) / (P - 1)), worked out by hand);
+// the hook is asked once per measured period boundary, in order, never at the end; the run ends at
+// the boundary it says, status converged_early with its reason in RunResult and in the run file;
+// the twins it cut short say so; resuming from a checkpoint taken before the stop gives the same
+// run bit for bit and stops at the same period.
+TEST(Twins, AnswerStopEndsWhereTheHookSaysAndResumesBitIdentical) {
+  const Scene s = answer_scene();
+  const long long p0 = first_measured_period(s), spp = steps_per_period(s);
+  ASSERT_EQ(p0, 2);
+  EXPECT_EQ(twin_start_periods(s), (std::vector<long long>{34, 65, 96}));  // 34 + round(k 62 / 2)
+  const long long stop_at = 70;  // pair 1 (65..71) running, pair 2 not started
+  std::vector<long long> asked;
+  RunOptions o;
+  o.answer = [&](const AnswerView& v) {
+    asked.push_back(v.period);
+    EXPECT_EQ(v.recorder.strobe().back().period, v.period);  // the boundary's strobe point is in
+    EXPECT_NE(v.twins, nullptr);
+    AnswerDecision d;
+    d.stop = v.period == stop_at;
+    d.reason = "stand-in: period " + std::to_string(v.period);
+    return d;
+  };
+  const RunResult ref = run_scene(s, o);
+  ASSERT_EQ(ref.status, RunStatus::converged_early);
+  EXPECT_EQ(ref.stop_reason, "stand-in: period 70");
+  EXPECT_EQ(ref.provenance.steps, stop_at * spp);
+  ASSERT_EQ(asked.size(), static_cast<std::size_t>(stop_at - p0));
+  for (std::size_t i = 0; i < asked.size(); ++i) EXPECT_EQ(asked[i], p0 + 1 + static_cast<long long>(i));
+  EXPECT_EQ(ref.fundamentals.periods, stop_at - p0);
+  EXPECT_EQ(ref.period_sums.size(), static_cast<std::size_t>(stop_at - p0));
+  EXPECT_EQ(ref.twins.status[0], "ok");
+  for (int k : {1, 2}) EXPECT_EQ(ref.twins.status[k].rfind("not completed: the main run stopped once the answer was known", 0), 0u) << ref.twins.status[k];
+  EXPECT_TRUE(std::isnan(ref.twins.delta_zdot[2]));
+
+  // The per-period integrals sum to the run's own (eq. 3-4 over whole periods, dt aligned).
+  std::complex<double> F, G;
+  for (const auto& q : ref.period_sums) F += std::complex<double>(q[0], q[1]), G += std::complex<double>(q[2], q[3]);
+  EXPECT_NEAR(2.0 * std::abs(F) / static_cast<double>(ref.period_sums.size()), ref.fundamentals.A_F, 1e-9 * ref.fundamentals.A_F);
+  EXPECT_NEAR(2.0 * std::abs(G) / static_cast<double>(ref.period_sums.size()), ref.fundamentals.A_G, 1e-9 * ref.fundamentals.A_G);
+
+  // Killed mid-run (a checkpoint every 4 periods, the stop requested half-way through period 50),
+  // resumed: the same bits, the same stop.
+  Tmp tmp;
+  RunOptions c = o;
+  c.checkpoint_path = (tmp.dir / "run").string();
+  c.checkpoint_every_periods = 4;
+  const long long polls = (50 * spp - spp / 2 + kStopPollSteps - 1) / kStopPollSteps;
+  int count = 0;
+  c.stop_requested = [&] { return ++count == polls; };
+  asked.clear();
+  const RunResult first = run_scene(s, c);
+  ASSERT_EQ(first.status, RunStatus::interrupted);
+  EXPECT_TRUE(first.stop_reason.empty());
+  c.stop_requested = nullptr;
+  const RunResult resumed = run_scene(s, c);
+  EXPECT_GT(resumed.provenance.resumed_from_step, 0);
+  test::expect_same_run(ref, resumed);
+  expect_same_twins(ref.twins, resumed.twins);
+  EXPECT_EQ(resumed.stop_reason, ref.stop_reason);
+  EXPECT_EQ(resumed.period_sums, ref.period_sums);
+
+  const std::string path = (tmp.dir / "run.h5").string();
+  write_run_file(resumed, path);
+  const h5::File f(path, h5::File::Mode::read);
+  EXPECT_EQ(f.root().attr_string("status"), "converged_early");
+  const auto res = f.root().open_group("results");
+  EXPECT_EQ(res.attr_string("stop_reason"), "stand-in: period 70");
+  std::size_t rows = 0, cols = 0;
+  const auto pi = res.read_matrix("period_integrals", rows, cols);
+  EXPECT_EQ(rows, ref.period_sums.size());
+  EXPECT_EQ(cols, 4u);
+  EXPECT_EQ(pi[4 * 7 + 2], ref.period_sums[7][2]);
+}
+
+// Law: without a hook (or one that never stops) the run goes to its end, status completed, and the
+// main run is bit for bit the run with the stop off (the stop changes only when it ends, and the
+// twins' window, which the main run never reads); its run file has no stop_reason.
+TEST(Twins, AnswerStopThatNeverStopsIsTheRunWithTheStopOff) {
+  Scene s = answer_scene();
+  s.time.periods = 102;
+  RunOptions o;
+  int calls = 0;
+  o.answer = [&](const AnswerView&) { ++calls; return AnswerDecision{}; };
+  const RunResult on = run_scene(s, o);
+  EXPECT_EQ(calls, 99);  // periods 3..101: not at the end
+  ASSERT_EQ(on.status, RunStatus::completed);
+  EXPECT_TRUE(on.stop_reason.empty());
+  Scene off = s;
+  off.stop.when = StopWhen::end;
+  const RunResult plain = run_scene(off);
+  test::expect_same_run(on, plain);
+  EXPECT_TRUE(plain.period_sums.empty());
+  EXPECT_EQ(on.twins.status, std::vector<std::string>(3, "ok"));
+}
+
+// stop.when and its tolerances: validated (key, value, rule), written only when the stop is on.
+TEST(Twins, AnswerStopKeysAreValidatedAndWrittenOnlyWhenOn) {
+  const std::string ok = "[time]\nperiods = 110\ntransient_periods = 10\n[stop]\nwhen = \"answer\"\n";
+  EXPECT_NO_THROW(parse_scene_toml(ok));
+  expect_error("[stop]\nwhen = \"later\"\n", "stop.when", "must be one of: end, answer");
+  expect_error("[time]\nperiods = 109\ntransient_periods = 10\n[stop]\nwhen = \"answer\"\n", "stop.when", "needs at least 100 measured periods");
+  expect_error(ok + "early_stop = true\n", "stop.early_stop", "cannot be combined with stop.when");
+  expect_error(ok + "eta_tolerance = 0\n", "stop.eta_tolerance", "must be > 0");
+  expect_error(ok + "mass_ratio_tolerance = -1\n", "stop.mass_ratio_tolerance", "must be > 0");
+  expect_error(ok + "[record]\nstrobe = false\n", "stop.when", "record.strobe = true");
+  expect_error(ok + "[twins]\npairs = 3\nperiods = 69\n", "twins.periods", "must be at most 68");
+  EXPECT_NO_THROW(parse_scene_toml(ok + "[twins]\npairs = 3\nperiods = 68\n"));
+  expect_error(ok + "[twins]\npairs = 3\nperiods = 32\nstop = \"settled\"\n", "twins.stop", "cannot be combined with stop.when");
+  // off: the text (and so run ids, settle keys, checkpoint hashes) of every other scene is unchanged
+  const std::string off = scene_to_toml(preset_scene("flat"));
+  EXPECT_EQ(off.find("when ="), std::string::npos) << off;
+  EXPECT_EQ(off.find("eta_tolerance"), std::string::npos) << off;
+  const std::string on = scene_to_toml(parse_scene_toml(ok + "eta_tolerance = 0.003\n"));
+  EXPECT_NE(on.find("when = 'answer'\neta_tolerance = 0.0030000000000000001\nmass_ratio_tolerance = 0.02"), std::string::npos) << on;
+  EXPECT_EQ(scene_to_toml(parse_scene_toml(on.substr(on.find('\n') + 1))), on);
+}
 }  // namespace
 }  // namespace gds
