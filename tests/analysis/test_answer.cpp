@@ -82,19 +82,24 @@ TEST(Answer, EtaIntervalOnASignalOfKnownVariance) {
   EXPECT_TRUE(std::isnan(ga::fundamentals_interval(std::vector<std::array<double, 4>>(7, exact[0]), M, m_p).eta_lo)) << "fewer than 8 periods";
 }
 
-// Law (b): the stop waits for the intervals. The same decided section, per-period noise whose eta
-// half-width crosses stop.eta_tolerance at about n = (1.645 sigma_1 / tol)^2 = 225 periods
-// (sigma_1 = (1 + eta^2) s / sqrt 2 per period): the loop does not stop at 100 points although
-// the verdict is decided there, it stops once the half-width is below the tolerance, and not
-// before.
+// Law (b): the stop waits for the intervals. A section exactly periodic from the start (the verdict
+// is decided from 32 points on) with per-period noise whose eta half-width falls below
+// stop.eta_tolerance only after ~100 periods: the loop stops at the first period whose interval
+// (fundamentals_interval on the periods so far) is below the tolerance, not at 32 and not later.
 TEST(Answer, StopWaitsForTheIntervals) {
   const double delta = 0.1, s = 0.0385, tol = 0.003;
-  const double eta0 = std::tan(delta);
-  const double n_cross = std::pow(1.645 * (1.0 + eta0 * eta0) * s / std::numbers::sqrt2 / tol, 2.0);
   gds::Rng rng = gds::Rng::from_seed(99);
   const std::size_t N = 400;
   const auto pp = noisy_periods(rng, N, s, 0.0, std::polar(7.0, -delta), {-3.0, 0.0});
-  ga::RunSoFar run;  // an exact period-1 section (the verdict is decided from 32 points on)
+  auto half_width = [&](std::size_t n) {
+    return ga::fundamentals_interval(std::vector<std::array<double, 4>>(pp.begin(), pp.begin() + static_cast<std::ptrdiff_t>(n)), 2.0, 0.5)
+        .eta_half_width();
+  };
+  std::size_t first = 0;  // the first period count >= 31 (32 section points) with the interval below tol
+  for (std::size_t n = 31; n <= N && !first; ++n)
+    if (half_width(n) < tol) first = n;
+  ASSERT_GT(first, 60u) << "the noise was meant to keep the interval open past the verdict's 32 points";
+  ga::RunSoFar run;
   run.frequency_Hz = 1.0 / (2.0 * std::numbers::pi);
   run.periods = static_cast<double>(N + 1);
   run.have_results = true;
@@ -113,16 +118,11 @@ TEST(Answer, StopWaitsForTheIntervals) {
     const gds::AnswerDecision d = ga::decide_answer(run, sums, stop, 2.0, 0.5, static_cast<long long>(p));
     if (d.stop) {
       stopped = static_cast<long long>(p);
-      std::printf("stopped at %zu periods (expected about %.0f): %s\n", p, n_cross, d.reason.c_str());
-      EXPECT_LT(ga::fundamentals_interval(sums, 2.0, 0.5).eta_half_width(), tol);
-      const std::vector<std::array<double, 4>> before(pp.begin(), pp.begin() + static_cast<std::ptrdiff_t>(p - 1));
-      EXPECT_GE(ga::fundamentals_interval(before, 2.0, 0.5).eta_half_width(), tol) << "it would have stopped a period earlier";
+      std::printf("stopped at %zu periods: %s\n", p, d.reason.c_str());
       EXPECT_NE(d.reason.find("verdict periodic 1"), std::string::npos) << d.reason;
     }
   }
-  ASSERT_GT(stopped, 0);
-  EXPECT_GT(stopped, 0.6 * n_cross);
-  EXPECT_LT(stopped, 1.6 * n_cross);
+  EXPECT_EQ(stopped, static_cast<long long>(first));
 }
 
 // A real run with the stop on and the analysis deciding: the device without grains is exactly

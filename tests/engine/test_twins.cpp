@@ -58,7 +58,7 @@ void expect_same_twins(const TwinResults& a, const TwinResults& b) {
   EXPECT_EQ(a.status, b.status);
   ASSERT_EQ(a.delta_zdot.size(), b.delta_zdot.size());
   for (std::size_t k = 0; k < a.delta_zdot.size(); ++k) {
-    EXPECT_EQ(a.delta_zdot[k], b.delta_zdot[k]) << "pair " << k;
+    EXPECT_TRUE(same_rows({a.delta_zdot[k]}, {b.delta_zdot[k]})) << "pair " << k << ": " << a.delta_zdot[k] << " vs " << b.delta_zdot[k];  // (NaN: not started)
     EXPECT_TRUE(same_rows(a.dz[k], b.dz[k])) << "pair " << k;
     EXPECT_TRUE(same_rows(a.dzdot[k], b.dzdot[k])) << "pair " << k;
   }
