@@ -128,7 +128,8 @@ TEST(Answer, StopWaitsForTheIntervals) {
 // A real run with the stop on and the analysis deciding: the device without grains is exactly
 // periodic, so the verdict is decided at kAnswerExactPeriods (32) section points, before any twin
 // starts (they would start at p0 + 32); the run file says why it stopped, and `gdsweep analyse` of
-// it (analyse_run_file) gives the verdict the loop decided, from the same 32 points.
+// it (analyse_run_file) gives the verdict the loop decided, from the same 32 points; killed and
+// resumed, it stops at the same step for the same reason.
 TEST(Answer, ExactlyPeriodicRunStopsAt32PointsAndTheFileAgrees) {
   gds::Scene s = gds::load_scene("flat");
   s.particles.count = 0;
@@ -151,6 +152,27 @@ TEST(Answer, ExactlyPeriodicRunStopsAt32PointsAndTheFileAgrees) {
   EXPECT_EQ(run.provenance.steps, (10 + 31) * gds::steps_per_period(s));  // 32 strobe points: periods 10..41
   EXPECT_NE(run.stop_reason.find("verdict periodic 1 from 32 section points"), std::string::npos) << run.stop_reason;
   for (const auto& st : run.twins.status) EXPECT_EQ(st.rfind("not completed", 0), 0u) << st;
+  // Killed mid-run (the stop requested at the 15th poll, about period 18; a checkpoint then) and
+  // resumed: the same stop, the same reason, the same results bit for bit.
+  {
+    const std::string ck = temp_path("answer_exact_ck");
+    gds::RunOptions c = o;
+    c.checkpoint_path = ck;
+    int polls = 0;
+    c.stop_requested = [&] { return ++polls == 15; };
+    const gds::RunResult first = gds::run_scene(s, c);
+    ASSERT_EQ(first.status, gds::RunStatus::interrupted);
+    c.stop_requested = nullptr;
+    const gds::RunResult resumed = gds::run_scene(s, c);
+    EXPECT_GT(resumed.provenance.resumed_from_step, 0);
+    EXPECT_EQ(resumed.status, run.status);
+    EXPECT_EQ(resumed.provenance.steps, run.provenance.steps);
+    EXPECT_EQ(resumed.stop_reason, run.stop_reason);
+    EXPECT_EQ(resumed.fundamentals.eta, run.fundamentals.eta);
+    EXPECT_EQ(resumed.fundamentals.mass_ratio, run.fundamentals.mass_ratio);
+    EXPECT_EQ(resumed.period_sums, run.period_sums);
+    for (const char* ext : {".a", ".b"}) std::filesystem::remove(ck + ext);
+  }
   const std::string path = temp_path("answer_exact");
   gds::write_run_file(run, path);
   const ga::RunAnalysis a = ga::analyse_run_file(path);
