@@ -162,6 +162,12 @@ AnswerDecision decide_answer(const AnswerView& view, const RunAnalysisOptions& o
   std::size_t n = 0;  // (a) first, before anything is copied: the call is made every measured period
   for (const auto& s : view.recorder.strobe()) n += s.measured ? 1 : 0;
   if (n < opt.verdict.min_periods_periodic) return {};
+  // A twin under way would be cut short: only an exact period (which reads no twin) may stop then.
+  // (With the engine's answer window every twin has finished by min_periods points.)
+  bool running = false;
+  if (view.twins)
+    for (int k = 0; k < view.twins->pairs; ++k) running = running || (view.twins->status[k].empty() && !std::isnan(view.twins->delta_zdot[k]));
+  if (running && n >= opt.verdict.min_periods) return {};
   return decide_answer(run_so_far(view), view.recorder.period_sums(), sc.stop, sc.primary.mass_kg, grain_mass_kg(sc) * sc.particles.count,
                        view.period, opt);
 }

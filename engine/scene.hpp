@@ -197,7 +197,8 @@ enum class StopWhen { end, answer };
 // periodic section and for every other verdict (analysis VerdictOptions min_periods_periodic and
 // min_periods; asserted equal in analysis/answer.cpp). With the stop on, the twins start no earlier
 // than kAnswerExactPeriods measured periods (a section that is exactly periodic by then needs none)
-// and end within the first kAnswerPeriods: start_k = p0 + 32 + round(k (68 - L) / max(P - 1, 1)).
+// and end by the period at which the section first holds kAnswerPeriods points (p0 + 99: n measured
+// periods give n + 1 points): start_k = p0 + 32 + round(k (67 - L) / max(P - 1, 1)).
 inline constexpr int kAnswerExactPeriods = 32;
 inline constexpr int kAnswerPeriods = 100;
 

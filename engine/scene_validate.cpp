@@ -109,11 +109,11 @@ void validate_twins(const Scene& s) {
     throw InputError("twins.periods", std::to_string(s.twins.periods), "twins.pairs x twins.ladder x (twins.periods + 1) must not exceed " + std::to_string(kMaxTwinRows) + " recorded separations");
   if (s.stop.when == StopWhen::answer && s.twins.stop != TwinStop::fixed)
     throw InputError("twins.stop", "\"settled\"", "cannot be combined with stop.when = \"answer\" (the answer stop decides the run's length from the verdict; its twins are followed twins.periods periods)");
-  if (s.stop.when == StopWhen::answer && s.twins.periods > kAnswerPeriods - kAnswerExactPeriods)
+  if (s.stop.when == StopWhen::answer && s.twins.periods > kAnswerPeriods - 1 - kAnswerExactPeriods)
     throw InputError("twins.periods", std::to_string(s.twins.periods),
-                     "with stop.when = \"answer\" must be at most " + std::to_string(kAnswerPeriods - kAnswerExactPeriods) +
-                         ": the twins start after " + std::to_string(kAnswerExactPeriods) + " measured periods and end within the first " +
-                         std::to_string(kAnswerPeriods) + " (the verdict's minimum)");
+                     "with stop.when = \"answer\" must be at most " + std::to_string(kAnswerPeriods - 1 - kAnswerExactPeriods) +
+                         ": the twins start after " + std::to_string(kAnswerExactPeriods) + " measured periods and end by the period at which the section first holds " +
+                         std::to_string(kAnswerPeriods) + " points (the verdict's minimum)");
   if (s.drive.mode != DriveMode::spring_mass)
     throw InputError("twins.pairs", pairs, "twin runs need drive.mode = \"spring_mass\" (the twin's perturbation is a kick of the primary mass's velocity z'); the scene has drive.mode = \"prescribed\"");
   if (!s.time.align_dt_to_period)

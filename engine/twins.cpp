@@ -21,7 +21,9 @@ std::vector<long long> twin_start_periods(const Scene& s) {
   const long long P = s.twins.total_pairs(), L = s.twins.periods;
   if (P <= 0) return out;
   long long p0 = first_measured_period(s), p1 = last_measured_period(s);
-  if (s.stop.when == StopWhen::answer) p1 = p0 + kAnswerPeriods, p0 += kAnswerExactPeriods;  // (validate_twins: L <= 68)
+  // the answer stop: every twin has finished when the section first holds kAnswerPeriods points,
+  // at period p0 + kAnswerPeriods - 1 (n measured periods give n + 1 points); validate_twins: L <= 67
+  if (s.stop.when == StopWhen::answer) p1 = p0 + kAnswerPeriods - 1, p0 += kAnswerExactPeriods;
   const long long span = p1 - L - p0, den = std::max(P - 1, 1LL);
   // start_k = p0 + round(k span / den), in integers (round half up; span >= 0 after validation)
   for (long long k = 0; k < P; ++k) out.push_back(p0 + (2 * k * span + den) / (2 * den));

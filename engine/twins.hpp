@@ -8,7 +8,7 @@
 // - Start periods: the measured periods are p0..p1 (first_measured_period, last_measured_period);
 //   twin k = 0..P-1 starts at start_k = p0 + round(k (p1 - L - p0) / max(P - 1, 1)) (round half
 //   up), so that start_k + L <= p1. Twins may overlap in time. With stop.when = "answer" the
-//   window is p0 + kAnswerExactPeriods .. p0 + kAnswerPeriods instead (below).
+//   window is p0 + kAnswerExactPeriods .. p0 + kAnswerPeriods - 1 instead (engine/scene.hpp).
 // - Perturbation, at t = start_k T (drive phase 0, a step boundary since dt is aligned): the twin
 //   is a whole copy of the main System with z' += delta, delta = epsilon_k * rms(z' - mean z') of
 //   the main run over the one whole period before (its z' after each of the period's steps);

@@ -277,7 +277,7 @@ TEST(TwinLadder, RungsAreCutWhereTheirTwinsStopped) {
 
 // ---- The answer stop (stop.when = "answer", analysis/answer.hpp) on the same systems ----
 // The run as the stop sees it, period by period (p0 = 0): section points 0..p; the twins laid into
-// the engine's answer window (start_k = 32 + round(k (68 - L) / (P - 1)), engine twin_start_periods;
+// the engine's answer window (start_k = 32 + round(k (67 - L) / (P - 1)), engine twin_start_periods;
 // their rows are the ones computed for them), "ok" once finished, cut at p and "not completed"
 // before; exact per-period integrals (eta and m/m_p known: the verdict alone decides); the continuous
 // y, y' as the stored signals when given, else the scales 1 from A_G. Returns the first stop, its
@@ -293,7 +293,7 @@ AnswerLoop answer_loop(const ga::Section& s, const ga::TwinData& ladder, const s
   const std::size_t N = s.size(), P = ladder.pairs, L = ladder.periods;
   std::vector<std::int64_t> start(P);
   for (std::size_t k = 0; k < P; ++k)
-    start[k] = 32 + static_cast<std::int64_t>((2 * k * (68 - L) + (P - 1)) / (2 * (P - 1)));
+    start[k] = 32 + static_cast<std::int64_t>((2 * k * (67 - L) + (P - 1)) / (2 * (P - 1)));
   gds::StopConfig stop;
   stop.when = gds::StopWhen::answer;
   const std::complex<double> F0 = std::polar(7.0, -0.1), G0(-3.0, 0.0);
@@ -330,6 +330,8 @@ AnswerLoop answer_loop(const ga::Section& s, const ga::TwinData& ladder, const s
     run.v.twins = t;
     const gds::AnswerDecision d = ga::decide_answer(run, sums, stop, 1.0, 1.0, static_cast<long long>(p));
     if (d.stop) {
+      if (p + 1 >= 100)  // a verdict that is not an exact period: every twin had finished
+        for (std::size_t k = 0; k < P; ++k) EXPECT_EQ(t.status[k], "ok") << "pair " << k << " at period " << p;
       out.stopped = static_cast<long long>(p);
       out.reason = d.reason;
       out.at_stop = ga::verdict_so_far(run).verdict;

@@ -480,9 +480,9 @@ Scene answer_scene() {
   return s;
 }
 
-// Law: with the stop on, the twins start after kAnswerExactPeriods measured periods and end within
-// the first kAnswerPeriods (start_k = p0 + 32 + round(k (68 - L) / (P - 1)), worked out by hand);
-// the hook is asked once per measured period boundary, in order, never at the end; the run ends at
+// Law: with the stop on, the twins start after kAnswerExactPeriods measured periods and end by the
+// period at which the section first holds kAnswerPeriods points, p0 + 99 (start_k = p0 + 32 +
+// round(k (67 - L) / (P - 1)), worked out by hand); the hook is asked once per measured period boundary, in order, never at the end; the run ends at
 // the boundary it says, status converged_early with its reason in RunResult and in the run file;
 // the twins it cut short say so; resuming from a checkpoint taken before the stop gives the same
 // run bit for bit and stops at the same period.
@@ -490,8 +490,8 @@ TEST(Twins, AnswerStopEndsWhereTheHookSaysAndResumesBitIdentical) {
   const Scene s = answer_scene();
   const long long p0 = first_measured_period(s), spp = steps_per_period(s);
   ASSERT_EQ(p0, 2);
-  EXPECT_EQ(twin_start_periods(s), (std::vector<long long>{34, 65, 96}));  // 34 + round(k 62 / 2)
-  const long long stop_at = 70;  // pair 1 (65..71) running, pair 2 not started
+  EXPECT_EQ(twin_start_periods(s), (std::vector<long long>{34, 65, 95}));  // 34 + round(k 61 / 2), half up
+  const long long stop_at = 70;  // pair 1 (65..71) running, pair 2 (95..101) not started
   std::vector<long long> asked;
   RunOptions o;
   o.answer = [&](const AnswerView& v) {
@@ -563,7 +563,12 @@ TEST(Twins, AnswerStopThatNeverStopsIsTheRunWithTheStopOff) {
   s.time.periods = 102;
   RunOptions o;
   int calls = 0;
-  o.answer = [&](const AnswerView&) { ++calls; return AnswerDecision{}; };
+  const long long full = first_measured_period(s) + kAnswerPeriods - 1;  // the section's 100th point
+  o.answer = [&](const AnswerView& v) {
+    ++calls;
+    if (v.period == full) EXPECT_EQ(v.twins->status, std::vector<std::string>(3, "ok")) << "every twin has finished by then";
+    return AnswerDecision{};
+  };
   const RunResult on = run_scene(s, o);
   EXPECT_EQ(calls, 99);  // periods 3..101: not at the end
   ASSERT_EQ(on.status, RunStatus::completed);
@@ -586,8 +591,8 @@ TEST(Twins, AnswerStopKeysAreValidatedAndWrittenOnlyWhenOn) {
   expect_error(ok + "eta_tolerance = 0\n", "stop.eta_tolerance", "must be > 0");
   expect_error(ok + "mass_ratio_tolerance = -1\n", "stop.mass_ratio_tolerance", "must be > 0");
   expect_error(ok + "[record]\nstrobe = false\n", "stop.when", "record.strobe = true");
-  expect_error(ok + "[twins]\npairs = 3\nperiods = 69\n", "twins.periods", "must be at most 68");
-  EXPECT_NO_THROW(parse_scene_toml(ok + "[twins]\npairs = 3\nperiods = 68\n"));
+  expect_error(ok + "[twins]\npairs = 3\nperiods = 68\n", "twins.periods", "must be at most 67");
+  EXPECT_NO_THROW(parse_scene_toml(ok + "[twins]\npairs = 3\nperiods = 67\n"));
   expect_error(ok + "[twins]\npairs = 3\nperiods = 32\nstop = \"settled\"\n", "twins.stop", "cannot be combined with stop.when");
   // off: the text (and so run ids, settle keys, checkpoint hashes) of every other scene is unchanged
   const std::string off = scene_to_toml(preset_scene("flat"));
