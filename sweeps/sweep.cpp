@@ -15,6 +15,7 @@
 #include <set>
 #include <sstream>
 
+#include "analysis/answer.hpp"
 #include "engine/output/atomic_file.hpp"
 #include "gdsweep/version.hpp"
 #include "engine/output/h5.hpp"
@@ -482,6 +483,7 @@ class SweepSession {
     ro.start = start;
     ro.keep_final_state = r.path >= 0;
     ro.particles_dir = paths_.particles_dir(r.id);  // (used only when the scene asks for frames)
+    if (r.scene.stop.when == StopWhen::answer) ro.answer = analysis::answer_hook();  // the verdict decides the length
     return ro;
   }
 
