@@ -54,19 +54,13 @@ FundamentalsInterval fundamentals_interval(const std::vector<std::array<double, 
   std::vector<double> e1(n), m1(n);
   for (std::size_t k = 0; k < n; ++k) eta_and_mass(F[k], G[k], M, m_p, e1[k], m1[k]);
   r.tau = std::max(integrated_autocorrelation_time(e1), integrated_autocorrelation_time(m1));
-  double b = opt.block > 0.0 ? opt.block : std::max(2.0 * r.tau, std::cbrt(static_cast<double>(n)));
-  b = std::clamp(b, 1.0, std::max(1.0, static_cast<double>(n) / 4.0));
+  const double b = stationary_block(r.tau, n, opt.block);
   r.block = b;
   auto rng = Rng::from_seed(opt.seed ^ 0x5eedf00d5eedf00dULL);  // (as dispersion_estimate's stationary bootstrap)
   std::vector<double> re, rm;
   std::vector<std::size_t> idx(n);
-  const double pnew = 1.0 / b;
   for (std::size_t rep = 0; rep < opt.replicates; ++rep) {
-    std::size_t cur = rng.below_scaled(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (i > 0) cur = rng.uniform() < pnew ? rng.below_scaled(n) : (cur + 1) % n;
-      idx[i] = cur;
-    }
+    stationary_indices(rng, n, b, idx);
     double e = 0, m = 0;
     stat(&idx, e, m);
     re.push_back(e), rm.push_back(m);

@@ -52,6 +52,21 @@ double quantile(std::vector<double> v, double q) {
 
 }  // namespace
 
+double stationary_block(double tau, std::size_t n, double block) {
+  const double b = block > 0.0 ? block : std::max(2.0 * tau, std::cbrt(static_cast<double>(n)));
+  return std::clamp(b, 1.0, std::max(1.0, static_cast<double>(n) / 4.0));
+}
+
+void stationary_indices(Rng& rng, std::size_t n, double b, std::vector<std::size_t>& idx) {
+  idx.resize(n);
+  const double pnew = 1.0 / b;
+  std::size_t cur = rng.below_scaled(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i > 0) cur = rng.uniform() < pnew ? rng.below_scaled(n) : (cur + 1) % n;
+    idx[i] = cur;
+  }
+}
+
 DispersionEstimate dispersion_estimate(std::span<const Point2> p, std::size_t k, const BootstrapOptions& opt) {
   DispersionEstimate e;
   e.k = std::max<std::size_t>(k, 1);
@@ -74,8 +89,7 @@ DispersionEstimate dispersion_estimate(std::span<const Point2> p, std::size_t k,
   e.tau = std::max({integrated_autocorrelation_time(ra), integrated_autocorrelation_time(rb),
                     integrated_autocorrelation_time(r2)});
   e.n_eff = static_cast<double>(n) / e.tau;
-  double b = opt.block > 0.0 ? opt.block : std::max(2.0 * e.tau, std::cbrt(static_cast<double>(n)));
-  b = std::clamp(b, 1.0, std::max(1.0, static_cast<double>(n) / 4.0));
+  const double b = stationary_block(e.tau, n, opt.block);
   e.block = b;
 
   // Stationary bootstrap: start a new block (uniform start) with probability 1/b, else continue
@@ -84,13 +98,8 @@ DispersionEstimate dispersion_estimate(std::span<const Point2> p, std::size_t k,
   std::vector<double> reps;
   reps.reserve(opt.replicates);
   std::vector<std::size_t> idx(n);
-  const double pnew = 1.0 / b;
   for (std::size_t r = 0; r < opt.replicates; ++r) {
-    std::size_t cur = rng.below_scaled(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (i > 0) cur = rng.uniform() < pnew ? rng.below_scaled(n) : (cur + 1) % n;
-      idx[i] = cur;
-    }
+    stationary_indices(rng, n, b, idx);
     reps.push_back(dispersion_of(p, idx, e.k));
   }
   e.replicates = reps.size();

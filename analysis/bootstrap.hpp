@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "analysis/determinism.hpp"
+#include "engine/common/rng.hpp"
 
 namespace gds::analysis {
 
@@ -27,6 +28,13 @@ struct BootstrapOptions {
 /// window (the first M with M >= 5 tau(M)); 1 for white noise, (1+rho)/(1-rho) for AR(1).
 /// n / tau is the effective number of independent samples.
 double integrated_autocorrelation_time(std::span<const double> x);
+
+/// The stationary bootstrap's mean block length for n points of autocorrelation time tau:
+/// `block` if > 0, else max(2 tau, n^(1/3)); clamped to [1, max(1, n/4)].
+double stationary_block(double tau, std::size_t n, double block);
+/// One replicate's indices into n points (a new block, at a uniform start, with probability
+/// 1/b; else the current block goes on, wrapping around the end); idx is resized to n.
+void stationary_indices(Rng& rng, std::size_t n, double b, std::vector<std::size_t>& idx);
 
 struct DispersionEstimate {
   std::size_t k = 1;
