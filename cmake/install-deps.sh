@@ -8,7 +8,8 @@
 # Debian's VTK does through X: xvfb and xauth (xvfb-run) give it a display where there is none
 # (tests/analysis/test_vtk_frames.py). ffmpeg is left out (86 packages, 156 MB on bookworm):
 # `gdsweep plot movie` writes a GIF without it (Pillow: python3-pil) and an MP4 where it is installed.
-# python3-optuna: the design search (gdsweep design; analysis/python/gdsweep/design.py, Optuna's TPE with constraints).
+# python3-optuna: the design search (gdsweep design; analysis/python/gdsweep/design.py, Optuna's TPE with constraints);
+# python3-typing-extensions, which it only recommends, named so that --no-install-recommends cannot leave it out.
 set -euo pipefail
 SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
 $SUDO apt-get update -qq
@@ -17,5 +18,5 @@ DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recomme
   libeigen3-dev libhdf5-dev hdf5-tools netcdf-bin libfftw3-dev \
   libgtest-dev libgmock-dev libbenchmark-dev libtomlplusplus-dev libcli11-dev \
   python3 python3-numpy python3-matplotlib python3-h5py python3-xarray python3-h5netcdf libopenmpi-dev openmpi-bin \
-  python3-venv python3-setuptools python3-wheel python3-vtk9 python3-pil xvfb xauth python3-optuna \
+  python3-venv python3-setuptools python3-wheel python3-vtk9 python3-pil xvfb xauth python3-optuna python3-typing-extensions \
   clang libclang-rt-dev libomp-dev
