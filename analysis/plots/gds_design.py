@@ -16,7 +16,10 @@ import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon, Rectangle
 
 from gds_runfile import DataError
-import gdsweep_plot as gp
+
+# The figures take the plot script's house style (column widths, geometry colours, quantity
+# names, save) as the argument `gp`, the module gdsweep_plot.py hands itself: gdsweep_plot
+# dispatches `plot design` here, so importing it back would close an import circle.
 
 
 def _report(folder):
@@ -37,7 +40,7 @@ def _scene(run_path):
     return tomllib.loads(text.decode() if isinstance(text, bytes) else str(text))
 
 
-def plot_front(rep, out):
+def plot_front(rep, out, gp):
     q = rep["objective"]["quantity"]
     fig, ax = plt.subplots(figsize=(gp.COL1 * 1.3, gp.COL1 * 0.95))
     seen = set()
@@ -112,7 +115,7 @@ def draw_cavity(ax, sc, title):
     ax.set_xlabel("x / r")
 
 
-def plot_cavities(rep, out):
+def plot_cavities(rep, out, gp):
     items = []
     if rep.get("best"):
         b = rep["best"]
@@ -131,9 +134,9 @@ def plot_cavities(rep, out):
     gp.save(fig, out, meta={"cavities": [t for t, _p in items]})
 
 
-def plot_design(a):
+def plot_design(a, gp):
     folder = a.inputs[0]
     rep = _report(folder)
     base = a.output or os.path.join(folder, "design")
-    plot_front(rep, base + "_front")
-    plot_cavities(rep, base + "_cavities")
+    plot_front(rep, base + "_front", gp)
+    plot_cavities(rep, base + "_cavities", gp)

@@ -1033,7 +1033,7 @@ def build_parser():
                                        "front, and the best cavity beside the presets (gds_design.py)")
     sp.add_argument("inputs", nargs=1, metavar="DIR", help="a gdsweep design folder (its report.json)")
     sp.add_argument("-o", "--output", help="output path prefix (default DIR/design: DIR/design_front.*, DIR/design_cavities.*)")
-    sp.set_defaults(func=lambda a: __import__("gds_design").plot_design(a), select=[])
+    sp.set_defaults(func=lambda a: __import__("gds_design").plot_design(a, sys.modules[__name__]), select=[])
     return p
 
 
