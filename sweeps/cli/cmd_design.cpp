@@ -67,8 +67,6 @@ Action add_design_command(CLI::App& app) {
       "a band, an objective, constraints and a budget; Optuna's TPE proposes designs, each run as sweep points in DIR/sweep "
       "(gdsweep design --help for the search's help)");
   return [args] {
-    const char* py_env = std::getenv("GDSWEEP_PYTHON");
-    const std::string python = py_env && *py_env ? py_env : "/usr/bin/python3";
     std::error_code ec;
     const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
     const std::string pkg = package_dir(ec ? fs::path() : exe);
@@ -77,20 +75,15 @@ Action add_design_command(CLI::App& app) {
                    "in its build tree or its source tree; install it (cmake --install, or pip install analysis/python)\n";
       return kExitBadInput;
     }
-    if (::access(python.c_str(), X_OK) != 0) {
-      std::cerr << "gdsweep: error: Python interpreter " << python
-                << " not found; set GDSWEEP_PYTHON to a python3 with optuna, h5py and xarray\n";
-      return kExitBadInput;
-    }
+    const std::string python = python_interpreter("optuna, h5py and xarray");
+    if (python.empty()) return kExitBadInput;
     const char* old = std::getenv("PYTHONPATH");
     const std::string path = old && *old ? pkg + ":" + old : pkg;
     ::setenv("PYTHONPATH", path.c_str(), 1);
     if (!ec) ::setenv("GDSWEEP_BINARY", exe.c_str(), 0);
     std::vector<std::string> argv_s{python, "-m", "gdsweep.design"};
     argv_s.insert(argv_s.end(), args->begin(), args->end());
-    std::vector<char*> argv;
-    for (auto& s : argv_s) argv.push_back(s.data());
-    argv.push_back(nullptr);
+    std::vector<char*> argv = exec_argv(argv_s);
     std::cout.flush();
     ::signal(SIGPIPE, SIG_DFL);  // gdsweep ignores SIGPIPE (main.cpp); the search gets the default back
     ::execv(python.c_str(), argv.data());

@@ -54,26 +54,34 @@ std::string default_script() {
 
 }  // namespace
 
+std::string python_interpreter(const std::string& needs) {
+  const std::string python = env_or("GDSWEEP_PYTHON", "/usr/bin/python3");
+  if (::access(python.c_str(), X_OK) == 0) return python;
+  std::cerr << "gdsweep: error: Python interpreter " << python << " not found; set GDSWEEP_PYTHON to a python3 with " << needs << "\n";
+  return {};
+}
+
+std::vector<char*> exec_argv(std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  return argv;
+}
+
 // Runs the plot script with `args` as its argument vector (fork + execv: no shell ever sees a
 // folder name or any other user text) and returns its exit code.
 int run_plot(const std::vector<std::string>& args) {
   const std::string script = env_or("GDSWEEP_PLOT_SCRIPT", default_script());
-  const std::string python = env_or("GDSWEEP_PYTHON", "/usr/bin/python3");
   if (script.empty() || !std::filesystem::is_regular_file(script)) {
     std::cerr << "gdsweep: error: plotting script not found (\"" << script
               << "\"); set GDSWEEP_PLOT_SCRIPT to the path of analysis/plots/gdsweep_plot.py\n";
     return kExitBadInput;
   }
-  if (::access(python.c_str(), X_OK) != 0) {
-    std::cerr << "gdsweep: error: Python interpreter " << python
-              << " not found; set GDSWEEP_PYTHON to a python3 with matplotlib, h5py and numpy\n";
-    return kExitBadInput;
-  }
+  const std::string python = python_interpreter("matplotlib, h5py and numpy");
+  if (python.empty()) return kExitBadInput;
   std::vector<std::string> argv_s{python, script};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& s : argv_s) argv.push_back(s.data());
-  argv.push_back(nullptr);
+  std::vector<char*> argv = exec_argv(argv_s);
   std::cout.flush();
   const pid_t pid = ::fork();
   if (pid < 0) {

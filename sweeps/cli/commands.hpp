@@ -32,6 +32,11 @@ CLI::Validator number_at_least(double lo, bool integer, const std::string& rule)
 // `gdsweep plot ARGS...`: runs the plot script with this argument vector (never through a shell)
 // and returns its exit code (cmd_plot.cpp).
 int run_plot(const std::vector<std::string>& args);
+// The Python interpreter a subcommand's program runs under: GDSWEEP_PYTHON, else /usr/bin/python3;
+// empty, after saying why on stderr, when it cannot be run (`needs`: the modules it must have).
+std::string python_interpreter(const std::string& needs);
+// The argument vector execv takes, over `args` (which must outlive it), null-terminated.
+std::vector<char*> exec_argv(std::vector<std::string>& args);
 // A subcommand whose every argument after its name, -h/--help included, belongs to a Python
 // program it runs (plot, design): the arguments it will be handed (cmd_plot.cpp).
 std::shared_ptr<std::vector<std::string>> add_pass_through_command(CLI::App& app, const std::string& name, const std::string& help);
